@@ -1,0 +1,278 @@
+"""Command line: a thin layer over the API.
+
+``main(argv) -> int``.  Every subcommand takes ``--leg FILE`` (default: the
+reference leg) and, where it prints results, ``--json`` for exactly one JSON
+object on stdout (SI units, angles in radians; non-finite numbers are
+``null``).  Bad input: one line on stderr, exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from .errors import PamlegError
+from .leg import Leg, load_leg, reference_leg, reference_leg_text
+
+__all__ = ["main", "to_jsonable"]
+
+_COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {}
+
+
+def to_jsonable(value: Any) -> Any:
+    """Convert NumPy values and containers to JSON-ready Python; NaN/inf -> None."""
+    if isinstance(value, dict):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return to_jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return to_jsonable(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _emit_json(obj: Any) -> None:
+    sys.stdout.write(json.dumps(to_jsonable(obj), allow_nan=False) + "\n")
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite: {text!r}")
+    return value
+
+
+def _positive(text: str) -> float:
+    value = _finite(text)
+    if value <= 0.0:
+        raise argparse.ArgumentTypeError(f"must be positive: {text!r}")
+    return value
+
+
+def _leg(args: argparse.Namespace) -> Leg:
+    return reference_leg() if args.leg is None else load_leg(args.leg)
+
+
+def command(name: str, help: str,
+            configure: Callable[[argparse.ArgumentParser], None] | None = None,
+            *, json_flag: bool = True, leg_flag: bool = True) -> Callable:
+    """Register ``func(args) -> int`` as subcommand `name`.
+
+    `configure(parser)` adds the subcommand's own arguments; ``--leg`` and
+    ``--json`` are added here unless switched off.
+    """
+
+    def deco(func: Callable[[argparse.Namespace], int]) -> Callable:
+        _COMMANDS[name] = _Command(func, help, configure, json_flag, leg_flag)
+        return func
+
+    return deco
+
+
+class _Command:
+    def __init__(self, func, help, configure, json_flag, leg_flag):  # noqa: ANN001
+        self.func, self.help, self.configure = func, help, configure
+        self.json_flag, self.leg_flag = json_flag, leg_flag
+
+
+def _table(rows: Sequence[Sequence[Any]], header: Sequence[str]) -> str:
+    cells = [[str(h) for h in header]] + [[_fmt(c) for c in r] for r in rows]
+    widths = [max(len(r[i]) for r in cells) for i in range(len(header))]
+    lines = ["  ".join(c.rjust(w) if i else c.ljust(w) for i, (c, w) in
+                       enumerate(zip(r, widths, strict=True))) for r in cells]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, float | np.floating):
+        return f"{float(v):.6g}"
+    return str(v)
+
+
+def _matrix(m: np.ndarray) -> str:
+    return "[[{:.6g}, {:.6g}], [{:.6g}, {:.6g}]]".format(*np.asarray(m).ravel())
+
+
+# --------------------------------------------------------------------- commands
+
+
+def _cfg_stiffness(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--knee-deg", type=_finite, required=True, help="knee angle, deg")
+    p.add_argument("--hip-deg", type=_finite, required=True, help="hip angle, deg")
+    p.add_argument("--p-knee-mpa", type=_finite, required=True, help="knee PAM pressure, MPa")
+    p.add_argument("--p-hip-mpa", type=_finite, required=True, help="hip PAM pressure, MPa")
+
+
+@command("stiffness", "joint torque and stiffness from pressure and angle (Eqs. 2-9)",
+         _cfg_stiffness)
+def _cmd_stiffness(args: argparse.Namespace) -> int:
+    from .joint import evaluate_joint
+
+    leg = _leg(args)
+    out: dict[str, dict[str, Any]] = {}
+    for name, joint, deg, mpa in (("knee", leg.knee, args.knee_deg, args.p_knee_mpa),
+                                  ("hip", leg.hip, args.hip_deg, args.p_hip_mpa)):
+        r = evaluate_joint(joint, leg.pam, math.radians(deg), mpa * 1e6)
+        out[name] = {
+            "angle": r.angle, "pressure": r.pressure, "length": r.length,
+            "contraction": r.contraction, "force": r.force, "moment_arm": r.moment_arm,
+            "torque": r.torque, "stiffness": r.stiffness,
+            "stiffness_paper": r.stiffness_paper, "state": str(r.state_name),
+        }
+    if args.json:
+        _emit_json(out)
+        return 0
+    units = {"angle": "rad", "pressure": "Pa", "length": "m", "contraction": "-",
+             "force": "N", "moment_arm": "m/rad", "torque": "N m", "stiffness": "N m/rad",
+             "stiffness_paper": "N m/rad", "state": ""}
+    rows = [[k, u, out["knee"][k], out["hip"][k]] for k, u in units.items()]
+    print(_table(rows, ["quantity", "unit", "knee", "hip"]))
+    return 0
+
+
+
+def _cfg_e2j(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--a", type=_positive, required=True, help="semi-axis a of Eq. (20), m")
+    p.add_argument("--b", type=_positive, required=True, help="semi-axis b of Eq. (20), m")
+    p.add_argument("--theta-e-deg", type=_finite, required=True, help="ellipse angle, deg")
+    p.add_argument("--knee-deg", type=_finite, required=True, help="knee angle, deg")
+    p.add_argument("--hip-deg", type=_finite, required=True, help="hip angle, deg")
+
+
+@command("ellipse-to-joint", "full joint stiffness J^T K_F J of a foot ellipse (Eqs. 20-21)",
+         _cfg_e2j)
+def _cmd_e2j(args: argparse.Namespace) -> int:
+    from .ellipse import ellipse_to_joint_result
+
+    leg = _leg(args)
+    r = ellipse_to_joint_result(leg, args.a, args.b, math.radians(args.theta_e_deg),
+                                math.radians(args.knee_deg), math.radians(args.hip_deg))
+    out = {"J": r.J, "K_F": r.K_F, "K_q": r.K_q, "k_knee": r.k_knee, "k_hip": r.k_hip,
+           "coupling": r.coupling}
+    if args.json:
+        _emit_json(out)
+        return 0
+    print(f"J   (m/rad)    {_matrix(r.J)}")
+    print(f"K_F (N/m)      {_matrix(r.K_F)}")
+    print(f"K_q (N m/rad)  {_matrix(r.K_q)}")
+    print(f"k_knee = {r.k_knee:.6g} N m/rad, k_hip = {r.k_hip:.6g} N m/rad, "
+          f"coupling K_q[0,1] = {r.coupling:.6g} N m/rad "
+          f"({float(r.coupling_ratio):.3g} of sqrt(k_knee k_hip); Eq. 21 drops it, ERRATA 6)")
+    return 0
+
+
+
+def _cfg_j2e(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--k-knee", type=_positive, required=True, help="knee stiffness, N m/rad")
+    p.add_argument("--k-hip", type=_positive, required=True, help="hip stiffness, N m/rad")
+    p.add_argument("--knee-deg", type=_finite, required=True, help="knee angle, deg")
+    p.add_argument("--hip-deg", type=_finite, required=True, help="hip angle, deg")
+
+
+@command("joint-to-ellipse", "foot stiffness ellipse of diagonal joint stiffness (Eq. 16)",
+         _cfg_j2e)
+def _cmd_j2e(args: argparse.Namespace) -> int:
+    from .ellipse import joint_to_ellipse
+
+    leg = _leg(args)
+    e = joint_to_ellipse(leg, args.k_knee, args.k_hip, math.radians(args.knee_deg),
+                         math.radians(args.hip_deg))
+    out = {"K_F": e.K_F, "a": e.a, "b": e.b, "theta_e": e.theta_e,
+           "principal_stiffness": e.principal_stiffness,
+           "principal_directions": e.principal_directions}
+    if args.json:
+        _emit_json(out)
+        return 0
+    print(f"K_F (N/m)  {_matrix(e.K_F)}")
+    print(f"Eq. (20) ellipse: a = {e.a:.6g} m, b = {e.b:.6g} m, "
+          f"theta_e = {math.degrees(e.theta_e):.6g} deg (a-axis at -theta_e, ERRATA 5)")
+    for i, name in enumerate(("stiffest", "softest")):
+        d = e.principal_directions[i]
+        print(f"principal stiffness ({name}): {e.principal_stiffness[i]:.6g} N/m along "
+              f"({d[0]:.6g}, {d[1]:.6g}), {math.degrees(math.atan2(d[1], d[0])):.6g} deg")
+    return 0
+
+
+
+@command("leg", "print the reference leg file (copy it and edit)", json_flag=False,
+         leg_flag=False)
+def _cmd_leg(args: argparse.Namespace) -> int:
+    sys.stdout.write(reference_leg_text())
+    return 0
+
+
+# --------------------------------------------------------------------- driver
+
+
+def _load_extra_commands() -> None:
+    # Subcommands of later layers register themselves on import.
+    import importlib
+
+    for mod in ("pamleg.cli_takeoff", "pamleg.cli_reproduce", "pamleg.cli_plan"):
+        try:
+            importlib.import_module(mod)
+        except ModuleNotFoundError as exc:
+            if exc.name != mod:
+                raise
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argparse parser of ``pamleg`` with every registered subcommand."""
+    _load_extra_commands()
+    parser = argparse.ArgumentParser(
+        prog="pamleg", description="Joint and foot stiffness of PAM-driven robot legs.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, cmd in _COMMANDS.items():
+        p = sub.add_parser(name, help=cmd.help, description=cmd.help)
+        if cmd.leg_flag:
+            p.add_argument("--leg", metavar="FILE", help="leg file (default: reference leg)")
+        if cmd.json_flag:
+            p.add_argument("--json", action="store_true", help="print one JSON object")
+        if cmd.configure is not None:
+            cmd.configure(p)
+        p.set_defaults(func=cmd.func)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``pamleg`` command line.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments without the program name (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        Exit status: 0 success, 2 bad input, 3 a ``--strict`` check failed.
+    """
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    try:
+        return args.func(args)
+    except PamlegError as exc:
+        sys.stderr.write(f"pamleg: error: {exc}\n")
+        return 2
+    except BrokenPipeError:  # pragma: no cover - e.g. `pamleg takeoff | head`
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

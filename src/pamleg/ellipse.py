@@ -1,0 +1,294 @@
+"""Foot stiffness ellipse and its mapping to joint stiffness, Eqs. (12)-(22).
+
+Conventions (ERRATA 5): ``K_F`` of Eq. (20) has eigenvalues ``1/a^2`` and
+``1/b^2``; ``a`` and ``b`` are the semi-axes (m, at unit energy of Eq. 19,
+which has no factor 1/2) of the displacement ellipse ``dX^T K_F dX = 1``.
+Eq. (17) rotates foot coordinates by ``+theta_e``, so the a-axis lies at
+``-theta_e`` from the foot X axis.  pamleg returns ``a >= b`` and
+``theta_e in [0, pi)``.  The principal stiffnesses (N/m) are ``1/b^2``
+(stiffest, along the b-axis) and ``1/a^2``.
+
+Joint stiffness from an ellipse is the full congruence ``J^T K_F J``; the
+paper's Eq. (21) drops its off-diagonal coupling term (ERRATA 6), which
+pamleg reports.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _kernels
+from .errors import PamlegError
+from .kinematics import jacobian, require_regular
+from .leg import Leg
+
+__all__ = [
+    "Ellipse",
+    "JointFromEllipse",
+    "ellipse_from_stiffness",
+    "ellipse_to_joint",
+    "ellipse_to_joint_result",
+    "foot_stiffness",
+    "foot_stiffness_from_joint",
+    "joint_to_ellipse",
+    "joint_stiffness_from_foot",
+]
+
+
+def foot_stiffness(a: ArrayLike, b: ArrayLike, theta_e: ArrayLike) -> NDArray:
+    """Foot stiffness matrix of the ellipse, Eq. (20).
+
+    Parameters
+    ----------
+    a, b : array_like, m
+        Semi-axes of the unit-energy displacement ellipse (ERRATA 5).
+    theta_e : array_like, rad
+        Ellipse angle of Eq. (17).
+
+    Returns
+    -------
+    ndarray, N/m, shape ``broadcast(a, b, theta_e).shape + (2, 2)``
+    """
+    a, b, th = np.broadcast_arrays(*(np.asarray(v, float) for v in (a, b, theta_e)))
+    a2, b2 = a * a, b * b
+    s, c = np.sin(th), np.cos(th)
+    inv = 1.0 / (a2 * b2)
+    K = np.empty(a.shape + (2, 2))
+    K[..., 0, 0] = (a2 * s * s + b2 * c * c) * inv  # Eq. (20)
+    K[..., 1, 1] = (b2 * s * s + a2 * c * c) * inv
+    K[..., 0, 1] = K[..., 1, 0] = (a2 - b2) * s * c * inv
+    return K
+
+
+@dataclass(frozen=True)
+class Ellipse:
+    """A foot stiffness ellipse in Eq. (20)'s convention, with its principal form.
+
+    Attributes
+    ----------
+    K_F : ndarray, N/m, shape ``(..., 2, 2)``
+    a, b : ndarray, m
+        Semi-axes, ``a >= b``; NaN where ``K_F`` is not positive definite.
+    theta_e : ndarray, rad
+        In ``[0, pi)``; the a-axis is at ``-theta_e`` from the foot X axis.
+    principal_stiffness : ndarray, N/m, shape ``(..., 2)``
+        Eigenvalues of ``K_F``, largest first (``1/b^2, 1/a^2``).
+    principal_directions : ndarray, shape ``(..., 2, 2)``
+        ``principal_directions[..., i, :]`` is the unit vector (foot frame)
+        of ``principal_stiffness[..., i]``, with a non-negative x component.
+    """
+
+    K_F: NDArray
+    a: NDArray
+    b: NDArray
+    theta_e: NDArray
+    principal_stiffness: NDArray
+    principal_directions: NDArray
+
+    @property
+    def principal_angle(self) -> NDArray:
+        """Angle of the stiffest direction from the foot X axis, rad, in ``[0, pi)``."""
+        d = self.principal_directions[..., 0, :]
+        return np.arctan2(d[..., 1], d[..., 0]) % np.pi
+
+    @property
+    def positive_definite(self) -> NDArray[np.bool_]:
+        """True where ``K_F`` is positive definite (an ellipse exists)."""
+        return self.principal_stiffness[..., 1] > 0.0
+
+
+def ellipse_from_stiffness(K_F: ArrayLike) -> Ellipse:
+    """Ellipse parameters of a symmetric foot stiffness, the inverse of Eq. (20).
+
+    Parameters
+    ----------
+    K_F : array_like, N/m, shape ``(..., 2, 2)``
+        Symmetric foot stiffness (its symmetric part is used).
+
+    Returns
+    -------
+    Ellipse
+        For a circle (``a == b``) ``theta_e`` is 0.
+    """
+    K = np.asarray(K_F, dtype=float)
+    K = 0.5 * (K + np.swapaxes(K, -1, -2))
+    w, v = np.linalg.eigh(K)  # ascending: w[..., 0] = 1/a^2 (compliant axis)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = np.where(w[..., 0] > 0, 1.0 / np.sqrt(np.where(w[..., 0] > 0, w[..., 0], 1.0)), np.nan)
+        b = np.where(w[..., 1] > 0, 1.0 / np.sqrt(np.where(w[..., 1] > 0, w[..., 1], 1.0)), np.nan)
+    va = v[..., :, 0]  # a-axis direction = (cos th, -sin th)   (ERRATA 5)
+    theta_e = np.arctan2(-va[..., 1], va[..., 0]) % np.pi
+    circle = np.isclose(w[..., 0], w[..., 1], rtol=1e-12, atol=0.0)
+    theta_e = np.where(circle, 0.0, theta_e)
+    theta_e = np.where(theta_e >= np.pi, 0.0, theta_e)
+    dirs = np.swapaxes(v[..., :, ::-1], -1, -2).copy()  # rows: stiffest first
+    dirs *= np.where(dirs[..., :, :1] < 0, -1.0, 1.0)
+    return Ellipse(K_F=K, a=a, b=b, theta_e=theta_e,
+                   principal_stiffness=w[..., ::-1].copy(), principal_directions=dirs)
+
+
+def joint_stiffness_from_foot(J: ArrayLike, K_F: ArrayLike) -> NDArray:
+    """Full joint stiffness ``K_q = J^T K_F J`` (Eq. 21 without dropping terms, ERRATA 6).
+
+    Parameters
+    ----------
+    J : array_like, m/rad, shape ``(..., 2, 2)``
+    K_F : array_like, N/m, shape ``(..., 2, 2)``
+
+    Returns
+    -------
+    ndarray, N m/rad, shape ``(..., 2, 2)``
+    """
+    J = np.asarray(J, float)
+    # K_q (...,2,2) = J^T (...,2,2) @ K_F (...,2,2) @ J (...,2,2)
+    return np.swapaxes(J, -1, -2) @ np.asarray(K_F, float) @ J
+
+
+def foot_stiffness_from_joint(J: ArrayLike, K_q: ArrayLike) -> NDArray:
+    """Foot stiffness ``K_F = J^-T K_q J^-1``, Eq. (16).
+
+    Parameters
+    ----------
+    J : array_like, m/rad, shape ``(..., 2, 2)``
+        Regular Jacobians (check with :func:`pamleg.kinematics.require_regular`).
+    K_q : array_like, N m/rad, shape ``(..., 2, 2)``
+
+    Returns
+    -------
+    ndarray, N/m, shape ``(..., 2, 2)``
+    """
+    Jinv = np.linalg.inv(np.asarray(J, float))
+    # K_F (...,2,2) = J^-T @ K_q @ J^-1
+    return np.swapaxes(Jinv, -1, -2) @ np.asarray(K_q, float) @ Jinv
+
+
+def _check_axes(a: ArrayLike, b: ArrayLike, theta_e: ArrayLike) -> None:
+    for name, v in (("a", a), ("b", b)):
+        v = np.asarray(v, float)
+        if not np.all(np.isfinite(v)) or np.any(v <= 0):
+            raise PamlegError(f"ellipse semi-axis {name} must be positive and finite")
+    if not np.all(np.isfinite(np.asarray(theta_e, float))):
+        raise PamlegError("ellipse angle theta_e must be finite")
+
+
+def ellipse_to_joint(leg: Leg, a: ArrayLike, b: ArrayLike, theta_e: ArrayLike,
+                     knee: ArrayLike, hip: ArrayLike) -> NDArray:
+    """Full joint stiffness of a foot ellipse at given postures, ``J^T K_F J``.
+
+    Eqs. (20)-(21) without the paper's dropped coupling (ERRATA 6).  Uses a
+    compiled kernel for a large batch of postures when numba is installed; the
+    NumPy path gives the same numbers.
+
+    Parameters
+    ----------
+    leg : Leg
+    a, b : array_like, m
+        Semi-axes (ERRATA 5), positive.
+    theta_e : array_like, rad
+    knee, hip : array_like, rad
+
+    Returns
+    -------
+    ndarray, N m/rad, shape ``broadcast(a, b, theta_e, knee, hip).shape + (2, 2)``
+        ``K_q[..., 0, 1]`` is the coupling the paper drops.
+    """
+    _check_axes(a, b, theta_e)
+    fast = _kernels.ellipse_to_joint(leg.segments, a, b, theta_e, knee, hip)
+    if fast is not None:
+        return fast
+    shape = np.broadcast_shapes(*(np.shape(v) for v in (a, b, theta_e, knee, hip)))
+    K_F = foot_stiffness(a, b, theta_e)
+    J = jacobian(leg.segments, knee, hip)
+    return np.broadcast_to(joint_stiffness_from_foot(J, K_F), shape + (2, 2))
+
+
+@dataclass(frozen=True)
+class JointFromEllipse:
+    """Joint stiffness asked for by a foot ellipse.
+
+    Attributes
+    ----------
+    J : ndarray, m/rad, ``(..., 2, 2)``
+    K_F : ndarray, N/m, ``(..., 2, 2)``
+    K_q : ndarray, N m/rad, ``(..., 2, 2)``
+        Full ``J^T K_F J``.
+    """
+
+    J: NDArray
+    K_F: NDArray
+    K_q: NDArray
+
+    @property
+    def k_knee(self) -> NDArray:
+        """``K_q[..., 0, 0]``, N m/rad (Eq. 22's K_theta2)."""
+        return self.K_q[..., 0, 0]
+
+    @property
+    def k_hip(self) -> NDArray:
+        """``K_q[..., 1, 1]``, N m/rad (Eq. 22's K_theta3)."""
+        return self.K_q[..., 1, 1]
+
+    @property
+    def coupling(self) -> NDArray:
+        """``K_q[..., 0, 1]``, N m/rad: the term Eq. (21) drops (ERRATA 6)."""
+        return self.K_q[..., 0, 1]
+
+    @property
+    def coupling_ratio(self) -> NDArray:
+        """``|K12| / sqrt(K11 K22)``: 0 for a diagonal K_q, up to 1."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.abs(self.coupling) / np.sqrt(np.abs(self.k_knee * self.k_hip))
+
+
+def ellipse_to_joint_result(leg: Leg, a: ArrayLike, b: ArrayLike, theta_e: ArrayLike,
+                            knee: ArrayLike, hip: ArrayLike) -> JointFromEllipse:
+    """Like :func:`ellipse_to_joint`, with the Jacobian and ``K_F`` kept.
+
+    Parameters
+    ----------
+    leg : Leg
+    a, b : array_like, m
+    theta_e : array_like, rad
+    knee, hip : array_like, rad
+
+    Returns
+    -------
+    JointFromEllipse
+    """
+    _check_axes(a, b, theta_e)
+    shape = np.broadcast_shapes(*(np.shape(v) for v in (a, b, theta_e, knee, hip)))
+    J = np.broadcast_to(jacobian(leg.segments, knee, hip), shape + (2, 2))
+    K_F = np.broadcast_to(foot_stiffness(a, b, theta_e), shape + (2, 2))
+    return JointFromEllipse(J=J, K_F=K_F, K_q=joint_stiffness_from_foot(J, K_F))
+
+
+def joint_to_ellipse(leg: Leg, k_knee: ArrayLike, k_hip: ArrayLike, knee: ArrayLike,
+                     hip: ArrayLike, coupling: ArrayLike = 0.0) -> Ellipse:
+    """Foot ellipse of a joint stiffness, ``K_F = J^-T K_q J^-1`` (Eq. 16).
+
+    Parameters
+    ----------
+    leg : Leg
+    k_knee, k_hip : array_like, N m/rad
+        Diagonal of ``K_q`` (what one mono-articular PAM per joint gives).
+    knee, hip : array_like, rad
+    coupling : array_like, N m/rad, optional
+        Off-diagonal ``K_q[0, 1]``; 0 for the leg of the paper.
+
+    Returns
+    -------
+    Ellipse
+
+    Raises
+    ------
+    SingularPostureError
+        If any posture is singular.
+    """
+    require_regular(leg.segments, knee)
+    k1, k2, k12, kn, hp = np.broadcast_arrays(*(np.asarray(v, float) for v in
+                                                (k_knee, k_hip, coupling, knee, hip)))
+    K_q = np.stack([np.stack([k1, k12], -1), np.stack([k12, k2], -1)], -2)
+    return ellipse_from_stiffness(foot_stiffness_from_joint(jacobian(leg.segments, kn, hp), K_q))

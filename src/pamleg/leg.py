@@ -1,0 +1,615 @@
+"""The leg model: validated, immutable objects built from a TOML leg file.
+
+A leg file is TOML in SI units; a key ending in ``_deg`` is in degrees and is
+stored here in radians (the attribute drops the suffix).  Tables:
+
+``[segments]`` ``l1`` shank, ``l2`` thigh, ``l3`` foot offset (Eq. 10), m.
+``[limits]`` ``knee_deg``, ``hip_deg`` as ``[min, max]``.
+``[pam]`` ``d0`` (m), ``alpha0_deg``, ``p_max`` (Pa), ``max_contraction``.
+``[knee]`` ``t1``, ``r2``, ``t2``, ``l0`` (m), ``k`` (N m/rad), optional
+``spring_rest_deg`` (Fig. 4, ERRATA 3).
+``[hip]`` ``h1``, ``h2``, ``t4``, ``l0``, ``k``, optional ``spring_rest_deg``
+(Fig. 5).
+``[takeoff]`` the take-off of Eq. (1), see :class:`Takeoff`.
+``[body]`` ``mass`` (kg), optional ``gravity`` (m/s^2).
+``[landing]`` the landing states of Section 6, see :class:`Landing`.
+``[study]`` the held ellipse and sweep ranges of Section 5.2, see :class:`Study`.
+
+Every key is checked when the leg is built; an unknown table or key, a
+missing key, a non-number, NaN, infinity or an unphysical value raises
+:class:`LegError`, whose message names the file, the key and what is wrong.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from functools import cache
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import LegError
+from .muscle import STRETCH_TOLERANCE, beta_coefficients
+
+__all__ = [
+    "Body",
+    "Landing",
+    "Leg",
+    "Limits",
+    "JointGeometry",
+    "LegError",
+    "PAM",
+    "Segments",
+    "Study",
+    "Takeoff",
+    "leg_from_dict",
+    "load_leg",
+    "reference_leg",
+    "reference_leg_text",
+]
+
+MAX_BRAID_DEG = 54.7  # ERRATA 8 / issue: at or above this the muscle cannot contract
+MIN_TAKEOFF_SAMPLES = 10
+
+
+# --------------------------------------------------------------------------- model
+
+
+@dataclass(frozen=True)
+class Segments:
+    """Link lengths of Eq. (10), m: ``l1`` shank, ``l2`` thigh, ``l3`` foot offset."""
+
+    l1: float
+    l2: float
+    l3: float
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Joint limits, rad, as ``(min, max)`` pairs."""
+
+    knee: tuple[float, float]
+    hip: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class PAM:
+    """Muscle parameters shared by both PAMs (Eq. 2).
+
+    Attributes
+    ----------
+    d0 : float, m
+        Initial diameter.
+    alpha0 : float, rad
+        Initial braid angle.
+    p_max : float, Pa
+        Highest admissible gauge pressure.
+    max_contraction : float
+        Largest contraction the muscle can reach (fraction of rest length).
+    """
+
+    d0: float
+    alpha0: float
+    p_max: float
+    max_contraction: float
+
+    @property
+    def beta1(self) -> float:
+        """``3 / tan(alpha0)^2`` of Eq. (2)."""
+        return float(beta_coefficients(self.alpha0)[0])
+
+    @property
+    def beta2(self) -> float:
+        """``1 / sin(alpha0)^2`` of Eq. (2)."""
+        return float(beta_coefficients(self.alpha0)[1])
+
+
+@dataclass(frozen=True)
+class JointGeometry:
+    """PAM attachment geometry, rest length and spring of one joint.
+
+    ``R``, ``t`` and ``phi`` are the law-of-cosines parameters of
+    :func:`pamleg.joint.pam_length`; ``arm`` is the constant arm that Eqs. (5)
+    and (8) use.  Build it with :meth:`knee` or :meth:`hip`.
+
+    Attributes
+    ----------
+    name : str
+        ``'knee'`` or ``'hip'``.
+    params : Mapping[str, float]
+        The leg-file keys as given (m), e.g. ``t1, r2, t2`` for the knee.
+    R, t : float, m
+        Distances of the attachment points from the joint axis.
+    phi : float, rad
+        Angular offset of the attachment points.
+    arm : float, m
+        ``t2`` (knee) or ``t4`` (hip).
+    l0 : float, m
+        PAM rest length.
+    k : float, N m/rad
+        Torsional spring constant.
+    spring_rest : float, rad
+        Angle at which the spring exerts no torque.
+    """
+
+    name: str
+    params: Mapping[str, float]
+    R: float
+    t: float
+    phi: float
+    arm: float
+    l0: float
+    k: float
+    spring_rest: float = 0.0
+
+    @classmethod
+    def knee(cls, t1: float, r2: float, t2: float, l0: float, k: float,
+             spring_rest: float = 0.0) -> JointGeometry:
+        """Knee of Fig. 4: ``R = hypot(t1, r2)``, ``phi = atan(t1/r2)``, ``t = t2`` (ERRATA 3)."""
+        return cls("knee", {"t1": t1, "r2": r2, "t2": t2}, math.hypot(t1, r2),
+                   t2, math.atan2(t1, r2), t2, l0, k, spring_rest)
+
+    @classmethod
+    def hip(cls, h1: float, h2: float, t4: float, l0: float, k: float,
+            spring_rest: float = 0.0) -> JointGeometry:
+        """Hip of Fig. 5: ``R = hypot(h1, h2)``, ``phi = -atan(h1/h2)``, ``t = t4`` (ERRATA 3)."""
+        return cls("hip", {"h1": h1, "h2": h2, "t4": t4}, math.hypot(h1, h2),
+                   t4, -math.atan2(h1, h2), t4, l0, k, spring_rest)
+
+
+@dataclass(frozen=True)
+class Takeoff:
+    """Take-off description for Eq. (1) (ERRATA 1 and 2).
+
+    Positions are of the centroid (by default the hip) in the foot frame of
+    Eq. (10), m; the phase runs from ``t = 0`` to ``t = duration``.
+
+    Attributes
+    ----------
+    duration : float, s
+    samples : int
+        Number of samples, both ends included.
+    start, liftoff : tuple of float, m
+        Centroid at the crouched start (at rest) and at lift-off.
+    liftoff_velocity : tuple of float, m/s
+        Given directly, or derived from ``jump_height``/``jump_distance``.
+    jump_height, jump_distance : float or None, m
+        The wanted apex height above the lift-off point and horizontal
+        distance to touch-down at lift-off height, when the velocity is
+        derived by ballistics.
+    start_acceleration, liftoff_acceleration : tuple of float, m/s^2
+    u1, u2 : float, m/s^(lambda1+lambda2) and m/s^(lambda3+lambda4)
+        Shaping amplitudes of Eq. (1).
+    lambdas : tuple of float
+        ``lambda1 .. lambda4`` of Eq. (1), each >= 3.
+    """
+
+    duration: float
+    samples: int
+    start: tuple[float, float]
+    liftoff: tuple[float, float]
+    liftoff_velocity: tuple[float, float]
+    start_acceleration: tuple[float, float]
+    liftoff_acceleration: tuple[float, float]
+    u1: float
+    u2: float
+    lambdas: tuple[float, float, float, float]
+    jump_height: float | None = None
+    jump_distance: float | None = None
+
+
+@dataclass(frozen=True)
+class Body:
+    """Lumped body for the loaded foot: ``mass`` (kg), ``gravity`` (m/s^2)."""
+
+    mass: float
+    gravity: float = 9.81
+
+
+@dataclass(frozen=True)
+class Landing:
+    """Landing states of Section 6 (Fig. 11, Table 1).
+
+    Attributes
+    ----------
+    knee, hip : tuple of float, rad
+        Joint angles of each state.
+    p_knee, p_hip : tuple of float, Pa
+        Muscle pressure of each state, from which the joint stiffness follows.
+    """
+
+    knee: tuple[float, ...]
+    hip: tuple[float, ...]
+    p_knee: tuple[float, ...]
+    p_hip: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Study:
+    """Held ellipse and sweep ranges of the Section 5.2 parameter studies.
+
+    Attributes
+    ----------
+    a, b : float, m
+        Held semi-axes of Eq. (20).
+    theta_e : float, rad
+        Held ellipse angle.
+    a_range, b_range : tuple of float, m
+        Sweep ranges of a and b.
+    theta_e_range : tuple of float, rad
+        Sweep range of the ellipse angle.
+    ratios : tuple of float
+        The a/b ratios of Fig. 10.
+    """
+
+    a: float
+    b: float
+    theta_e: float
+    a_range: tuple[float, float]
+    b_range: tuple[float, float]
+    theta_e_range: tuple[float, float]
+    ratios: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Leg:
+    """A validated leg: segments, limits, muscles, joints and optional tables."""
+
+    segments: Segments
+    limits: Limits
+    pam: PAM
+    knee: JointGeometry
+    hip: JointGeometry
+    takeoff: Takeoff | None = None
+    body: Body | None = None
+    landing: Landing | None = None
+    study: Study | None = None
+    source: str = field(default="<dict>", compare=False)
+
+    def require(self, table: str) -> Any:
+        """Return the optional table `table`, or raise :class:`LegError` if absent."""
+        value = getattr(self, table)
+        if value is None:
+            raise LegError(self.source, table, None, "table is missing (needed here)")
+        return value
+
+
+# --------------------------------------------------------------------------- reading
+
+
+class _Table:
+    """Reads one TOML table, checking every key; errors name file, table, key."""
+
+    def __init__(self, source: str, name: str, data: Any):
+        self.source, self.name = source, name
+        if not isinstance(data, dict):
+            raise LegError(source, name, None, "must be a table")
+        self.data = data
+        self.used: set[str] = set()
+
+    def fail(self, key: str | None, what: str) -> LegError:
+        return LegError(self.source, self.name, key, what)
+
+    def _raw(self, key: str, default: Any) -> Any:
+        self.used.add(key)
+        if key not in self.data:
+            if default is _REQUIRED:
+                raise self.fail(key, "missing")
+            return default
+        return self.data[key]
+
+    def _check_number(self, key: str, value: Any) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.fail(key, f"must be a number, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.fail(key, f"must be finite, got {value}")
+        return value
+
+    def number(self, key: str, default: Any = None, *, positive: bool = False,
+               nonnegative: bool = False, below: float | None = None,
+               above: float | None = None) -> float:
+        raw = self._raw(key, _REQUIRED if default is None else default)
+        value = self._check_number(key, raw)
+        if positive and value <= 0.0:
+            raise self.fail(key, f"must be positive, got {value:g}")
+        if nonnegative and value < 0.0:
+            raise self.fail(key, f"must not be negative, got {value:g}")
+        if below is not None and value >= below:
+            raise self.fail(key, f"must be below {below:g}, got {value:g}")
+        if above is not None and value <= above:
+            raise self.fail(key, f"must be above {above:g}, got {value:g}")
+        return value
+
+    def optional_number(self, key: str, **kw: Any) -> float | None:
+        if key not in self.data:
+            self.used.add(key)
+            return None
+        return self.number(key, **kw)
+
+    def integer(self, key: str, default: Any = None, *, minimum: int) -> int:
+        raw = self._raw(key, _REQUIRED if default is None else default)
+        if isinstance(raw, bool) or not isinstance(raw, int):
+            raise self.fail(key, f"must be a whole number, got {raw!r}")
+        if raw < minimum:
+            raise self.fail(key, f"must be at least {minimum}, got {raw}")
+        return raw
+
+    def vector(self, key: str, n: int | None, default: Any = None, *,
+               positive: bool = False) -> tuple[float, ...]:
+        raw = self._raw(key, _REQUIRED if default is None else default)
+        if not isinstance(raw, list):
+            raise self.fail(key, f"must be an array of numbers, got {raw!r}")
+        if n is not None and len(raw) != n:
+            raise self.fail(key, f"must have {n} entries, got {len(raw)}")
+        if n is None and len(raw) == 0:
+            raise self.fail(key, "must not be empty")
+        values = tuple(self._check_number(key, v) for v in raw)
+        if positive and any(v <= 0.0 for v in values):
+            raise self.fail(key, f"entries must be positive, got {list(values)}")
+        return values
+
+    def interval(self, key: str, default: Any = None) -> tuple[float, float]:
+        lo, hi = self.vector(key, 2, default)
+        if lo >= hi:
+            raise self.fail(key, f"[min, max] needs min < max, got [{lo:g}, {hi:g}]")
+        return lo, hi
+
+    def finish(self) -> None:
+        unknown = sorted(set(self.data) - self.used)
+        if unknown:
+            raise self.fail(unknown[0], "unknown key (check its spelling)")
+
+
+_REQUIRED = object()
+_rad = math.radians
+
+
+def _segments(t: _Table) -> Segments:
+    return Segments(t.number("l1", positive=True), t.number("l2", positive=True),
+                    t.number("l3", positive=True))
+
+
+def _limits(t: _Table) -> Limits:
+    knee = tuple(map(_rad, t.interval("knee_deg")))
+    hip = tuple(map(_rad, t.interval("hip_deg")))
+    return Limits(knee=knee, hip=hip)  # type: ignore[arg-type]
+
+
+def _pam(t: _Table) -> PAM:
+    d0 = t.number("d0", positive=True)
+    alpha0 = t.number("alpha0_deg", positive=True)
+    if alpha0 >= MAX_BRAID_DEG:
+        raise t.fail("alpha0_deg", f"braid angle {alpha0:g} deg is at or above 54.7 deg "
+                     "(arctan sqrt 2): the muscle cannot contract")
+    return PAM(d0=d0, alpha0=_rad(alpha0), p_max=t.number("p_max", positive=True),
+               max_contraction=t.number("max_contraction", positive=True, below=1.0))
+
+
+def _knee(t: _Table) -> JointGeometry:
+    return JointGeometry.knee(
+        t.number("t1", positive=True), t.number("r2", positive=True),
+        t.number("t2", positive=True), t.number("l0", positive=True),
+        t.number("k", nonnegative=True), _rad(t.number("spring_rest_deg", 0.0)))
+
+
+def _hip(t: _Table) -> JointGeometry:
+    return JointGeometry.hip(
+        t.number("h1", positive=True), t.number("h2", positive=True),
+        t.number("t4", positive=True), t.number("l0", positive=True),
+        t.number("k", nonnegative=True), _rad(t.number("spring_rest_deg", 0.0)))
+
+
+def _takeoff(t: _Table) -> Takeoff:
+    duration = t.number("duration", positive=True)
+    samples = t.integer("samples", minimum=MIN_TAKEOFF_SAMPLES)
+    start = t.vector("start", 2)
+    liftoff = t.vector("liftoff", 2)
+    lambdas = tuple(t.number(f"lambda{i}", 3.0) for i in range(1, 5))
+    for i, lam in enumerate(lambdas, start=1):
+        if lam < 3.0:
+            raise t.fail(f"lambda{i}", f"must be >= 3 (Eq. 1), got {lam:g}")
+    g = 9.81
+    height = t.optional_number("jump_height", positive=True)
+    distance = t.optional_number("jump_distance", nonnegative=True)
+    if "liftoff_velocity" in t.data:
+        if height is not None or distance is not None:
+            raise t.fail("liftoff_velocity", "give either liftoff_velocity or "
+                         "jump_height/jump_distance, not both")
+        velocity = t.vector("liftoff_velocity", 2)
+    else:
+        t.used.add("liftoff_velocity")
+        if height is None:
+            raise t.fail("jump_height", "missing (or give liftoff_velocity)")
+        distance = 0.0 if distance is None else distance
+        # Ballistics from lift-off: apex `height` above it, touch-down at the same
+        # height `distance` further on.
+        vy = math.sqrt(2.0 * g * height)
+        velocity = (distance * g / (2.0 * vy), vy)
+    return Takeoff(
+        duration=duration, samples=samples, start=start, liftoff=liftoff,  # type: ignore[arg-type]
+        liftoff_velocity=velocity,  # type: ignore[arg-type]
+        start_acceleration=t.vector("start_acceleration", 2, [0.0, 0.0]),  # type: ignore[arg-type]
+        liftoff_acceleration=t.vector("liftoff_acceleration", 2, [0.0, -g]),  # type: ignore[arg-type]
+        u1=t.number("u1", 0.0), u2=t.number("u2", 0.0),
+        lambdas=lambdas,  # type: ignore[arg-type]
+        jump_height=height, jump_distance=distance,
+    )
+
+
+def _body(t: _Table) -> Body:
+    return Body(mass=t.number("mass", positive=True),
+                gravity=t.number("gravity", 9.81, positive=True))
+
+
+def _landing(t: _Table) -> Landing:
+    knee = tuple(map(_rad, t.vector("knee_deg", None)))
+    hip = tuple(map(_rad, t.vector("hip_deg", None)))
+    n = len(knee)
+    if len(hip) != n:
+        raise t.fail("hip_deg", f"must have as many entries as knee_deg ({n}), got {len(hip)}")
+    p = []
+    for key in ("p_knee", "p_hip"):
+        values = t.vector(key, None)
+        if len(values) == 1:
+            values = values * n
+        if len(values) != n:
+            raise t.fail(key, f"must have 1 or {n} entries, got {len(values)}")
+        if any(v < 0.0 for v in values):
+            raise t.fail(key, f"pressures must not be negative, got {list(values)}")
+        p.append(values)
+    return Landing(knee=knee, hip=hip, p_knee=p[0], p_hip=p[1])
+
+
+def _study(t: _Table) -> Study:
+    a_range = t.interval("a_range")
+    b_range = t.interval("b_range")
+    for key, (lo, _) in (("a_range", a_range), ("b_range", b_range)):
+        if lo <= 0.0:
+            raise t.fail(key, f"semi-axes must be positive, got min {lo:g}")
+    return Study(
+        a=t.number("a", positive=True), b=t.number("b", positive=True),
+        theta_e=_rad(t.number("theta_e_deg")),
+        a_range=a_range, b_range=b_range,
+        theta_e_range=tuple(map(_rad, t.interval("theta_e_range_deg"))),  # type: ignore[arg-type]
+        ratios=t.vector("ratios", None, positive=True),
+    )
+
+
+_REQUIRED_TABLES: dict[str, Callable[[_Table], Any]] = {
+    "segments": _segments, "limits": _limits, "pam": _pam, "knee": _knee, "hip": _hip,
+}
+_OPTIONAL_TABLES: dict[str, Callable[[_Table], Any]] = {
+    "takeoff": _takeoff, "body": _body, "landing": _landing, "study": _study,
+}
+
+
+def _check_reach(leg: Leg) -> None:
+    """The PAM must reach its attachment points over the joint's whole range.
+
+    The longest muscle length over ``[min, max]`` must not exceed
+    ``l0 (1 + STRETCH_TOLERANCE)``; the attachment points must not coincide.
+    """
+    for joint, (lo, hi), key in ((leg.knee, leg.limits.knee, "knee_deg"),
+                                 (leg.hip, leg.limits.hip, "hip_deg")):
+        # l(theta) is largest where theta + phi = pi (mod 2 pi), else at an end.
+        candidates = [lo, hi]
+        n = math.ceil((lo + joint.phi - math.pi) / (2 * math.pi))
+        while (c := math.pi - joint.phi + 2 * math.pi * n) <= hi:
+            candidates.append(c)
+            n += 1
+        psi = np.asarray(candidates) + joint.phi
+        lengths = np.sqrt(joint.R**2 + joint.t**2 - 2 * joint.R * joint.t * np.cos(psi))
+        longest = float(lengths.max())
+        where = math.degrees(candidates[int(lengths.argmax())])
+        if longest > joint.l0 * (1.0 + STRETCH_TOLERANCE):
+            raise LegError(leg.source, joint.name, "l0",
+                           f"the PAM cannot reach its attachment points: it must span "
+                           f"{longest:.4g} m at {where:.1f} deg ([limits] {key}) but rest "
+                           f"length {joint.l0:g} m stretches to at most "
+                           f"{joint.l0 * (1 + STRETCH_TOLERANCE):.4g} m")
+        # l(theta) = |R - t| is zero where theta + phi = 0 (mod 2 pi) if R = t.
+        n = math.ceil((lo + joint.phi) / (2 * math.pi))
+        if math.isclose(joint.R, joint.t, rel_tol=1e-12) and 2 * math.pi * n - joint.phi <= hi:
+            raise LegError(leg.source, joint.name, None,
+                           "the PAM attachment points coincide inside the joint range")
+
+
+def leg_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Leg:
+    """Build and validate a :class:`Leg` from a parsed leg file.
+
+    Parameters
+    ----------
+    data : Mapping
+        The TOML document as a mapping of tables.
+    source : str
+        Name used in error messages (the file path).
+
+    Returns
+    -------
+    Leg
+
+    Raises
+    ------
+    LegError
+        On the first missing, unknown or invalid table or key.
+    """
+    unknown = sorted(set(data) - set(_REQUIRED_TABLES) - set(_OPTIONAL_TABLES))
+    if unknown:
+        raise LegError(source, unknown[0], None, "unknown table (check its spelling)")
+    parts: dict[str, Any] = {}
+    for name, reader in {**_REQUIRED_TABLES, **_OPTIONAL_TABLES}.items():
+        if name not in data:
+            if name in _REQUIRED_TABLES:
+                raise LegError(source, name, None, "table is missing")
+            continue
+        table = _Table(source, name, data[name])
+        parts[name] = reader(table)
+        table.finish()
+    leg = Leg(**parts, source=source)
+    _check_reach(leg)
+    return leg
+
+
+def load_leg(path: str | Path) -> Leg:
+    """Read and validate a TOML leg file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The leg file.
+
+    Returns
+    -------
+    Leg
+
+    Raises
+    ------
+    LegError
+        If the file is missing, is not TOML, or any table or key is invalid.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise LegError(str(path), None, None, "no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise LegError(str(path), None, None, f"cannot read: {exc}") from None
+    return _parse(text, str(path))
+
+
+def _parse(text: str, source: str) -> Leg:
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise LegError(source, None, None, f"not valid TOML: {exc}") from None
+    return leg_from_dict(data, source)
+
+
+def reference_leg_text() -> str:
+    """The reference leg file as shipped, with its comments.
+
+    Returns
+    -------
+    str
+        A valid leg file a user can copy and edit (``pamleg leg``).
+    """
+    return resources.files("pamleg").joinpath("data/reference_leg.toml").read_text("utf-8")
+
+
+@cache
+def reference_leg() -> Leg:
+    """The documented reference leg (``src/pamleg/data/reference_leg.toml``).
+
+    Returns
+    -------
+    Leg
+        Calibrated to the paper's reported ranges (ERRATA 8); immutable, so
+        the same object is returned on every call.
+    """
+    return _parse(reference_leg_text(), "<reference leg>")
