@@ -55,6 +55,7 @@ __all__ = [
 
 MAX_BRAID_DEG = 54.7  # ERRATA 8 / issue: at or above this the muscle cannot contract
 MIN_TAKEOFF_SAMPLES = 10
+STANDARD_GRAVITY = 9.81  # m/s^2
 
 
 # --------------------------------------------------------------------------- model
@@ -167,7 +168,7 @@ class Takeoff:
     """Take-off description for Eq. (1) (ERRATA 1 and 2).
 
     Positions are of the centroid (by default the hip) in the foot frame of
-    Eq. (10), m; the phase runs from ``t = 0`` to ``t = duration``.
+    Eq. (10), m; the phase runs from ``t_s = 0`` to ``t_f = duration``.
 
     Attributes
     ----------
@@ -176,31 +177,69 @@ class Takeoff:
         Number of samples, both ends included.
     start, liftoff : tuple of float, m
         Centroid at the crouched start (at rest) and at lift-off.
-    liftoff_velocity : tuple of float, m/s
-        Given directly, or derived from ``jump_height``/``jump_distance``.
-    jump_height, jump_distance : float or None, m
-        The wanted apex height above the lift-off point and horizontal
-        distance to touch-down at lift-off height, when the velocity is
-        derived by ballistics.
-    start_acceleration, liftoff_acceleration : tuple of float, m/s^2
-    u1, u2 : float, m/s^(lambda1+lambda2) and m/s^(lambda3+lambda4)
-        Shaping amplitudes of Eq. (1).
+    start_acceleration : tuple of float, m/s^2
+        Centroid acceleration at the start (0: at rest, in equilibrium).
+    u1, u2 : float
+        Shaping amplitudes of Eq. (1), m/s^(lambda1+lambda2) and
+        m/s^(lambda3+lambda4).
     lambdas : tuple of float
-        ``lambda1 .. lambda4`` of Eq. (1), each >= 3.
+        ``lambda1 .. lambda4`` of Eq. (1), whole numbers >= 3.
+    given_velocity : tuple of float or None, m/s
+        Lift-off velocity when given directly.
+    given_liftoff_acceleration : tuple of float or None, m/s^2
+        Lift-off acceleration when given; by default ``(0, -g)``: at lift-off
+        the ground reaction vanishes and the body is in free fall.
+    jump_height, jump_distance : float or None, m
+        Wanted apex height above the lift-off point and horizontal distance
+        (signed, along +x) to touch-down at lift-off height, from which the
+        lift-off velocity follows by ballistics.
     """
 
     duration: float
     samples: int
     start: tuple[float, float]
     liftoff: tuple[float, float]
-    liftoff_velocity: tuple[float, float]
     start_acceleration: tuple[float, float]
-    liftoff_acceleration: tuple[float, float]
     u1: float
     u2: float
     lambdas: tuple[float, float, float, float]
+    given_velocity: tuple[float, float] | None = None
+    given_liftoff_acceleration: tuple[float, float] | None = None
     jump_height: float | None = None
     jump_distance: float | None = None
+
+    def liftoff_velocity(self, gravity: float) -> tuple[float, float]:
+        """Lift-off velocity, m/s: as given, or by ballistics from the wanted jump.
+
+        Parameters
+        ----------
+        gravity : float, m/s^2
+
+        Returns
+        -------
+        tuple of float
+            ``(vx, vy)`` with ``vy = sqrt(2 g h)`` and ``vx = d g / (2 vy)``
+            (flight time ``2 vy / g`` back to lift-off height).
+        """
+        if self.given_velocity is not None:
+            return self.given_velocity
+        vy = math.sqrt(2.0 * gravity * float(self.jump_height))  # type: ignore[arg-type]
+        return (float(self.jump_distance or 0.0) * gravity / (2.0 * vy), vy)
+
+    def liftoff_acceleration(self, gravity: float) -> tuple[float, float]:
+        """Lift-off acceleration, m/s^2: as given, else ``(0, -gravity)``.
+
+        Parameters
+        ----------
+        gravity : float, m/s^2
+
+        Returns
+        -------
+        tuple of float
+        """
+        if self.given_liftoff_acceleration is not None:
+            return self.given_liftoff_acceleration
+        return (0.0, -gravity)
 
 
 @dataclass(frozen=True)
@@ -270,6 +309,11 @@ class Leg:
     landing: Landing | None = None
     study: Study | None = None
     source: str = field(default="<dict>", compare=False)
+
+    @property
+    def gravity(self) -> float:
+        """Gravity, m/s^2: ``[body] gravity`` if given, else standard 9.81."""
+        return self.body.gravity if self.body is not None else STANDARD_GRAVITY
 
     def require(self, table: str) -> Any:
         """Return the optional table `table`, or raise :class:`LegError` if absent."""
@@ -414,9 +458,12 @@ def _takeoff(t: _Table) -> Takeoff:
     for i, lam in enumerate(lambdas, start=1):
         if lam < 3.0:
             raise t.fail(f"lambda{i}", f"must be >= 3 (Eq. 1), got {lam:g}")
-    g = 9.81
+        if lam != int(lam):
+            raise t.fail(f"lambda{i}", f"must be a whole number: (t - t_f)^lambda of Eq. (1) "
+                         f"is not real before t_f otherwise, got {lam:g}")
     height = t.optional_number("jump_height", positive=True)
-    distance = t.optional_number("jump_distance", nonnegative=True)
+    distance = t.optional_number("jump_distance")
+    velocity = None
     if "liftoff_velocity" in t.data:
         if height is not None or distance is not None:
             raise t.fail("liftoff_velocity", "give either liftoff_velocity or "
@@ -426,25 +473,23 @@ def _takeoff(t: _Table) -> Takeoff:
         t.used.add("liftoff_velocity")
         if height is None:
             raise t.fail("jump_height", "missing (or give liftoff_velocity)")
-        distance = 0.0 if distance is None else distance
-        # Ballistics from lift-off: apex `height` above it, touch-down at the same
-        # height `distance` further on.
-        vy = math.sqrt(2.0 * g * height)
-        velocity = (distance * g / (2.0 * vy), vy)
+    accel = t.vector("liftoff_acceleration", 2) if "liftoff_acceleration" in t.data else None
+    t.used.add("liftoff_acceleration")
     return Takeoff(
         duration=duration, samples=samples, start=start, liftoff=liftoff,  # type: ignore[arg-type]
-        liftoff_velocity=velocity,  # type: ignore[arg-type]
         start_acceleration=t.vector("start_acceleration", 2, [0.0, 0.0]),  # type: ignore[arg-type]
-        liftoff_acceleration=t.vector("liftoff_acceleration", 2, [0.0, -g]),  # type: ignore[arg-type]
         u1=t.number("u1", 0.0), u2=t.number("u2", 0.0),
         lambdas=lambdas,  # type: ignore[arg-type]
-        jump_height=height, jump_distance=distance,
+        given_velocity=velocity,  # type: ignore[arg-type]
+        given_liftoff_acceleration=accel,  # type: ignore[arg-type]
+        jump_height=height, jump_distance=0.0 if height is not None and distance is None
+        else distance,
     )
 
 
 def _body(t: _Table) -> Body:
     return Body(mass=t.number("mass", positive=True),
-                gravity=t.number("gravity", 9.81, positive=True))
+                gravity=t.number("gravity", STANDARD_GRAVITY, positive=True))
 
 
 def _landing(t: _Table) -> Landing:
