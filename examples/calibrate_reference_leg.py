@@ -88,9 +88,9 @@ def solve(text: str) -> dict[str, dict[str, float]]:
             long = upper
         else:
             long = brentq(lambda x: contraction(x) - eps_target, 0.05, upper, xtol=1e-8)
-        lever = lever_for(long)
-        g = _geometry(name, short, long, lever, limits)
-        out[name] = {LONG[name]: long, LEVER[name]: lever, "l0": g.l0, "k": k}
+        arm = lever_for(long)
+        g = _geometry(name, short, long, arm, limits)
+        out[name] = {LONG[name]: long, LEVER[name]: arm, "l0": g.l0, "k": k}
     return out
 
 

@@ -33,7 +33,7 @@ __all__ = [
     "TakeoffPlan",
     "plan_takeoff",
     "quintic_coefficients",
-    "shaping_term",
+    "shaping_coefficients",
     "stiffness_range",
     "trajectory",
 ]
@@ -71,34 +71,32 @@ def quintic_coefficients(p0: ArrayLike, v0: ArrayLike, a0: ArrayLike, p1: ArrayL
     return np.concatenate([np.stack([p0, v0, 0.5 * a0], -1), m345], axis=-1)
 
 
-def shaping_term(t: ArrayLike, u: float, lam_s: float, lam_f: float, T: float
-                 ) -> tuple[NDArray, NDArray, NDArray]:
-    """Shaping term ``u t^lam_s (t - T)^lam_f`` of Eq. (1) and its two derivatives.
+def shaping_coefficients(u: float, lam_s: int, lam_f: int, T: float) -> NDArray:
+    """Polynomial coefficients of the shaping term ``u (t - t_s)^lam_s (t - t_f)^lam_f`` of Eq. (1).
+
+    With ``t_s = 0``, ``t_f = T`` (ERRATA 1) and whole exponents the term is the
+    polynomial ``u t^lam_s sum_j C(lam_f, j) t^j (-T)^(lam_f - j)``; with
+    exponents >= 3 it vanishes with its first two derivatives at both ends.
 
     Parameters
     ----------
-    t : array_like, s
     u : float
-        Amplitude.
-    lam_s, lam_f : float
-        Whole-number exponents >= 3 (so the term and its first two
-        derivatives vanish at ``t = 0`` and ``t = T``; ERRATA 1).
+        Amplitude, m/s^(lam_s + lam_f).
+    lam_s, lam_f : int
+        Exponents, whole numbers >= 3.
     T : float, s
+        Duration of the take-off.
 
     Returns
     -------
-    s, ds, dds : ndarray
-        The term and its first and second time derivatives.
+    ndarray, shape ``(lam_s + lam_f + 1,)``
+        Coefficients, lowest order first (SI units).
     """
-    t = np.asarray(t, dtype=float)
-    p, q = float(lam_s), float(lam_f)
-    w = t - T
-    # Whole exponents >= 3 keep every power below well defined (t, w may be 0).
-    s = u * t**p * w**q
-    ds = u * (p * t ** (p - 1) * w**q + q * t**p * w ** (q - 1))
-    dds = u * (p * (p - 1) * t ** (p - 2) * w**q + 2 * p * q * t ** (p - 1) * w ** (q - 1)
-               + q * (q - 1) * t**p * w ** (q - 2))
-    return s, ds, dds
+    p, q = int(lam_s), int(lam_f)
+    coef = np.zeros(p + q + 1)
+    j = np.arange(q + 1)
+    coef[p:] = u * np.array([math.comb(q, k) for k in j], float) * (-T) ** (q - j)
+    return coef
 
 
 def trajectory(spec: Takeoff, gravity: float, t: ArrayLike | None = None
@@ -125,16 +123,13 @@ def trajectory(spec: Takeoff, gravity: float, t: ArrayLike | None = None
                                 spec.liftoff_velocity(gravity),
                                 spec.liftoff_acceleration(gravity), T)  # (2, 6)
     P = np.polynomial.polynomial
-    pos = np.stack([P.polyval(t, c) for c in coef], -1)
-    vel = np.stack([P.polyval(t, P.polyder(c)) for c in coef], -1)
-    acc = np.stack([P.polyval(t, P.polyder(c, 2)) for c in coef], -1)
     l1, l2, l3, l4 = spec.lambdas
-    for axis, (u, la, lb) in enumerate(((spec.u1, l1, l2), (spec.u2, l3, l4))):
-        if u != 0.0:
-            s, ds, dds = shaping_term(t, u, la, lb, T)
-            pos[..., axis] += s
-            vel[..., axis] += ds
-            acc[..., axis] += dds
+    axes = []
+    for c, (u, la, lb) in zip(coef, ((spec.u1, l1, l2), (spec.u2, l3, l4)), strict=True):
+        axes.append(P.polyadd(c, shaping_coefficients(u, la, lb, T)))  # Eq. (1)
+    pos = np.stack([P.polyval(t, c) for c in axes], -1)
+    vel = np.stack([P.polyval(t, P.polyder(c)) for c in axes], -1)
+    acc = np.stack([P.polyval(t, P.polyder(c, 2)) for c in axes], -1)
     return t, pos, vel, acc
 
 
