@@ -109,9 +109,14 @@ def _matrix(m: np.ndarray) -> str:
 # --------------------------------------------------------------------- commands
 
 
-def _cfg_stiffness(p: argparse.ArgumentParser) -> None:
+def posture_args(p: argparse.ArgumentParser) -> None:
+    """Add the required ``--knee-deg`` and ``--hip-deg`` posture flags to `p`."""
     p.add_argument("--knee-deg", type=_finite, required=True, help="knee angle, deg")
     p.add_argument("--hip-deg", type=_finite, required=True, help="hip angle, deg")
+
+
+def _cfg_stiffness(p: argparse.ArgumentParser) -> None:
+    posture_args(p)
     p.add_argument("--p-knee-mpa", type=_finite, required=True, help="knee PAM pressure, MPa")
     p.add_argument("--p-hip-mpa", type=_finite, required=True, help="hip PAM pressure, MPa")
 
@@ -143,13 +148,11 @@ def _cmd_stiffness(args: argparse.Namespace) -> int:
     return 0
 
 
-
 def _cfg_e2j(p: argparse.ArgumentParser) -> None:
     p.add_argument("--a", type=_positive, required=True, help="semi-axis a of Eq. (20), m")
     p.add_argument("--b", type=_positive, required=True, help="semi-axis b of Eq. (20), m")
     p.add_argument("--theta-e-deg", type=_finite, required=True, help="ellipse angle, deg")
-    p.add_argument("--knee-deg", type=_finite, required=True, help="knee angle, deg")
-    p.add_argument("--hip-deg", type=_finite, required=True, help="hip angle, deg")
+    posture_args(p)
 
 
 @command("ellipse-to-joint", "full joint stiffness J^T K_F J of a foot ellipse (Eqs. 20-21)",
@@ -174,12 +177,10 @@ def _cmd_e2j(args: argparse.Namespace) -> int:
     return 0
 
 
-
 def _cfg_j2e(p: argparse.ArgumentParser) -> None:
     p.add_argument("--k-knee", type=_positive, required=True, help="knee stiffness, N m/rad")
     p.add_argument("--k-hip", type=_positive, required=True, help="hip stiffness, N m/rad")
-    p.add_argument("--knee-deg", type=_finite, required=True, help="knee angle, deg")
-    p.add_argument("--hip-deg", type=_finite, required=True, help="hip angle, deg")
+    posture_args(p)
 
 
 @command("joint-to-ellipse", "foot stiffness ellipse of diagonal joint stiffness (Eq. 16)",
