@@ -28,6 +28,7 @@ __all__ = [
     "jacobian",
     "jacobian_det",
     "knee_branch",
+    "leg_points",
     "motion_space_boundary",
     "require_regular",
     "singular",
@@ -60,6 +61,31 @@ def foot_position(seg: Segments, knee: ArrayLike, hip: ArrayLike) -> NDArray:
     x = seg.l1 * np.cos(q) - seg.l2 * np.sin(hip)  # Eq. (10)
     y = -(seg.l1 * np.sin(q) + seg.l2 * np.cos(hip) + seg.l3)
     return np.stack([x, y], axis=-1)
+
+
+def leg_points(seg: Segments, knee: ArrayLike, hip: ArrayLike) -> NDArray:
+    """Hip, knee, ankle and foot positions in the hip frame of Eq. (10), for drawing.
+
+    The knee is the thigh's end ``-l2 (sin hip, cos hip)`` (the ``l2`` terms of
+    Eq. 10), the foot is :func:`foot_position`, the ankle is ``l3`` above it.
+
+    Parameters
+    ----------
+    seg : Segments
+        Link lengths (m).
+    knee, hip : array_like, rad
+        Joint angles theta2, theta3.
+
+    Returns
+    -------
+    ndarray, m, shape ``broadcast(knee, hip).shape + (4, 2)``
+        Rows hip, knee, ankle, foot, each ``(x, y)``.
+    """
+    foot = foot_position(seg, knee, hip)
+    hip = np.broadcast_to(np.asarray(hip, float), foot.shape[:-1])
+    knee_pt = np.stack([-seg.l2 * np.sin(hip), -seg.l2 * np.cos(hip)], axis=-1)
+    ankle = foot + np.array([0.0, seg.l3])
+    return np.stack([np.zeros_like(foot), knee_pt, ankle, foot], axis=-2)
 
 
 def centroid(seg: Segments, knee: ArrayLike, hip: ArrayLike) -> NDArray:
