@@ -26,7 +26,18 @@ _COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {}
 
 
 def to_jsonable(value: Any) -> Any:
-    """Convert NumPy values and containers to JSON-ready Python; NaN/inf -> None."""
+    """Convert NumPy values and containers to JSON-ready Python; NaN/inf -> None.
+
+    Parameters
+    ----------
+    value : Any
+        A NumPy array or scalar, or a dict, list or tuple holding them.
+
+    Returns
+    -------
+    Any
+        The same structure built from dict, list, int, float, str and None.
+    """
     if isinstance(value, dict):
         return {str(k): to_jsonable(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
