@@ -132,7 +132,19 @@ def jacobian(seg: Segments, knee: ArrayLike, hip: ArrayLike) -> NDArray:
 
 
 def jacobian_det(seg: Segments, knee: ArrayLike) -> NDArray:
-    """``det J = l1 l2 sin(knee)``, m^2/rad^2 (from Eq. 11)."""
+    """``det J = l1 l2 sin(knee)`` (from Eq. 11).
+
+    Parameters
+    ----------
+    seg : Segments
+        Link lengths (m).
+    knee : array_like, rad
+        Knee angle; ``det J`` does not depend on the hip.
+
+    Returns
+    -------
+    ndarray, m^2/rad^2
+    """
     return seg.l1 * seg.l2 * np.sin(np.asarray(knee, float))
 
 
@@ -176,6 +188,15 @@ def knee_branch(leg: Leg) -> int:
 
     The inverse kinematics take this branch.  A range that straddles the
     straight knee takes the side holding most of the range.
+
+    Parameters
+    ----------
+    leg : Leg
+
+    Returns
+    -------
+    int
+        ``+1`` or ``-1``.
     """
     lo, hi = leg.limits.knee
     return 1 if (max(hi, 0.0) - max(lo, 0.0)) > (min(hi, 0.0) - min(lo, 0.0)) else -1
