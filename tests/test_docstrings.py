@@ -27,11 +27,7 @@ import pamleg
 
 # Items that break the rule in files this test's author may not edit; each is a
 # strict xfail so that fixing it makes the test suite say so.
-KNOWN_BAD = {
-    "pamleg.leg.JointGeometry.knee": "leg.py: classmethod has no Parameters/Returns sections",
-    "pamleg.leg.JointGeometry.hip": "leg.py: classmethod has no Parameters/Returns sections",
-    "pamleg.leg.Leg.require": "leg.py: method has no Parameters/Returns sections",
-}
+KNOWN_BAD: dict[str, str] = {}
 
 
 @dataclass(frozen=True)

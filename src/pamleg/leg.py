@@ -151,14 +151,50 @@ class JointGeometry:
     @classmethod
     def knee(cls, t1: float, r2: float, t2: float, l0: float, k: float,
              spring_rest: float = 0.0) -> JointGeometry:
-        """Knee of Fig. 4: ``R = hypot(t1, r2)``, ``phi = atan(t1/r2)``, ``t = t2`` (ERRATA 3)."""
+        """Knee of Fig. 4: ``R = hypot(t1, r2)``, ``phi = atan(t1/r2)``, ``t = t2`` (ERRATA 3).
+
+        Parameters
+        ----------
+        t1, r2 : float, m
+            Offset and distance of the upper attachment from the knee.
+        t2 : float, m
+            Knee lever (also the constant arm of Eq. 5).
+        l0 : float, m
+            PAM rest length.
+        k : float, N m/rad
+            Spring constant.
+        spring_rest : float, rad
+            Angle at which the spring exerts no torque.
+
+        Returns
+        -------
+        JointGeometry
+        """
         return cls("knee", {"t1": t1, "r2": r2, "t2": t2}, math.hypot(t1, r2),
                    t2, math.atan2(t1, r2), t2, l0, k, spring_rest)
 
     @classmethod
     def hip(cls, h1: float, h2: float, t4: float, l0: float, k: float,
             spring_rest: float = 0.0) -> JointGeometry:
-        """Hip of Fig. 5: ``R = hypot(h1, h2)``, ``phi = -atan(h1/h2)``, ``t = t4`` (ERRATA 3)."""
+        """Hip of Fig. 5: ``R = hypot(h1, h2)``, ``phi = -atan(h1/h2)``, ``t = t4`` (ERRATA 3).
+
+        Parameters
+        ----------
+        h1, h2 : float, m
+            Offset and distance of the body attachment from the hip.
+        t4 : float, m
+            Hip lever (also the constant arm of Eq. 8).
+        l0 : float, m
+            PAM rest length.
+        k : float, N m/rad
+            Spring constant.
+        spring_rest : float, rad
+            Angle at which the spring exerts no torque.
+
+        Returns
+        -------
+        JointGeometry
+        """
         return cls("hip", {"h1": h1, "h2": h2, "t4": t4}, math.hypot(h1, h2),
                    t4, -math.atan2(h1, h2), t4, l0, k, spring_rest)
 
@@ -316,7 +352,18 @@ class Leg:
         return self.body.gravity if self.body is not None else STANDARD_GRAVITY
 
     def require(self, table: str) -> Any:
-        """Return the optional table `table`, or raise :class:`LegError` if absent."""
+        """Return the optional table `table`, or raise :class:`LegError` if absent.
+
+        Parameters
+        ----------
+        table : str
+            ``'takeoff'``, ``'body'``, ``'landing'``, ...
+
+        Returns
+        -------
+        object
+            The table's model object.
+        """
         value = getattr(self, table)
         if value is None:
             raise LegError(self.source, table, None, "table is missing (needed here)")

@@ -188,7 +188,14 @@ class TakeoffPlan:
         return (self.knee >= k0) & (self.knee <= k1) & (self.hip >= h0) & (self.hip <= h1)
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``pamleg takeoff --json`` object (SI, radians)."""
+        """The ``pamleg takeoff --json`` object (SI, radians).
+
+        Returns
+        -------
+        dict
+            Keys ``t``, ``centroid``, ``velocity``, ``acceleration`` (each with
+            ``x``, ``y``), ``knee``, ``hip``.
+        """
         return {
             "t": self.t,
             "centroid": {"x": self.centroid[:, 0], "y": self.centroid[:, 1]},
@@ -313,15 +320,37 @@ class StiffnessRange:
     plan: TakeoffPlan
 
     def bounds(self, joint: str, form: str) -> tuple[float, float]:
-        """``(min, max)`` of `joint`'s `form` (``'exact'`` or ``'paper'``), N m/rad.
+        """``(min, max)`` of `joint`'s stiffness over take-off and pressures.
 
-        Only samples whose muscle state is ``ok`` count.
+        Only points whose muscle state is ``ok`` count.
+
+        Parameters
+        ----------
+        joint : {'knee', 'hip'}
+        form : {'exact', 'paper'}
+            Exact stiffness (ERRATA 4) or the paper's constant-arm form.
+
+        Returns
+        -------
+        tuple of float, N m/rad
         """
         K = np.where(getattr(self, joint)["state"] == 0, getattr(self, joint)[form], np.nan)
         return float(np.nanmin(K)), float(np.nanmax(K))
 
     def where(self, joint: str, form: str) -> list[dict[str, float]]:
-        """Where each bound of :meth:`bounds` occurs: time, angles and pressure."""
+        """Where each bound of :meth:`bounds` occurs.
+
+        Parameters
+        ----------
+        joint : {'knee', 'hip'}
+        form : {'exact', 'paper'}
+
+        Returns
+        -------
+        list of dict
+            For the minimum then the maximum: ``t`` (s), ``knee``, ``hip``
+            (rad), ``pressure`` (Pa) and ``stiffness`` (N m/rad).
+        """
         K = np.where(getattr(self, joint)["state"] == 0, getattr(self, joint)[form], np.nan)
         out = []
         for idx in (np.nanargmin(K), np.nanargmax(K)):
@@ -332,11 +361,28 @@ class StiffnessRange:
         return out
 
     def not_ok(self, joint: str) -> int:
-        """Number of (sample, pressure) points where `joint`'s muscle is not ``ok``."""
+        """Number of (sample, pressure) points where `joint`'s muscle is not ``ok``.
+
+        Parameters
+        ----------
+        joint : {'knee', 'hip'}
+
+        Returns
+        -------
+        int
+        """
         return int(np.count_nonzero(getattr(self, joint)["state"] != 0))
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``pamleg stiffness-range --json`` object."""
+        """The ``pamleg stiffness-range --json`` object.
+
+        Returns
+        -------
+        dict
+            Per joint ``exact`` and ``paper`` ``[min, max]`` (N m/rad), where
+            each bound occurs (``exact_at``, ``paper_at``) and the count of
+            points with a muscle not ``ok``; ``pressure`` ``[min, max]`` (Pa).
+        """
         out: dict[str, Any] = {}
         for joint in ("knee", "hip"):
             out[joint] = {form: list(self.bounds(joint, form)) for form in ("exact", "paper")}
