@@ -1,0 +1,36 @@
+"""``pamleg reproduce``: every figure, table and claim of the paper, and ``report.html``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .cli import _emit_json, _leg, command
+
+__all__: list[str] = []
+
+
+def _cfg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", metavar="DIR", default="pamleg-out",
+                   help="output folder, created if needed (default: ./pamleg-out)")
+
+
+@command("reproduce", "reproduce the paper: figures, Table 1, claims and report.html", _cfg)
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .report.writer import check_output_dir, reproduce
+
+    out = check_output_dir(args.out)  # before any work: exit 2 if it cannot be written
+    leg = _leg(args)
+    result = reproduce(leg, out, progress=True)
+    verdicts = [c.agrees for c in result.claims]
+    counts = {"agree": verdicts.count(True), "disagree": verdicts.count(False),
+              "cannot_check": verdicts.count(None)}
+    if args.json:
+        _emit_json({"out": str(result.out), "files": [p.name for p in result.files],
+                    "claims": counts})
+        return 0
+    print(f"wrote {len(result.files)} files to {result.out}/ (open report.html)")
+    print(f"claims: {counts['agree']} agree, {counts['disagree']} disagree, "
+          f"{counts['cannot_check']} cannot be checked")
+    sys.stdout.flush()
+    return 0

@@ -1,0 +1,451 @@
+"""The figures of the reproduction, each with the numbers it shows.
+
+Every builder takes a :class:`~pamleg.report.compute.Computation` and returns
+:class:`~pamleg.artifacts.FigureArtifact` objects; nothing here computes a
+formula of the paper, it draws what the API returned.  Figures are
+``matplotlib.figure.Figure`` objects made without pyplot (no global state),
+coloured from :data:`pamleg.style.COLORS` only.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..artifacts import FigureArtifact
+from ..kinematics import leg_points, motion_space_boundary
+from ..studies import JOINTS
+from ..style import COLORS
+from .compute import Computation
+
+__all__ = ["BUILDERS", "ellipse_outline", "figures"]
+
+_PANEL = "abcdefgh"
+_PANEL_SIZE = (3.7, 3.4)  # in, per panel
+
+
+def ellipse_outline(a: ArrayLike, b: ArrayLike, theta_e: ArrayLike, center: ArrayLike = (0, 0),
+                    n: int = 121) -> NDArray:
+    """Points of the unit-energy ellipse ``dXᵀ K_F dX = 1`` of Eq. (20), for drawing.
+
+    Eq. (17) rotates foot coordinates by ``+theta_e``, so the a-axis lies along
+    ``(cos theta_e, -sin theta_e)`` and the b-axis along
+    ``(sin theta_e, cos theta_e)`` (ERRATA 5).
+
+    Parameters
+    ----------
+    a, b : array_like, m
+        Semi-axes.
+    theta_e : array_like, rad
+    center : array_like, m, shape ``(..., 2)``
+    n : int
+        Points on the closed outline (first repeated last).
+
+    Returns
+    -------
+    ndarray, m, shape ``broadcast(...).shape + (n, 2)``
+    """
+    a, b, th = (np.asarray(v, float)[..., None] for v in (a, b, theta_e))
+    phi = np.linspace(0.0, 2.0 * np.pi, n)
+    ca, sa = np.cos(phi) * a, np.sin(phi) * b  # coordinates along the a- and b-axes
+    c, s = np.cos(th), np.sin(th)
+    x = ca * c + sa * s
+    y = -ca * s + sa * c
+    return np.stack([x, y], axis=-1) + np.asarray(center, float)[..., None, :]
+
+
+def _figure(ncols: int, nrows: int = 1, width: float | None = None):
+    from matplotlib.figure import Figure
+
+    w = width if width is not None else _PANEL_SIZE[0] * ncols
+    return Figure(figsize=(w, _PANEL_SIZE[1] * nrows), layout="constrained")
+
+
+def _pad(*cols: ArrayLike) -> NDArray:
+    """Columns of unequal length side by side, NaN-padded (empty cells in the CSV)."""
+    cols = [np.asarray(c, float).ravel() for c in cols]
+    n = max(c.size for c in cols)
+    out = np.full((n, len(cols)), np.nan)
+    for j, c in enumerate(cols):
+        out[: c.size, j] = c
+    return out
+
+
+def _legend(ax, **kw) -> None:
+    handles, labels = ax.get_legend_handles_labels()
+    seen: dict[str, object] = {}
+    for h, lab in zip(handles, labels, strict=True):
+        seen.setdefault(lab, h)
+    ax.legend(list(seen.values()), list(seen), **{"loc": "best", "fontsize": 8, **kw})
+
+
+def _fig_legend(fig, ncols: int = 4) -> None:
+    """One legend below all panels, each label once."""
+    seen: dict[str, object] = {}
+    for ax in fig.axes:
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            seen.setdefault(lab, h)
+    fig.legend(list(seen.values()), list(seen), loc="outside lower center", ncols=ncols,
+               fontsize=8, frameon=False)
+
+
+# --------------------------------------------------------------------------- take-off
+
+
+def _fig02_03_takeoff(c: Computation) -> list[FigureArtifact]:
+    plan = c.studies.plan
+    f2, f3 = _figure(1, width=5.2), _figure(1, width=6.0)
+    ax2, ax3 = f2.subplots(), f3.subplots()
+    plan.plot((ax2, ax3))  # TakeoffPlan.plot draws Figs. 2 and 3
+    ax2.set_title("Centroid path in its motion space")
+    ax3.set_title("Joint angles over take-off")
+    poly = motion_space_boundary(c.leg)
+    a2 = FigureArtifact(
+        "fig02_centroid_path", "Fig. 2: centroid trajectory and motion space",
+        "Centroid (the hip seen from the foot, ERRATA 2) planned by Eq. (1) over the take-off, "
+        "inside the motion space reachable within the joint limits (shaded).  CSV: the path "
+        "(t, x, y) and the motion-space boundary polygon.",
+        f2, ("t (s)", "centroid x (m)", "centroid y (m)", "motion space x (m)",
+             "motion space y (m)"),
+        _pad(plan.t, plan.centroid[:, 0], plan.centroid[:, 1], poly[:, 0], poly[:, 1]))
+    a3 = FigureArtifact(
+        "fig03_joint_angles", "Fig. 3: joint angles during the take-off",
+        "Knee and hip angles by inverse kinematics of the centroid path (the leg's knee "
+        "branch); every sample inside the joint limits.",
+        f3, ("t (s)", "knee (deg)", "hip (deg)"),
+        np.column_stack([plan.t, np.degrees(plan.knee), np.degrees(plan.hip)]))
+    return [a2, a3]
+
+
+def _fig06_stiffness_pressure(c: Computation) -> list[FigureArtifact]:
+    rng = c.studies.range
+    p = rng.pressure
+    fig = _figure(2)
+    cols, data = ["pressure (Pa)"], [p]
+    for i, (ax, joint) in enumerate(zip(fig.subplots(1, 2), JOINTS, strict=True)):
+        part = getattr(rng, joint)
+        for form in ("exact", "paper"):
+            K = np.where(part["state"] == 0, part[form], np.nan)  # (samples, pressures)
+            lo, hi = np.nanmin(K, axis=0), np.nanmax(K, axis=0)
+            ax.fill_between(p / 1e6, lo, hi, color=COLORS[form], alpha=0.25, lw=0,
+                            label=f"{form} form over the take-off")
+            blo, bhi = rng.bounds(joint, form)
+            ax.axhline(bhi, color=COLORS[form], ls="--", lw=1,
+                       label=f"{form} range {blo:.2f}–{bhi:.2f} N·m/rad")
+            ax.axhline(blo, color=COLORS[form], ls="--", lw=1)
+            cols += [f"{joint} {form} min (N m/rad)", f"{joint} {form} max (N m/rad)"]
+            data += [lo, hi]
+        ax.set(xlabel="PAM pressure p (MPa)", ylabel=f"{joint} stiffness K (N·m/rad)",
+               title=f"({_PANEL[i]}) {joint}")
+        _legend(ax, loc="upper left")
+    art = FigureArtifact(
+        "fig06_stiffness_pressure", "Fig. 6: joint stiffness against PAM pressure",
+        "Knee and hip stiffness over every take-off sample (band: min to max) at each pressure "
+        "0..p_max, exact form (ERRATA 4) and the paper's constant-arm form of Eqs. (5), (8); "
+        "dashed: the achievable range of each form (Conclusion 1), from "
+        "takeoff.stiffness_range.  Only muscle states 'ok' count.",
+        fig, tuple(cols), np.column_stack(data))
+    return [art]
+
+
+# --------------------------------------------------------------------------- Section 5.2
+
+
+def _xs(family, values: NDArray) -> NDArray:
+    return np.degrees(values) if family.parameter == "theta_e" else values
+
+
+def _sweep_panel(ax, c: Computation, key: str, joint: str, letter: str, where: str = ""
+                 ) -> list[NDArray]:
+    s = c.studies
+    sw = s.sweeps[key]
+    fam = sw.family
+    x = _xs(fam, sw.values)
+    k = sw.stiffness(joint)  # (m, n)
+    lo, hi = k.min(axis=-1), k.max(axis=-1)
+    ax.fill_between(x, lo, hi, color=COLORS[joint], alpha=0.3, lw=0,
+                    label=f"{joint}, min–max over take-off")
+    ax.plot(x, k[:, 0], color=COLORS[joint], ls="--", lw=1.2, label="at start")
+    ax.plot(x, k[:, -1], color=COLORS[joint], ls=":", lw=1.5, label="at lift-off")
+    top = 0.0
+    for form in ("exact", "paper"):
+        blo, bhi = s.range.bounds(joint, form)
+        ax.axhline(blo, color=COLORS[form], ls="-.", lw=1, label=f"{form}-form range")
+        ax.axhline(bhi, color=COLORS[form], ls="-.", lw=1)
+        top = max(top, bhi)
+    for iv in s.feasibility[(key, "paper")].intervals[joint]:
+        ax.axvspan(*_xs(fam, np.array([iv.lo, iv.hi])), color=COLORS["paper"], alpha=0.12,
+                   lw=0, label=f"{joint} in paper-form range")
+    for iv in s.feasibility[(key, "paper")].intervals["both"]:
+        ax.axvspan(*_xs(fam, np.array([iv.lo, iv.hi])), color=COLORS["exact"], alpha=0.15,
+                   lw=0, label="both joints in paper-form range")
+    ax.axvline(_xs(fam, np.array(fam.held_value)), color=COLORS["limit"], ls=":", lw=1,
+               label="held value")
+    ax.set_ylim(0.0, 2.0 * top)
+    ax.set(xlabel=fam.label, ylabel=f"{joint} stiffness K (N·m/rad)",
+           title=f"({letter}) {joint} vs {fam.label.split(' ')[0]}{where}")
+    return [x, lo, hi, k[:, 0], k[:, -1]]
+
+
+def _sweep_columns(fam_label: str, joint: str, unit: str = "N m/rad") -> list[str]:
+    return [fam_label, f"{joint} min over take-off ({unit})", f"{joint} max over take-off ({unit})",
+            f"{joint} at start ({unit})", f"{joint} at lift-off ({unit})"]
+
+
+def _held_text(c: Computation) -> str:
+    st = c.leg.study
+    return (f"a = {st.a:g} m, b = {st.b:g} m, θe = {math.degrees(st.theta_e):g}°")
+
+
+def _fig_sweeps(c: Computation, joint: str, name: str, number: int) -> FigureArtifact:
+    fig = _figure(3)
+    cols, data = [], []
+    for i, (ax, key) in enumerate(zip(fig.subplots(1, 3), ("a", "b", "theta_e"), strict=True)):
+        data += _sweep_panel(ax, c, key, joint, _PANEL[i])
+        cols += _sweep_columns(c.studies.families[key].label, joint)
+    _fig_legend(fig)
+    return FigureArtifact(
+        name, f"Fig. {number}: {joint} stiffness against the ellipse parameters",
+        f"{joint.capitalize()} stiffness K_q[{JOINTS.index(joint)},{JOINTS.index(joint)}] of the "
+        f"full Jᵀ K_F J (Eq. 20-22, ERRATA 6) over the take-off against a, b and θe, the other "
+        f"two held at {_held_text(c)} (Section 5.2).  Band: min to max over the take-off; "
+        "dash-dotted: the achievable ranges; shaded: the values that keep this joint (red) and "
+        "both joints (blue) inside the paper-form range at every take-off sample, found by "
+        "search.  a, b are Eq. (20)'s semi-axes in m (ERRATA 5).",
+        fig, tuple(cols), np.column_stack(data))
+
+
+def _fig08_knee(c: Computation) -> list[FigureArtifact]:
+    return [_fig_sweeps(c, "knee", "fig08_knee_sweeps", 8)]
+
+
+def _fig09_hip(c: Computation) -> list[FigureArtifact]:
+    return [_fig_sweeps(c, "hip", "fig09_hip_sweeps", 9)]
+
+
+def _fig10_ratios(c: Computation) -> list[FigureArtifact]:
+    s = c.studies
+    keys = [k for k in s.families if k.startswith("ratio")]
+    st = c.leg.study
+    fig = _figure(len(keys) + 1, 2, width=3.7 * len(keys) + 2.6)
+    mosaic = [["ell"] + [f"{k}:{j}" for k in keys] for j in JOINTS]
+    ax = fig.subplot_mosaic(mosaic, width_ratios=[0.6] + [1.0] * len(keys))
+    styles = ("-", "--", ":", "-.")
+    cols, data = [], []
+    e = ax["ell"]
+    for i, k in enumerate(keys):
+        r = s.families[k].ratio
+        pts = ellipse_outline(st.a, st.a / r, st.theta_e)
+        e.plot(pts[:, 0], pts[:, 1], color=COLORS["requested"], ls=styles[i % len(styles)],
+               label=f"a/b = {r:g} (a = {st.a:g} m, b = {st.a / r:.3g} m)")
+        cols += [f"a/b = {r:g} outline x (m)", f"a/b = {r:g} outline y (m)"]
+        data += [pts[:, 0], pts[:, 1]]
+    e.set(xlabel="foot x (m)", ylabel="foot y (m)", aspect="equal",
+          title=f"(a) ellipses, θe = {math.degrees(st.theta_e):g}°")
+    from matplotlib.ticker import MaxNLocator
+
+    e.xaxis.set_major_locator(MaxNLocator(3))
+    letter = iter(_PANEL[1:] + "ijklmnop")
+    for j in JOINTS:
+        for k in keys:
+            data += _sweep_panel(ax[f"{k}:{j}"], c, k, j, next(letter),
+                                 f" at a/b = {s.families[k].ratio:g}")
+            cols += _sweep_columns(s.families[k].label, j)
+    _fig_legend(fig, ncols=5)
+    return [FigureArtifact(
+        "fig10_ratio_sweeps", "Fig. 10: joint stiffness at fixed a/b",
+        f"(a) the foot stiffness ellipses of Eq. (20) for a/b = "
+        f"{', '.join(f'{s.families[k].ratio:g}' for k in keys)} at a = {st.a:g} m, drawn with "
+        f"the a-axis at −θe (ERRATA 5).  Other panels: knee (top) and hip (bottom) stiffness "
+        "of the full Jᵀ K_F J over the take-off as a grows with b = a/(a/b); ranges and "
+        "feasible values as in Figs. 8 and 9.",
+        fig, tuple(cols), _pad(*data))]
+
+
+# --------------------------------------------------------------------------- Section 6
+
+
+def _landing_geometry(c: Computation) -> tuple[NDArray, NDArray]:
+    """Leg points of each landing state in its foot frame, shifted side by side."""
+    L = c.landing
+    pts = leg_points(c.leg.segments, L.knee, L.hip)  # (n, 4, 2), hip frame
+    pts = pts - pts[:, -1:, :]  # foot frame: foot at the origin
+    width = np.ptp(pts[..., 0], axis=1).max()
+    shift = np.arange(L.n) * 1.6 * max(width, 0.25)
+    return pts + np.stack([shift, np.zeros_like(shift)], -1)[:, None, :], shift
+
+
+def _draw_legs(ax, c: Computation, pts: NDArray, shift: NDArray, alpha: float = 1.0) -> None:
+    L = c.landing
+    for i in range(L.n):
+        ax.plot(pts[i, :, 0], pts[i, :, 1], "-o", color=COLORS["leg"], lw=2.5, ms=4,
+                alpha=alpha, label="leg (hip, knee, ankle, foot)")
+        ax.plot([shift[i], pts[i, 0, 0]], [0.0, pts[i, 0, 1]], color=COLORS["centroid"],
+                ls=":", lw=1, alpha=alpha, label="centroid–foot line")
+        ax.plot(*pts[i, 0], "s", color=COLORS["centroid"], ms=5, alpha=alpha, label="centroid")
+        ax.annotate(f"{i + 1}", (pts[i, 0, 0], pts[i, 0, 1]), xytext=(0, 8),
+                    textcoords="offset points", ha="center", fontsize=9)
+    lo, hi = pts[..., 0].min() - 0.1, pts[..., 0].max() + 0.1
+    ax.plot([lo, hi], [0, 0], color=COLORS["limit"], lw=1.5, label="ground")
+
+
+def _fig11_landing_postures(c: Computation) -> list[FigureArtifact]:
+    L = c.landing
+    pts, shift = _landing_geometry(c)
+    fig = _figure(1, width=9.0)
+    ax = fig.subplots()
+    _draw_legs(ax, c, pts, shift)
+    ax.set(xlabel="x (m), each state's foot frame shifted right", ylabel="y (m)",
+           aspect="equal", title="Five landing states (knee increasing, hip decreasing)")
+    _fig_legend(fig)
+    n = L.n
+    return [FigureArtifact(
+        "fig11_landing_postures", "Fig. 11: the five landing states",
+        "The [landing] postures drawn as the leg (hip, knee, ankle, foot from Eq. 10) in each "
+        "state's foot frame, shifted side by side; the centroid (hip) is straight above the "
+        "foot (Section 6).  Numbered by state.",
+        fig, ("state", "knee (deg)", "hip (deg)", "hip x (m)", "hip y (m)", "knee x (m)",
+              "knee y (m)", "ankle x (m)", "ankle y (m)", "foot x (m)", "foot y (m)"),
+        np.column_stack([np.arange(1, n + 1), np.degrees(L.knee), np.degrees(L.hip),
+                         pts.reshape(n, 8)]))]
+
+
+def _draw_ellipses(ax, a, b, th, centers, color: str, label: str, ls: str = "-") -> NDArray:
+    pts = ellipse_outline(a, b, th, centers)  # (n, m, 2)
+    c, s = np.cos(th), np.sin(th)
+    for i in range(pts.shape[0]):
+        ax.plot(pts[i, :, 0], pts[i, :, 1], color=color, ls=ls, lw=1.5, label=label)
+        axis = np.array([-1.0, 1.0])[:, None] * a[i] * np.array([c[i], -s[i]])
+        ax.plot(centers[i, 0] + axis[:, 0], centers[i, 1] + axis[:, 1], color=color, ls=ls,
+                lw=0.8, label=f"{label}: a-axis (at −θe)")
+    return pts
+
+
+def _fig12_landing_ellipses(c: Computation) -> list[FigureArtifact]:
+    L = c.landing
+    e = L.ellipse
+    pts, shift = _landing_geometry(c)
+    fig = _figure(1, width=9.0)
+    ax = fig.subplots()
+    _draw_legs(ax, c, pts, shift, alpha=0.45)
+    centers = np.stack([shift, np.zeros_like(shift)], -1)
+    _draw_ellipses(ax, e.a, e.b, e.theta_e, centers, COLORS["realised"], "foot stiffness ellipse")
+    ax.set(xlabel="x (m), each state's foot frame shifted right", ylabel="y (m)",
+           aspect="equal", title="Foot stiffness ellipses of the landing states")
+    _fig_legend(fig, ncols=3)
+    cols, rows = L.table()
+    return [FigureArtifact(
+        "fig12_landing_ellipses", "Fig. 12: foot stiffness ellipses of the landing states",
+        "At each foot, the unit-energy displacement ellipse dXᵀ K_F dX = 1 of "
+        "K_F = J⁻ᵀ diag(K_knee, K_hip) J⁻¹ (Eq. 16), the joint stiffness being the exact PAM "
+        "stiffness at the [landing] pressures; drawn to scale per Eq. (20), semi-axes a, b in "
+        "m with the a-axis (compliant) at −θe (ERRATA 5).  The CSV is Table 1.",
+        fig, cols, rows)]
+
+
+# --------------------------------------------------------------------------- beyond the paper
+
+
+def _fig13_coupling(c: Computation) -> list[FigureArtifact]:
+    s = c.studies
+    fig = _figure(3, 2)
+    axes = fig.subplots(2, 3)
+    cols, data = [], []
+    for i, key in enumerate(("a", "b", "theta_e")):
+        sw = s.sweeps[key]
+        fam = sw.family
+        x = _xs(fam, sw.values)
+        top, bot = axes[0, i], axes[1, i]
+        for q in ("knee", "hip", "coupling"):
+            lo, hi = sw.envelope(q)
+            top.fill_between(x, lo, hi, color=COLORS[q], alpha=0.3 if q != "coupling" else 0.5,
+                             lw=0, label={"coupling": "coupling K12"}.get(q, f"{q} K"))
+            cols += [f"{fam.label} [{q}]", f"{q} min (N m/rad)", f"{q} max (N m/rad)"]
+            data += [x, lo, hi]
+        lo, hi = sw.envelope("coupling_ratio")
+        bot.fill_between(x, lo, hi, color=COLORS["coupling"], alpha=0.5, lw=0,
+                         label="|K12| / √(K11 K22)")
+        cols += [f"{fam.label} [ratio]", "coupling ratio min (-)", "coupling ratio max (-)"]
+        data += [x, lo, hi]
+        for ax in (top, bot):
+            ax.axvline(_xs(fam, np.array(fam.held_value)), color=COLORS["limit"], ls=":",
+                       lw=1, label="held value")
+        top.set_ylim(0.0, 2.0 * s.range.bounds("hip", "exact")[1])
+        top.set(xlabel=fam.label, ylabel="stiffness (N·m/rad)",
+                title=f"({_PANEL[i]}) Jᵀ K_F J entries vs {fam.label.split(' ')[0]}")
+        bot.set_ylim(0.0, 1.05)
+        bot.set(xlabel=fam.label, ylabel="coupling ratio (-)",
+                title=f"({_PANEL[i + 3]}) coupling ratio vs {fam.label.split(' ')[0]}")
+    _fig_legend(fig, ncols=5)
+    return [FigureArtifact(
+        "fig13_coupling", "Beyond the paper: the coupling term Eq. (21) drops",
+        "Along the sweeps of Figs. 8 and 9, the off-diagonal K12 of the full Jᵀ K_F J beside "
+        "the diagonal (bands: min to max over the take-off), and the coupling ratio "
+        "|K12|/√(K11 K22) (0: diagonal, 1: singular K_q).  Eq. (21) writes K_q as diagonal "
+        "(ERRATA 6).",
+        fig, tuple(cols), np.column_stack(data))]
+
+
+def _fig14_landing_realised(c: Computation) -> list[FigureArtifact]:
+    L, rq = c.landing, c.landing_request
+    pts, shift = _landing_geometry(c)
+    fig = _figure(1, width=9.0)
+    ax = fig.subplots()
+    _draw_legs(ax, c, pts, shift, alpha=0.45)
+    centers = np.stack([shift, np.zeros_like(shift)], -1)
+    q, r = rq.requested, rq.realised
+    _draw_ellipses(ax, q.a, q.b, q.theta_e, centers, COLORS["requested"], "requested", "--")
+    _draw_ellipses(ax, r.a, r.b, r.theta_e, centers, COLORS["realised"],
+                   "realised by diagonal K_q")
+    ax.set(xlabel="x (m), each state's foot frame shifted right", ylabel="y (m)",
+           aspect="equal", title="Requested vs realised foot ellipse at the landing states")
+    _fig_legend(fig, ncols=3)
+    n = L.n
+    return [FigureArtifact(
+        "fig14_landing_realised", "Beyond the paper: the ellipse a diagonal K_q realises",
+        f"At each landing posture the held ellipse ({_held_text(c)}) is requested; its full "
+        "Jᵀ K_F J has a coupling term that one mono-articular PAM per joint cannot produce, so "
+        "matching the diagonal realises K_F = J⁻ᵀ diag(K_q) J⁻¹, a different ellipse "
+        "(ERRATA 6).  Drawn per Eq. (20).",
+        fig, ("state", "requested a (m)", "requested b (m)", "requested theta_e (deg)",
+              "K_knee (N m/rad)", "K_hip (N m/rad)", "coupling K12 (N m/rad)",
+              "realised a (m)", "realised b (m)", "realised theta_e (deg)",
+              "relative K_F error (-)", "a-axis angle error (deg)"),
+        np.column_stack([np.arange(1, n + 1), q.a, q.b, np.degrees(q.theta_e),
+                         rq.K_q[:, 0, 0], rq.K_q[:, 1, 1], rq.K_q[:, 0, 1], r.a, r.b,
+                         np.degrees(r.theta_e), rq.error, np.degrees(rq.angle_error)]))]
+
+
+#: Figure builders in report order; each returns a list of artifacts.
+BUILDERS: tuple[str, ...] = (
+    "_fig02_03_takeoff", "_fig06_stiffness_pressure", "_fig08_knee", "_fig09_hip",
+    "_fig10_ratios", "_fig11_landing_postures", "_fig12_landing_ellipses", "_fig13_coupling",
+    "_fig14_landing_realised",
+)
+
+
+def figures(c: Computation, step: Callable[[str], None] | None = None) -> list[FigureArtifact]:
+    """Build every figure of the reproduction.
+
+    Parameters
+    ----------
+    c : Computation
+    step : callable, optional
+        Called with each builder's name after it ran (progress reporting).
+
+    Returns
+    -------
+    list of FigureArtifact
+    """
+    from .. import style
+
+    style.apply()
+    out: list[FigureArtifact] = []
+    for name in BUILDERS:
+        out += globals()[name](c)
+        if step is not None:
+            step(name)
+    return out

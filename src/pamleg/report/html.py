@@ -1,0 +1,236 @@
+"""``report.html``: one self-contained page (inline CSS, PNGs as data URIs, no scripts)."""
+
+from __future__ import annotations
+
+import base64
+import math
+from collections.abc import Sequence
+from html import escape
+
+import numpy as np
+
+from ..artifacts import Claim, FigureArtifact
+from ..studies import CRITERIA
+from .claims import format_intervals
+from .compute import Computation
+from .paper import PAPER
+
+__all__ = ["findings", "render_html"]
+
+_CSS = """
+body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;max-width:1180px;
+margin:2em auto;padding:0 1em;color:#222;line-height:1.45}
+h1{font-size:1.5em}h2{font-size:1.25em;border-bottom:1px solid #ccc;padding-bottom:.2em;
+margin-top:2em}h3{font-size:1.05em}
+table{border-collapse:collapse;margin:.6em 0;font-size:.86em}
+th,td{border:1px solid #ccc;padding:.3em .5em;vertical-align:top;text-align:left}
+th{background:#f2f2f2}td.num{text-align:right;font-variant-numeric:tabular-nums}
+.yes{background:#e5f5e0}.no{background:#fde0dd}.na{background:#eee}
+figure{margin:1.2em 0}figure img{max-width:100%;border:1px solid #ddd}
+figcaption{font-size:.9em;color:#444}.small{font-size:.85em;color:#555}
+"""
+
+_VERDICT = {True: ("yes", "yes"), False: ("no", "no"), None: ("na", "cannot check")}
+
+
+def _table(header: Sequence[str], rows: Sequence[Sequence[str]], num: Sequence[bool] = ()
+           ) -> str:
+    head = "".join(f"<th>{escape(h)}</th>" for h in header)
+    body = []
+    for r in rows:
+        cells = "".join(
+            f'<td class="num">{escape(v)}</td>' if (i < len(num) and num[i])
+            else f"<td>{escape(v)}</td>" for i, v in enumerate(r))
+        body.append(f"<tr>{cells}</tr>")
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+
+
+def _claims_table(claims: Sequence[Claim]) -> str:
+    rows = []
+    for cl in claims:
+        cls, word = _VERDICT[cl.agrees]
+        rows.append(f"<tr><td>{escape(cl.topic)}</td><td>{escape(cl.paper)}</td>"
+                    f"<td>{escape(cl.computed)}</td><td class=\"{cls}\">{word}</td>"
+                    f"<td class=\"small\">{escape(cl.note)}</td></tr>")
+    head = "".join(f"<th>{h}</th>" for h in
+                   ("where", "paper says", "pamleg computes", "agrees?", "how checked"))
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>"
+
+
+def _interval_table(c: Computation) -> str:
+    rows = []
+    for which in ("knee", "hip", "both"):
+        for param in ("a", "b", "theta_e"):
+            plo, phi = PAPER["intervals"][(param, which)]
+            if param == "theta_e":
+                paper = (f"{math.degrees(plo):.2f}–{math.degrees(phi):.2f}° "
+                         f"({plo / (math.pi / 32):g}–{phi / (math.pi / 32):g} π/32)")
+            else:
+                paper = f"{plo:g}–{phi:g} (“N/m”)"
+            cells = [which, {"theta_e": "θe"}.get(param, param), paper]
+            cells += [format_intervals(c.studies.feasibility[(param, cr)], which)
+                      for cr in CRITERIA]
+            rows.append(cells)
+    for key, fam in c.studies.families.items():
+        if fam.ratio is None:
+            continue
+        cells = ["both", f"a at a/b = {fam.ratio:g}", "—"]
+        cells += [format_intervals(c.studies.feasibility[(key, cr)], "both") for cr in CRITERIA]
+        rows.append(cells)
+    return _table(("joints", "parameter", "paper says", "pamleg: paper-form range",
+                   "pamleg: exact-form range", "pamleg: per posture (exact)"), rows)
+
+
+def _table1(c: Computation) -> str:
+    cols, data = c.landing.table()
+    keep = [0, 1, 2, 5, 6, 7, 8, 9, 10, 11, 12, 13]
+    fmt = ("{:.0f}", "{:.2f}", "{:.2f}", "", "", "{:.3f}", "{:.3f}", "{:.4f}", "{:.4f}",
+           "{:.2f}", "{:.1f}", "{:.2f}", "{:.1f}", "{:.2f}", "{:.2e}", "{:.3f}")
+    rows = [[fmt[j].format(r[j]) for j in keep] for r in data]
+    ours = _table([cols[j] for j in keep], rows, num=[True] * len(keep))
+    paper = _table(("state", "a (N/m)", "b (N/m)", "θe (°)"),
+                   [[str(i + 1)] + [f"{v:g}" for v in row]
+                    for i, row in enumerate(PAPER["table1"])], num=[True] * 4)
+    p = c.landing
+    pk = ", ".join(f"{v / 1e6:g}" for v in np.unique(p.knee_joint.pressure))
+    ph = ", ".join(f"{v / 1e6:g}" for v in np.unique(p.hip_joint.pressure))
+    return (f"<p>pamleg, from the exact PAM stiffness at the [landing] pressures (knee {pk} "
+            f"MPa, hip {ph} MPa).  a, b, θe are Eq. (20)'s (semi-axes in m, a-axis at −θe); "
+            "the principal stiffnesses (N/m) and their directions (degrees from the foot X "
+            "axis) are the other reading of an ellipse (ERRATA 5).</p>" + ours +
+            "<p>The paper's Table 1, quoted (units as printed):</p>" + paper)
+
+
+def _realised_table(c: Computation) -> str:
+    rq = c.landing_request
+    q, r = rq.requested, rq.realised
+    rows = [[f"{i + 1}", f"{q.a[i]:.3f}", f"{q.b[i]:.3f}", f"{math.degrees(q.theta_e[i]):.1f}",
+             f"{rq.K_q[i, 0, 0]:.2f}", f"{rq.K_q[i, 1, 1]:.2f}", f"{rq.K_q[i, 0, 1]:.2f}",
+             f"{r.a[i]:.3f}", f"{r.b[i]:.3f}", f"{math.degrees(r.theta_e[i]):.1f}",
+             f"{100 * rq.error[i]:.0f}"] for i in range(c.landing.n)]
+    return _table(("state", "requested a (m)", "b (m)", "θe (°)", "K_knee (N·m/rad)",
+                   "K_hip (N·m/rad)", "coupling K12 (N·m/rad)", "realised a (m)", "b (m)",
+                   "θe (°)", "K_F error (%)"), rows, num=[True] * 11)
+
+
+def findings(c: Computation) -> list[str]:
+    """The findings beyond the paper, in words, computed from `c`.
+
+    Parameters
+    ----------
+    c : Computation
+
+    Returns
+    -------
+    list of str
+    """
+    s, rng = c.studies, c.studies.range
+    held = c.held
+    out = [
+        f"Eq. (21) drops a coupling term that is not small: at the held ellipse "
+        f"({c.leg.study.a:g} m, {c.leg.study.b:g} m, {math.degrees(c.leg.study.theta_e):g}°) "
+        f"|K12|/√(K11 K22) runs from {held.coupling_ratio.min():.2f} to "
+        f"{held.coupling_ratio.max():.2f} over the take-off (Fig. 13).",
+    ]
+    tops = []
+    for j in ("knee", "hip"):
+        p_hi, e_hi = rng.bounds(j, "paper")[1], rng.bounds(j, "exact")[1]
+        tops.append(f"{j} {e_hi:.2f} vs {p_hi:.2f} N·m/rad ({100 * (e_hi / p_hi - 1):+.1f} %)")
+    out.append("The exact joint stiffness (ERRATA 4) reaches higher than the paper's "
+               "constant-arm form: " + "; ".join(tops) + ".")
+    for param, label in (("a", "a"), ("theta_e", "θe")):
+        dk = np.abs(s.trends[(param, "knee")].derivative)
+        dh = np.abs(s.trends[(param, "hip")].derivative)
+        out.append(f"The hip stiffness barely responds to {label}: the median |dK_hip/d{label}| "
+                   f"is {np.median(dh / dk):.2g} of the knee's along the take-off, because the "
+                   "foot stays almost straight below the hip (centroid x from "
+                   f"{s.plan.centroid[:, 0].min():.3f} to {s.plan.centroid[:, 0].max():.3f} m), "
+                   "where hip rotation moves the foot sideways only.")
+    n_empty = sum(1 for (k, cr), f in s.feasibility.items()
+                  if cr == "posture" and not f.intervals["both"])
+    out.append(f"Requiring the stiffness to be achievable at each sample's own posture (not "
+               f"just inside the take-off's overall range) leaves {n_empty} of "
+               f"{len(s.families)} one-parameter families with no value that serves both "
+               "joints.")
+    rq = c.landing_request
+    out.append(f"At the landing postures a leg with one PAM per joint cannot realise the held "
+               f"ellipse: matching the diagonal of Jᵀ K_F J gives K_F off by "
+               f"{100 * rq.error.min():.0f}–{100 * rq.error.max():.0f} % and a-axes "
+               f"{np.degrees(rq.angle_error).min():.0f}–{np.degrees(rq.angle_error).max():.0f}° "
+               "away (Fig. 14, ERRATA 6).")
+    st = np.degrees(c.landing.stiff_angle)
+    out.append(f"With the PAMs at the [landing] pressures the stiffest foot direction is "
+               f"{st.min():.0f}–{st.max():.0f}° from the ground, not vertical: a diagonal K_q "
+               "cannot align the ellipse with the centroid–foot line in these postures.")
+    return out
+
+
+def _img(png: bytes) -> str:
+    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+
+
+def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[FigureArtifact],
+                pngs: dict[str, bytes], extra_note: str | None = None,
+                plan_names: Sequence[str] = ()) -> str:
+    """The report page.
+
+    Parameters
+    ----------
+    c : Computation
+    claims : sequence of Claim
+    artifacts : sequence of FigureArtifact
+    pngs : dict of str to bytes
+        PNG of each artifact, by name.
+    extra_note : str, optional
+        Why the stiffness-planning section is missing, if it is.
+    plan_names : sequence of str
+        Names of the artifacts that come from the stiffness planner.
+
+    Returns
+    -------
+    str
+        HTML5, self-contained: no external resources, no scripts.
+    """
+    verdicts = [cl.agrees for cl in claims]
+    summary = (f"{verdicts.count(True)} claims agree, {verdicts.count(False)} disagree, "
+               f"{verdicts.count(None)} cannot be checked")
+    figs = []
+    for art in artifacts:
+        figs.append(
+            f'<figure id="{escape(art.name)}"><h3>{escape(art.title)}</h3>'
+            f'<img alt="{escape(art.title)}" src="{_img(pngs[art.name])}">'
+            f"<figcaption>{escape(art.caption)} <span class=\"small\">Files: "
+            f'<a href="{escape(art.name)}.svg">{escape(art.name)}.svg</a>, '
+            f'<a href="{escape(art.name)}.csv">{escape(art.name)}.csv</a></span>'
+            "</figcaption></figure>")
+    paper_figs = [f for a, f in zip(artifacts, figs, strict=True) if a.name not in plan_names]
+    plan_figs = [f for a, f in zip(artifacts, figs, strict=True) if a.name in plan_names]
+    plan = ""
+    if plan_figs or extra_note:
+        plan = "<h2>Stiffness planning</h2>" + (
+            f"<p>{escape(extra_note)}</p>" if extra_note else "") + "".join(plan_figs)
+    items = "".join(f"<li>{escape(f)}</li>" for f in findings(c))
+    return (
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+        "<title>pamleg: reproduction of the bionic-leg joint stiffness paper</title>"
+        f"<style>{_CSS}</style></head><body>"
+        "<h1>Joint stiffness of a musculoskeletal bionic leg: reproduction</h1>"
+        f"<p>Leg: <code>{escape(c.leg.source)}</code>.  Everything below is computed by "
+        "pamleg from the leg file; the only numbers typed in are the paper's, in the "
+        f"“paper says” columns.  <strong>{escape(summary)}.</strong></p>"
+        "<h2>The paper's claims</h2>" + _claims_table(claims) +
+        "<h2>Feasible intervals of Section 5.2</h2>"
+        "<p>Values of one ellipse parameter (the other two held) that keep the joints' "
+        "stiffness inside the achievable range at every take-off sample, found by search "
+        "(pamleg.studies).  The paper-form and exact-form columns use the take-off's overall "
+        "range (Section 4); the last column asks for the range achievable at each sample's own "
+        "posture.  a, b are Eq. (20)'s semi-axes in m (the paper prints N/m, ERRATA 5).</p>"
+        + _interval_table(c) +
+        "<h2>Table 1: foot stiffness ellipses of the landing states</h2>" + _table1(c) +
+        "<h2>Figures</h2>" + "".join(paper_figs) +
+        "<h2>Findings beyond the paper</h2>"
+        f"<ul>{items}</ul>"
+        "<h3>Requested vs realised ellipse at the landing states (ERRATA 6)</h3>"
+        + _realised_table(c) + plan +
+        "<p class=\"small\">pamleg reproduce; figures as PNG (inlined), SVG and CSV beside this "
+        "file.</p></body></html>\n")

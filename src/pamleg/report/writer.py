@@ -1,0 +1,276 @@
+"""``pamleg reproduce``: compute, draw, render in memory, then write every file atomically."""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import sys
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TextIO
+
+import numpy as np
+
+from ..artifacts import Claim, FigureArtifact
+from ..errors import LegError, PamlegError
+from ..leg import Leg
+from .claims import claims as compute_claims
+from .compute import Computation, compute
+from .figures import BUILDERS, figures
+from .html import render_html
+
+__all__ = [
+    "OutputError",
+    "ReproduceResult",
+    "check_output_dir",
+    "csv_bytes",
+    "render_artifact",
+    "reproduce",
+]
+
+_TMP_PREFIX = ".pamleg-tmp-"
+
+
+class OutputError(PamlegError):
+    """The output folder cannot be created or written."""
+
+
+def check_output_dir(path: str | os.PathLike) -> Path:
+    """Create the output folder if needed and check that a file can be written in it.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The folder.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    OutputError
+        With one line saying which folder and why.
+    """
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=_TMP_PREFIX, dir=out)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        why = exc.strerror or type(exc).__name__
+        raise OutputError(f"cannot write to output folder {str(out)!r}: {why}") from None
+    return out
+
+
+def csv_bytes(columns: Sequence[str], data: np.ndarray) -> bytes:
+    """A numeric table as CSV: header with units, ``%.10g`` numbers, NaN as an empty cell.
+
+    Parameters
+    ----------
+    columns : sequence of str
+    data : ndarray, shape ``(rows, len(columns))``
+
+    Returns
+    -------
+    bytes
+        UTF-8, ``\\n`` line ends.
+    """
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    for row in np.asarray(data, float):
+        w.writerow("" if np.isnan(v) else f"{v:.10g}" for v in row)
+    return buf.getvalue().encode("utf-8")
+
+
+def _text_csv(header: Sequence[str], rows: Sequence[Sequence[object]]) -> bytes:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    w.writerows(rows)
+    return buf.getvalue().encode("utf-8")
+
+
+def render_artifact(art: FigureArtifact) -> dict[str, bytes]:
+    """PNG, SVG and CSV of one artifact, deterministic (no dates, fixed SVG ids).
+
+    Parameters
+    ----------
+    art : FigureArtifact
+
+    Returns
+    -------
+    dict of str to bytes
+        ``{name.png, name.svg, name.csv}``.
+    """
+    out = {}
+    fig = art.figure
+    engine = fig.get_layout_engine()
+    try:
+        for fmt in ("png", "svg"):
+            buf = io.BytesIO()
+            fig.savefig(buf, format=fmt, metadata={"Date": None})
+            out[f"{art.name}.{fmt}"] = buf.getvalue()
+            # The layout is settled by the first drawing; keep it for the second.
+            fig.set_layout_engine("none")
+    finally:
+        fig.set_layout_engine(engine)
+    out[f"{art.name}.csv"] = csv_bytes(art.columns, art.data)
+    return out
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _write_atomic(out: Path, files: dict[str, bytes]) -> list[Path]:
+    """Write each file to a temporary name in `out`, then rename it into place."""
+    written = []
+    mode = 0o666 & ~_umask()  # what open() would give; mkstemp makes 0600
+    for name, content in files.items():
+        fd, tmp = tempfile.mkstemp(prefix=_TMP_PREFIX, dir=out)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(content)
+            os.chmod(tmp, mode)
+            os.replace(tmp, out / name)
+        except BaseException:
+            try:
+                os.unlink(tmp)
+            except FileNotFoundError:
+                pass
+            raise
+        written.append(out / name)
+    return written
+
+
+class _Progress:
+    """A one-line ``\\r`` progress bar on a terminal; silent otherwise."""
+
+    def __init__(self, total: int, stream: TextIO | None):
+        self.total, self.done, self.stream = total, 0, stream
+
+    def step(self, label: str) -> None:
+        self.done += 1
+        if self.stream is None:
+            return
+        n = 30 * self.done // self.total
+        self.stream.write(f"\r[{'#' * n}{'.' * (30 - n)}] {self.done}/{self.total} "
+                          f"{label[:40]:<40}")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.stream is not None:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _plan_parts(leg: Leg) -> tuple[list[FigureArtifact], list[Claim], str | None]:
+    """Figures and claims of the stiffness planner (issue 5), if it is installed."""
+    import importlib
+
+    try:
+        plan_report = importlib.import_module("pamleg.plan_report")
+    except ModuleNotFoundError as exc:
+        if exc.name != "pamleg.plan_report":
+            raise
+        return [], [], None
+    try:
+        figs = list(plan_report.figures(leg))
+        cls = list(plan_report.claims(leg)) if hasattr(plan_report, "claims") else []
+    except LegError as exc:  # the leg lacks a table the planner needs
+        return [], [], f"The stiffness-planning figures were skipped: {exc}"
+    return figs, cls, None
+
+
+@dataclass(frozen=True)
+class ReproduceResult:
+    """What ``pamleg reproduce`` wrote.
+
+    Attributes
+    ----------
+    out : Path
+    files : tuple of Path
+    claims : tuple of Claim
+    computation : Computation
+    """
+
+    out: Path
+    files: tuple[Path, ...]
+    claims: tuple[Claim, ...]
+    computation: Computation
+
+
+def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = False,
+              n_values: int = 201, n_grid: int = 2001) -> ReproduceResult:
+    """Compute and write every figure, table and claim of the paper, and ``report.html``.
+
+    Nothing is written until everything has been computed and rendered in
+    memory; then each file is written to a temporary name in `out` and renamed
+    into place, so a failure leaves no half-written file.
+
+    Parameters
+    ----------
+    leg : Leg
+        Needs ``[takeoff]``, ``[landing]`` and ``[study]``.
+    out : str or path-like
+        Output folder (created if needed).
+    progress : bool or text stream
+        True: a progress bar on stderr when stderr is a terminal; a stream:
+        always draw on it.
+    n_values : int
+        Points per parameter sweep.
+    n_grid : int
+        Search grid of the feasible intervals.
+
+    Returns
+    -------
+    ReproduceResult
+
+    Raises
+    ------
+    OutputError
+        If `out` cannot be written (checked before any work).
+    """
+    out = check_output_dir(out)
+    stream = (sys.stderr if sys.stderr.isatty() else None) if progress is True else (
+        progress or None)
+    bar = _Progress(3 + len(BUILDERS) + 1, stream)  # compute, figures, plan, render, write
+    try:
+        c = compute(leg, n_values=n_values, n_grid=n_grid)
+        bar.step("computing the studies")
+        arts = figures(c, step=lambda name: bar.step(name.lstrip("_")))
+        plan_figs, plan_claims, note = _plan_parts(leg)
+        bar.step("stiffness planning")
+        names = [a.name for a in arts + plan_figs]
+        if len(set(names)) != len(names):
+            raise ValueError(f"two figures share a name: {sorted(names)}")
+        files: dict[str, bytes] = {}
+        for art in arts + plan_figs:
+            files.update(render_artifact(art))
+            art.figure.clear()
+        bar.step("rendering")
+        cls = compute_claims(c) + plan_claims
+        cols, rows = c.landing.table()
+        files["table1.csv"] = csv_bytes(cols, rows)
+        files["claims.csv"] = _text_csv(
+            ("where", "paper says", "pamleg computes", "agrees", "how checked"),
+            [(cl.topic, cl.paper, cl.computed,
+              {True: "yes", False: "no", None: "cannot check"}[cl.agrees], cl.note)
+             for cl in cls])
+        pngs = {n[:-4]: b for n, b in files.items() if n.endswith(".png")}
+        files["report.html"] = render_html(
+            c, cls, arts + plan_figs, pngs, note,
+            plan_names=[a.name for a in plan_figs]).encode("utf-8")
+        written = _write_atomic(out, files)
+        bar.step("writing")
+    finally:
+        bar.close()
+    return ReproduceResult(out, tuple(written), tuple(cls), c)
