@@ -65,7 +65,8 @@ def pam_length(theta: ArrayLike, R: float, t: float, phi: float
         ``d2l/dtheta2``.
     """
     psi = np.asarray(theta, dtype=float) + phi
-    l = np.sqrt(R * R + t * t - 2.0 * R * t * np.cos(psi))
+    # R^2 + t^2 - 2 R t cos(psi), written without cancellation near R = t, psi = 0
+    l = np.sqrt((R - t) ** 2 + 4.0 * R * t * np.sin(0.5 * psi) ** 2)
     dl = R * t * np.sin(psi) / l
     d2l = (R * t * np.cos(psi) - dl * dl) / l
     return l, dl, d2l

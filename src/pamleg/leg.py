@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from .errors import LegError
+from .joint import pam_length
 from .muscle import STRETCH_TOLERANCE, beta_coefficients
 
 __all__ = [
@@ -595,8 +596,7 @@ def _check_reach(leg: Leg) -> None:
         while (c := math.pi - joint.phi + 2 * math.pi * n) <= hi:
             candidates.append(c)
             n += 1
-        psi = np.asarray(candidates) + joint.phi
-        lengths = np.sqrt(joint.R**2 + joint.t**2 - 2 * joint.R * joint.t * np.cos(psi))
+        lengths = pam_length(np.asarray(candidates), joint.R, joint.t, joint.phi)[0]
         longest = float(lengths.max())
         where = math.degrees(candidates[int(lengths.argmax())])
         if longest > joint.l0 * (1.0 + STRETCH_TOLERANCE):
