@@ -108,6 +108,8 @@ def _table(rows: Sequence[Sequence[Any]], header: Sequence[str]) -> str:
 
 
 def _fmt(v: Any) -> str:
+    if isinstance(v, np.ndarray) and v.ndim == 0:
+        v = v.item()
     if isinstance(v, float | np.floating):
         return f"{float(v):.6g}"
     return str(v)
