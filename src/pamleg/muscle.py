@@ -49,6 +49,9 @@ class MuscleState(IntEnum):
 
     When several apply, the first in this order is reported:
     ``over-pressure``, ``over-stretched``, ``over-contracted``, ``slack``.
+    ``slack`` is geometric (Chou's bracket is negative, so no pressure
+    gives tension); an unpressurised muscle in range is ``ok`` with zero
+    tension.
     """
 
     OK = 0
@@ -127,7 +130,8 @@ def chou_force(length: ArrayLike, pressure: ArrayLike, l0: float, d0: float,
     ``F = p (pi d0^2 / 4) (beta1 (1 - eps)^2 - beta2)`` with
     ``eps = (l0 - l) / l0``.  Where the bracket is negative the law would make
     the muscle push; a braided muscle cannot, so the tension is 0 there and
-    :func:`muscle_state` reports ``slack`` (ERRATA 4).
+    :func:`muscle_state` reports ``slack`` (ERRATA 4).  Likewise a negative
+    (vacuum) gauge pressure gives no tension; it is reported ``over-pressure``.
 
     Parameters
     ----------
@@ -150,7 +154,8 @@ def chou_force(length: ArrayLike, pressure: ArrayLike, l0: float, d0: float,
     beta1, beta2 = beta_coefficients(alpha0)
     ratio = np.asarray(length, dtype=float) / l0  # 1 - eps
     bracket = beta1 * ratio**2 - beta2  # Eq. (2)
-    return np.asarray(pressure, dtype=float) * _area(d0) * np.maximum(bracket, 0.0)
+    p = np.maximum(np.asarray(pressure, dtype=float), 0.0)  # a braided muscle cannot push
+    return p * _area(d0) * np.maximum(bracket, 0.0)
 
 
 def chou_force_slope(length: ArrayLike, pressure: ArrayLike, l0: float, d0: float,
@@ -158,7 +163,7 @@ def chou_force_slope(length: ArrayLike, pressure: ArrayLike, l0: float, d0: floa
     """Derivative of :func:`chou_force` with respect to muscle length.
 
     ``dF/dl = 2 p (pi d0^2 / 4) beta1 l / l0^2`` where the muscle is taut,
-    0 where it is slack.
+    0 where it is slack or the pressure is negative.
 
     Parameters
     ----------
@@ -181,7 +186,8 @@ def chou_force_slope(length: ArrayLike, pressure: ArrayLike, l0: float, d0: floa
     beta1, beta2 = beta_coefficients(alpha0)
     length = np.asarray(length, dtype=float)
     taut = beta1 * (length / l0) ** 2 > beta2
-    slope = 2.0 * np.asarray(pressure, dtype=float) * _area(d0) * beta1 * length / l0**2
+    p = np.maximum(np.asarray(pressure, dtype=float), 0.0)  # as in chou_force
+    slope = 2.0 * p * _area(d0) * beta1 * length / l0**2
     return np.where(taut, slope, 0.0)
 
 
