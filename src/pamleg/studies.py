@@ -197,7 +197,17 @@ class Sweep:
     t: NDArray
 
     def stiffness(self, joint: str) -> NDArray:
-        """``K_q[..., j, j]`` of `joint` (``'knee'`` or ``'hip'``), N m/rad, ``(m, n)``."""
+        """Diagonal entry ``K_q[..., j, j]`` of one joint.
+
+        Parameters
+        ----------
+        joint : str
+            ``'knee'`` or ``'hip'``.
+
+        Returns
+        -------
+        ndarray, N m/rad, ``(m, n)``
+        """
         i = _INDEX[joint]
         return self.K_q[..., i, i]
 
@@ -300,7 +310,17 @@ class Interval:
     clipped_hi: bool = False
 
     def contains(self, value: float) -> bool:
-        """True if ``lo <= value <= hi``."""
+        """True if ``lo <= value <= hi``.
+
+        Parameters
+        ----------
+        value : float
+            m, or rad for ``theta_e``.
+
+        Returns
+        -------
+        bool
+        """
         return self.lo <= value <= self.hi
 
 
@@ -486,7 +506,12 @@ class Trend:
         return "mixed" if up else "flat"
 
     def describe(self) -> str:
-        """Counts in words, e.g. ``'decreases at 199 of 201 samples, flat at 2'``."""
+        """Counts in words, e.g. ``'decreases at 199 of 201 samples, flat at 2'``.
+
+        Returns
+        -------
+        str
+        """
         n = self.derivative.size
         parts = [f"{verb} at {c} of {n} samples" for verb, c in
                  (("decreases", self.n_decrease), ("increases", self.n_increase)) if c]
