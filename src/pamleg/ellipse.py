@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _kernels
+from ._linalg2 import eigh2, inv2
 from .errors import PamlegError
 from .kinematics import jacobian, require_regular
 from .leg import Leg
@@ -115,7 +116,7 @@ def ellipse_from_stiffness(K_F: ArrayLike) -> Ellipse:
     """
     K = np.asarray(K_F, dtype=float)
     K = 0.5 * (K + np.swapaxes(K, -1, -2))
-    w, v = np.linalg.eigh(K)  # ascending: w[..., 0] = 1/a^2 (compliant axis)
+    w, v = eigh2(K)  # ascending: w[..., 0] = 1/a^2 (compliant axis); = np.linalg.eigh
     with np.errstate(divide="ignore", invalid="ignore"):
         a = np.where(w[..., 0] > 0, 1.0 / np.sqrt(np.where(w[..., 0] > 0, w[..., 0], 1.0)), np.nan)
         b = np.where(w[..., 1] > 0, 1.0 / np.sqrt(np.where(w[..., 1] > 0, w[..., 1], 1.0)), np.nan)
@@ -160,7 +161,7 @@ def foot_stiffness_from_joint(J: ArrayLike, K_q: ArrayLike) -> NDArray:
     -------
     ndarray, N/m, shape ``(..., 2, 2)``
     """
-    Jinv = np.linalg.inv(np.asarray(J, float))
+    Jinv = inv2(J)  # closed form, = np.linalg.inv (raises on an exactly singular J)
     # K_F (...,2,2) = J^-T @ K_q @ J^-1
     return np.swapaxes(Jinv, -1, -2) @ np.asarray(K_q, float) @ Jinv
 
