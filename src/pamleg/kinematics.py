@@ -23,7 +23,9 @@ __all__ = [
     "SINGULAR_TOL",
     "IKResult",
     "centroid",
+    "foot_hessian",
     "foot_position",
+    "geometric_stiffness",
     "inverse_kinematics",
     "jacobian",
     "jacobian_det",
@@ -279,3 +281,76 @@ def motion_space_boundary(leg: Leg, n: int = 200) -> NDArray:
 def _branch_limits(leg: Leg) -> tuple[float, float]:
     lo, hi = leg.limits.knee
     return (max(lo, 0.0), hi) if knee_branch(leg) > 0 else (lo, min(hi, 0.0))
+
+
+# ------------------------------------------- second derivatives (loaded foot, ERRATA 7)
+
+
+def foot_hessian(seg: Segments, knee: ArrayLike, hip: ArrayLike) -> NDArray:
+    """Second derivatives of the foot position, Eq. (10) differentiated twice.
+
+    With ``q = knee + hip``, Eq. (10) reads ``x = -l1 sin q - l2 sin(hip)``,
+    ``y = -l1 cos q - l2 cos(hip) - l3``, so ``H[..., i]`` is
+    ``l1 (sin q, cos q)_i [[1, 1], [1, 1]] + l2 (sin hip, cos hip)_i [[0, 0], [0, 1]]``.
+
+    Parameters
+    ----------
+    seg : Segments
+        Link lengths (m).
+    knee, hip : array_like, rad
+        Joint angles.
+
+    Returns
+    -------
+    ndarray, m/rad^2, shape ``broadcast(knee, hip).shape + (2, 2, 2)``
+        ``H[..., i, j, k] = d^2 (x, y)_i / d(knee, hip)_j d(knee, hip)_k``,
+        i.e. ``H[..., i, :, k] = dJ[..., i, :] / d(knee, hip)_k`` (Eq. 11).
+    """
+    knee, hip = np.broadcast_arrays(np.asarray(knee, float), np.asarray(hip, float))
+    q = knee + hip
+    H = np.empty(knee.shape + (2, 2, 2))
+    for i, (shank, thigh) in enumerate(((seg.l1 * np.sin(q), seg.l2 * np.sin(hip)),
+                                        (seg.l1 * np.cos(q), seg.l2 * np.cos(hip)))):
+        H[..., i, 0, 0] = H[..., i, 0, 1] = H[..., i, 1, 0] = shank
+        H[..., i, 1, 1] = shank + thigh
+    return H
+
+
+def geometric_stiffness(seg: Segments, knee: ArrayLike, hip: ArrayLike,
+                        force: ArrayLike) -> NDArray:
+    """The load term ``(dJ^T/dq) f`` of the loaded joint stiffness (ERRATA 7).
+
+    ``G[..., j, k] = sum_i f_i d^2 p_i / dq_j dq_k``, the Hessian of ``f . p(q)``
+    for a constant force, hence symmetric.  With ``f`` the **ground reaction
+    on the foot** (the force the ground exerts on the leg), the joint
+    stiffness a loaded leg needs for the foot stiffness ``K_F`` is
+    ``K_q = J^T K_F J + G`` in pamleg's restoring convention
+    (``K = -dtau/dq``, :mod:`pamleg.joint`): the joint torque that balances
+    the load is ``tau = J^T (-f)`` and ``-d(tau)/dq`` at constant foot
+    stiffness gives the two terms (Chen and Kao's conservative congruence
+    transformation).
+
+    Parameters
+    ----------
+    seg : Segments
+        Link lengths (m).
+    knee, hip : array_like, rad
+        Joint angles.
+    force : array_like, N, shape ``(..., 2)``
+        Ground reaction on the foot, foot frame of Eq. (10) (x horizontal,
+        y up; standing still it is ``(0, m g)``).
+
+    Returns
+    -------
+    ndarray, N m/rad, shape ``broadcast(...).shape + (2, 2)``
+
+    References
+    ----------
+    S.-F. Chen and I. Kao, "Conservative congruence transformation for joint
+    and Cartesian stiffness matrices of robotic hands and fingers", Int. J.
+    Robotics Research 19(9), 2000, doi:10.1177/02783640022067201.
+    """
+    H = foot_hessian(seg, knee, hip)
+    f = np.asarray(force, dtype=float)
+    # G (...,2,2) = sum_i f_i (...,) H_i (...,2,2)
+    return f[..., 0, None, None] * H[..., 0, :, :] + f[..., 1, None, None] * H[..., 1, :, :]
