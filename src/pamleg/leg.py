@@ -14,6 +14,7 @@ stored here in radians (the attribute drops the suffix).  Tables:
 ``[body]`` ``mass`` (kg), optional ``gravity`` (m/s^2).
 ``[landing]`` the landing states of Section 6, see :class:`Landing`.
 ``[study]`` the held ellipse and sweep ranges of Section 5.2, see :class:`Study`.
+``[plan]`` a foot stiffness schedule over take-off, see :class:`StiffnessSchedule`.
 
 Every key is checked when the leg is built; an unknown table or key, a
 missing key, a non-number, NaN, infinity or an unphysical value raises
@@ -46,6 +47,7 @@ __all__ = [
     "LegError",
     "PAM",
     "Segments",
+    "StiffnessSchedule",
     "Study",
     "Takeoff",
     "leg_from_dict",
@@ -332,6 +334,42 @@ class Study:
     ratios: tuple[float, ...]
 
 
+# ------------------------------------------------ [plan]: stiffness schedule (pamleg.plan)
+
+
+@dataclass(frozen=True)
+class StiffnessSchedule:
+    """A foot stiffness ellipse that varies over take-off, for :mod:`pamleg.plan`.
+
+    Read from a leg file's ``[plan]`` table (``t``, ``a``, ``b``,
+    ``theta_e_deg`` arrays; ``a``, ``b``, ``theta_e_deg`` may hold one entry
+    for a constant) or from a CSV (:func:`pamleg.plan.load_schedule_csv`).
+    The planner interpolates each parameter linearly in ``t`` onto the
+    take-off samples and holds the end values outside ``[t[0], t[-1]]``;
+    times must lie in ``[0, duration]`` of the take-off (checked when planning).
+
+    Attributes
+    ----------
+    t : tuple of float, s
+        Strictly increasing, non-negative.
+    a, b : tuple of float, m
+        Semi-axes of Eq. (20) (ERRATA 5), positive.
+    theta_e : tuple of float, rad
+        Ellipse angle, interpolated as given (no wrap-around).
+    source : str
+        Where it came from, for error messages (``'leg.toml [plan]'``).
+    """
+
+    t: tuple[float, ...]
+    a: tuple[float, ...]
+    b: tuple[float, ...]
+    theta_e: tuple[float, ...]
+    source: str = field(default="<dict>", compare=False)
+
+
+# ------------------------------------------------ end of [plan]
+
+
 @dataclass(frozen=True)
 class Leg:
     """A validated leg: segments, limits, muscles, joints and optional tables."""
@@ -345,6 +383,7 @@ class Leg:
     body: Body | None = None
     landing: Landing | None = None
     study: Study | None = None
+    plan: StiffnessSchedule | None = None
     source: str = field(default="<dict>", compare=False)
 
     @property
@@ -574,11 +613,38 @@ def _study(t: _Table) -> Study:
     )
 
 
+# ------------------------------------------------ [plan]: stiffness schedule (pamleg.plan)
+
+
+def _plan(t: _Table) -> StiffnessSchedule:
+    times = t.vector("t", None)
+    n = len(times)
+    if times[0] < 0.0:
+        raise t.fail("t", f"times must not be negative, got {times[0]:g}")
+    if any(t1 <= t0 for t0, t1 in zip(times, times[1:], strict=False)):
+        raise t.fail("t", f"times must increase strictly, got {list(times)}")
+    values = {}
+    for key in ("a", "b", "theta_e_deg"):
+        v = t.vector(key, None, positive=key != "theta_e_deg")
+        if len(v) == 1:
+            v = v * n
+        if len(v) != n:
+            raise t.fail(key, f"must have 1 or {n} entries (as many as t), got {len(v)}")
+        values[key] = v
+    return StiffnessSchedule(t=times, a=values["a"], b=values["b"],
+                             theta_e=tuple(map(_rad, values["theta_e_deg"])),
+                             source=f"{t.source} [plan]")
+
+
+# ------------------------------------------------ end of [plan]
+
+
 _REQUIRED_TABLES: dict[str, Callable[[_Table], Any]] = {
     "segments": _segments, "limits": _limits, "pam": _pam, "knee": _knee, "hip": _hip,
 }
 _OPTIONAL_TABLES: dict[str, Callable[[_Table], Any]] = {
     "takeoff": _takeoff, "body": _body, "landing": _landing, "study": _study,
+    "plan": _plan,
 }
 
 
