@@ -17,9 +17,9 @@ import numpy as np
 from ..artifacts import Claim, FigureArtifact
 from ..errors import LegError, PamlegError
 from ..leg import Leg
+from . import figures as _figures
 from .claims import claims as compute_claims
 from .compute import Computation, compute
-from .figures import BUILDERS, figures
 from .html import render_html
 
 __all__ = [
@@ -99,6 +99,9 @@ def _text_csv(header: Sequence[str], rows: Sequence[Sequence[object]]) -> bytes:
 def render_artifact(art: FigureArtifact) -> dict[str, bytes]:
     """PNG, SVG and CSV of one artifact, deterministic (no dates, fixed SVG ids).
 
+    The figure's layout is frozen by the first drawing (its layout engine is
+    set to ``'none'``), so rendering it again gives the same bytes.
+
     Parameters
     ----------
     art : FigureArtifact
@@ -110,16 +113,13 @@ def render_artifact(art: FigureArtifact) -> dict[str, bytes]:
     """
     out = {}
     fig = art.figure
-    engine = fig.get_layout_engine()
-    try:
-        for fmt in ("png", "svg"):
-            buf = io.BytesIO()
-            fig.savefig(buf, format=fmt, metadata={"Date": None})
-            out[f"{art.name}.{fmt}"] = buf.getvalue()
-            # The layout is settled by the first drawing; keep it for the second.
-            fig.set_layout_engine("none")
-    finally:
-        fig.set_layout_engine(engine)
+    for fmt in ("png", "svg"):
+        buf = io.BytesIO()
+        fig.savefig(buf, format=fmt, metadata={"Date": None})
+        out[f"{art.name}.{fmt}"] = buf.getvalue()
+        # The first drawing settles the layout; freeze it, so that the SVG (and
+        # any later rendering) has exactly the PNG's layout without redoing it.
+        fig.set_layout_engine("none")
     out[f"{art.name}.csv"] = csv_bytes(art.columns, art.data)
     return out
 
@@ -242,11 +242,11 @@ def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = Fal
     out = check_output_dir(out)
     stream = (sys.stderr if sys.stderr.isatty() else None) if progress is True else (
         progress or None)
-    bar = _Progress(3 + len(BUILDERS) + 1, stream)  # compute, figures, plan, render, write
+    bar = _Progress(3 + len(_figures.BUILDERS) + 1, stream)  # compute, figures, plan, render, write
     try:
         c = compute(leg, n_values=n_values, n_grid=n_grid)
         bar.step("computing the studies")
-        arts = figures(c, step=lambda name: bar.step(name.lstrip("_")))
+        arts = _figures.figures(c, step=lambda name: bar.step(name.lstrip("_")))
         plan_figs, plan_claims, note = _plan_parts(leg)
         bar.step("stiffness planning")
         names = [a.name for a in arts + plan_figs]
