@@ -122,6 +122,17 @@ def test_report_has_claims_intervals_table1_and_findings(built):
         assert f'id="{stem}"' in html
 
 
+def test_interval_table_columns(built):
+    """Regression: the paper-form and exact-form columns were once swapped."""
+    from html import escape
+
+    html = (built.out / "report.html").read_text("utf-8")
+    fe = built.computation.studies.feasibility
+    cells = [escape(claims_mod.format_intervals(fe[("a", cr)], "knee"))
+             for cr in ("paper", "exact", "posture")]
+    assert "<td>" + "</td><td>".join(cells) + "</td>" in html
+
+
 # --------------------------------------------------------------------------- claims
 
 

@@ -30,6 +30,10 @@ figure{margin:1.2em 0}figure img{max-width:100%;border:1px solid #ddd}
 figcaption{font-size:.9em;color:#444}.small{font-size:.85em;color:#555}
 """
 
+#: Criteria in the order of the interval table's columns.
+_COLUMNS = ("paper", "exact", "posture")
+assert set(_COLUMNS) == set(CRITERIA)
+
 _VERDICT = {True: ("yes", "yes"), False: ("no", "no"), None: ("na", "cannot check")}
 
 
@@ -69,13 +73,13 @@ def _interval_table(c: Computation) -> str:
                 paper = f"{plo:g}–{phi:g} (“N/m”)"
             cells = [which, {"theta_e": "θe"}.get(param, param), paper]
             cells += [format_intervals(c.studies.feasibility[(param, cr)], which)
-                      for cr in CRITERIA]
+                      for cr in _COLUMNS]
             rows.append(cells)
     for key, fam in c.studies.families.items():
         if fam.ratio is None:
             continue
         cells = ["both", f"a at a/b = {fam.ratio:g}", "—"]
-        cells += [format_intervals(c.studies.feasibility[(key, cr)], "both") for cr in CRITERIA]
+        cells += [format_intervals(c.studies.feasibility[(key, cr)], "both") for cr in _COLUMNS]
         rows.append(cells)
     return _table(("joints", "parameter", "paper says", "pamleg: paper-form range",
                    "pamleg: exact-form range", "pamleg: per posture (exact)"), rows)
