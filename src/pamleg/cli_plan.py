@@ -1,0 +1,262 @@
+"""``pamleg plan``: PAM pressures for a foot stiffness ellipse over take-off.
+
+Usage::
+
+    pamleg plan [--leg FILE] --a A --b B --theta-e-deg T [--json] [--out DIR]
+                [--best-diagonal [nonnegative|feasible]] [--loaded] [--strict]
+    pamleg plan [--leg FILE] --schedule CSV [...]
+    pamleg plan --leg FILE_WITH_A_PLAN_TABLE [...]
+
+The ellipse is a constant (``--a``, ``--b``, ``--theta-e-deg``, all three),
+or a schedule from ``--schedule CSV`` (columns ``t, a, b, theta_e_deg``), or
+the leg file's ``[plan]`` table; the constants and ``--schedule`` exclude
+each other, and either of them overrides ``[plan]``.  With none of the three:
+exit 2.
+
+Exit status: 0 (also when some samples are infeasible: they are listed on
+stderr as runs of samples), 2 for bad input (one line on stderr), 3 with
+``--strict`` when any sample is infeasible.  ``--json`` prints
+:meth:`pamleg.plan.StiffnessPlan.to_dict`.  ``--out DIR`` writes
+``plan.csv`` and the figures of :func:`pamleg.plan_report.plan_figures`
+(PNG, SVG and CSV each), every file through a temporary name and
+``os.replace`` so that none is ever half-written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import math
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .cli import _emit_json, _leg, _table, command
+from .plan import PlanError, StiffnessPlan, load_schedule_csv, plan_takeoff_stiffness
+
+__all__: list[str] = []
+
+#: At most this many runs of infeasible samples are listed on stderr.
+MAX_LISTED_RUNS = 12
+
+
+def _cfg_plan(p: argparse.ArgumentParser) -> None:
+    # Numbers are read as text and checked here, so that a bad value gives one
+    # line (exit 2) rather than argparse's usage block.
+    p.add_argument("--a", metavar="A", help="semi-axis a of Eq. (20), m (constant ellipse)")
+    p.add_argument("--b", metavar="B", help="semi-axis b of Eq. (20), m (constant ellipse)")
+    p.add_argument("--theta-e-deg", metavar="T", help="ellipse angle of Eq. (17), deg")
+    p.add_argument("--schedule", metavar="CSV",
+                   help="ellipse over take-off: CSV with columns t, a, b, theta_e_deg "
+                        "(interpolated linearly onto the take-off samples)")
+    p.add_argument("--best-diagonal", nargs="?", const="nonnegative",
+                   choices=("nonnegative", "feasible"), default=None,
+                   help="plan the diagonal K_q closest to the requested foot stiffness "
+                        "(Frobenius norm in N/m) instead of diag(K_q): 'nonnegative' (the "
+                        "default) keeps D >= 0, 'feasible' keeps each joint within what "
+                        "0..p_max gives; the plain diagonal is reported beside it")
+    p.add_argument("--loaded", action="store_true",
+                   help="include the load term (dJ^T/dq) f of the ground reaction "
+                        "(ERRATA 7; needs [body]); the unloaded plan is reported beside it")
+    p.add_argument("--strict", action="store_true",
+                   help="exit with status 3 if any sample is infeasible")
+    p.add_argument("--out", metavar="DIR", help="write plan.csv and the figures to DIR")
+
+
+def _number(flag: str, text: str | None, *, positive: bool) -> float | None:
+    if text is None:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise PlanError(f"{flag}: not a number: {text!r}") from None
+    if not math.isfinite(value) or (positive and value <= 0.0):
+        need = "positive and finite" if positive else "finite"
+        raise PlanError(f"{flag} must be {need}, got {text}")
+    return value
+
+
+def _writable_dir(path: str) -> Path:
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=out, prefix=".pamleg-check-"):
+            pass
+    except OSError as exc:
+        raise PlanError(f"--out {path}: cannot write there: {exc.strerror or exc}") from None
+    return out
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the usual permissions
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _plan_csv(plan: StiffnessPlan) -> bytes:
+    cols: dict[str, np.ndarray] = {
+        "t (s)": plan.t, "knee (rad)": plan.knee, "hip (rad)": plan.hip,
+        "a (m)": plan.a, "b (m)": plan.b, "theta_e (rad)": plan.theta_e,
+        "k_knee (N m/rad)": plan.k_knee, "k_hip (N m/rad)": plan.k_hip,
+        "coupling (N m/rad)": plan.coupling,
+        "p_knee (Pa)": plan.p_knee, "p_hip (Pa)": plan.p_hip,
+        "feasible": plan.feasible.astype(int),
+        "reason_knee": plan.reason_labels("knee"), "reason_hip": plan.reason_labels("hip"),
+        "realised_a (m)": plan.realised.a, "realised_b (m)": plan.realised.b,
+        "realised_theta_e (rad)": plan.realised.theta_e,
+        "error": plan.error, "axis_error (rad)": plan.axis_error,
+    }
+    gap = plan.torque_gap
+    if plan.torque_needed is not None and gap is not None and plan.force is not None:
+        cols.update({
+            "ground_reaction_x (N)": plan.force[:, 0], "ground_reaction_y (N)": plan.force[:, 1],
+            "torque_needed_knee (N m)": plan.torque_needed[:, 0],
+            "torque_knee (N m)": plan.torque_knee, "gap_knee (N m)": gap[:, 0],
+            "torque_needed_hip (N m)": plan.torque_needed[:, 1],
+            "torque_hip (N m)": plan.torque_hip, "gap_hip (N m)": gap[:, 1],
+        })
+    if "plain" in plan.comparisons:
+        plain = plan.comparisons["plain"]
+        cols.update({"plain_p_knee (Pa)": plain.p_knee, "plain_p_hip (Pa)": plain.p_hip,
+                     "plain_error": plain.error, "plain_feasible": plain.feasible.astype(int)})
+    if "unloaded" in plan.comparisons:
+        un = plan.comparisons["unloaded"]
+        cols.update({"unloaded_p_knee (Pa)": un.p_knee, "unloaded_p_hip (Pa)": un.p_hip})
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(cols)
+    for row in zip(*cols.values(), strict=True):
+        w.writerow([repr(float(v)) if isinstance(v, float | np.floating) else str(v)
+                    for v in row])
+    return buf.getvalue().encode("utf-8")
+
+
+def _write_out(out: Path, plan: StiffnessPlan) -> list[Path]:
+    from .plan_report import plan_figures
+
+    files: dict[str, bytes] = {"plan.csv": _plan_csv(plan)}
+    for art in plan_figures(plan):  # render everything first, then write
+        for fmt in ("png", "svg"):
+            buf = io.BytesIO()
+            art.figure.savefig(buf, format=fmt)
+            files[f"{art.name}.{fmt}"] = buf.getvalue()
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(art.columns)
+        w.writerows([repr(float(v)) for v in row] for row in art.data)
+        files[f"{art.name}.csv"] = buf.getvalue().encode("utf-8")
+        import matplotlib.pyplot as plt
+
+        plt.close(art.figure)
+    written = []
+    for name, data in files.items():
+        _write_atomic(out / name, data)
+        written.append(out / name)
+    return written
+
+
+def _report_infeasible(plan: StiffnessPlan) -> None:
+    runs = plan.infeasible()
+    if not runs:
+        return
+    bad = int(np.count_nonzero(~plan.feasible))
+    sys.stderr.write(f"pamleg: warning: {bad} of {plan.feasible.size} samples infeasible "
+                     f"({len(runs)} runs):\n")
+    for r in runs[:MAX_LISTED_RUNS]:
+        sys.stderr.write(f"pamleg: warning:   {r}\n")
+    if len(runs) > MAX_LISTED_RUNS:
+        sys.stderr.write(f"pamleg: warning:   ... and {len(runs) - MAX_LISTED_RUNS} more runs "
+                         "(see --json 'infeasible')\n")
+
+
+def _print_table(plan: StiffnessPlan) -> None:
+    n = plan.t.size  # type: ignore[union-attr]
+    idx = np.unique(np.linspace(0, n - 1, min(n, 21)).round().astype(int))
+    rows = [[plan.t[i], math.degrees(plan.knee[i]), math.degrees(plan.hip[i]),  # type: ignore
+             plan.k_knee[i], plan.k_hip[i], plan.coupling[i], plan.p_knee[i] / 1e6,
+             plan.p_hip[i] / 1e6, "yes" if plan.feasible[i] else "no",
+             plan.realised.a[i], plan.realised.b[i], math.degrees(plan.realised.theta_e[i]),
+             plan.error[i], math.degrees(plan.axis_error[i])] for i in idx]
+    print(_table(rows, ["t (s)", "knee (deg)", "hip (deg)", "k_knee (N m/rad)",
+                        "k_hip (N m/rad)", "K12 (N m/rad)", "p_knee (MPa)", "p_hip (MPa)",
+                        "feasible", "real a (m)", "real b (m)", "real th_e (deg)",
+                        "rel. error", "axis err (deg)"]))
+    s = plan.summary()
+    print(f"{n} samples, diagonal {plan.diagonal}{', loaded' if plan.loaded else ''}: "
+          f"feasible {s['feasible_fraction']:.1%} (knee {s['feasible_knee']:.1%}, "
+          f"hip {s['feasible_hip']:.1%}); realised foot stiffness: mean relative error "
+          f"{s['error_mean']:.3g}, mean a-axis error {math.degrees(s['axis_error_mean']):.3g} deg "
+          f"(Eq. 22 drops K12, up to {s['coupling_ratio_max']:.2f} of sqrt(k_knee k_hip))")
+    best = plan.compare_best()
+    if best is not None:
+        b = best["summary"]
+        print(f"best vs plain diagonal: mean error {b['error_mean_plain']:.3g} -> "
+              f"{b['error_mean_best']:.3g} (improved at {b['improved_fraction']:.1%} of samples); "
+              f"feasible {b['feasible_fraction_plain']:.1%} -> {b['feasible_fraction_best']:.1%}")
+    un = plan.compare_unloaded()
+    if un is not None:
+        u = un["summary"]
+        print(f"load term (ERRATA 7) moves the pressures by up to {u['dp_knee_max'] / 1e6:.3g} MPa "
+              f"(knee) and {u['dp_hip_max'] / 1e6:.3g} MPa (hip); feasible "
+              f"{u['feasible_fraction_unloaded']:.1%} unloaded -> "
+              f"{u['feasible_fraction_loaded']:.1%} loaded")
+    pre = plan.preload()
+    if pre is not None:
+        for name, p in pre.items():
+            if p.samples == 0:
+                print(f"torque {name}: no feasible sample to compare")
+                continue
+            print(f"torque {name}: needed minus produced {p.gap_mean:+.3g} N m on average "
+                  f"(RMS {p.gap_rms:.3g}) over {p.samples} feasible samples; moving the spring "
+                  f"rest angle by {math.degrees(p.shift):+.3g} deg to "
+                  f"{math.degrees(p.spring_rest):.4g} deg closes it on average "
+                  f"(RMS left {p.residual_rms:.3g} N m)")
+    else:
+        print("torque check needs a [body] table (mass) in the leg file")
+
+
+@command("plan", "PAM pressures for a foot stiffness ellipse over take-off (issue 5)",
+         _cfg_plan)
+def _cmd_plan(args: argparse.Namespace) -> int:
+    a = _number("--a", args.a, positive=True)
+    b = _number("--b", args.b, positive=True)
+    th = _number("--theta-e-deg", args.theta_e_deg, positive=False)
+    given = [v is not None for v in (a, b, th)]
+    if any(given) and not all(given):
+        raise PlanError("give --a, --b and --theta-e-deg together (or a --schedule)")
+    if all(given) and args.schedule is not None:
+        raise PlanError("give either --a/--b/--theta-e-deg or --schedule, not both")
+    out = _writable_dir(args.out) if args.out is not None else None
+    leg = _leg(args)
+    schedule = load_schedule_csv(args.schedule) if args.schedule is not None else None
+    if not all(given) and schedule is None and leg.plan is None:
+        raise PlanError("no foot stiffness ellipse: give --a, --b and --theta-e-deg, or "
+                        f"--schedule CSV, or a [plan] table in {leg.source}")
+    diagonal = {None: "plain", "nonnegative": "best", "feasible": "best-feasible"}[
+        args.best_diagonal]
+    plan = plan_takeoff_stiffness(
+        leg, a, b, None if th is None else math.radians(th), schedule=schedule,
+        loaded=args.loaded, diagonal=diagonal)
+    if args.json:
+        _emit_json(plan.to_dict())
+    else:
+        _print_table(plan)
+    if out is not None:
+        written = _write_out(out, plan)
+        sys.stderr.write(f"pamleg: wrote {len(written)} files to {out}\n")
+    _report_infeasible(plan)
+    if args.strict and not np.all(plan.feasible):
+        return 3
+    return 0

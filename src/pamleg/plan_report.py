@@ -1,0 +1,313 @@
+"""Figures and claims of the stiffness planner (issue 5) for the report.
+
+:func:`figures` and :func:`claims` are what ``pamleg reproduce`` calls;
+:func:`plan_figures` draws any :class:`~pamleg.plan.StiffnessPlan` (``pamleg
+plan --out`` uses it).  Nothing here computes a formula: it draws and words
+what :mod:`pamleg.plan` returned.  Figures are ``matplotlib.figure.Figure``
+objects made without pyplot, after :func:`pamleg.style.apply`, coloured from
+:data:`pamleg.style.COLORS` only.
+
+The report's plan is the paper's: the plain diagonal (Eq. 22), unloaded, for
+the leg's ``[plan]`` schedule or, without one, the held ellipse of
+``[study]`` (Section 5.2: a = 0.15 m, b = 0.09 m, θe = π/2 on the reference
+leg); the torque check needs ``[body]``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import style
+from .artifacts import Claim, FigureArtifact
+from .errors import LegError
+from .leg import Leg
+from .plan import StiffnessPlan, plan_takeoff_stiffness
+
+__all__ = ["ELLIPSE_SAMPLES", "claims", "figures", "plan_figures", "report_plan"]
+
+#: Fractions of the take-off at which requested and realised ellipses are drawn.
+ELLIPSE_SAMPLES = (0.0, 0.35, 0.7, 0.95)
+
+_COLS = {"knee": "pressure_knee", "hip": "pressure_hip"}
+
+
+def report_plan(leg: Leg, **options: object) -> StiffnessPlan:
+    """The plan the report shows: the leg's ``[plan]``, else ``[study]``'s held ellipse.
+
+    Parameters
+    ----------
+    leg : Leg
+        Needs ``[takeoff]`` and ``[plan]`` or ``[study]``.
+    **options
+        Passed to :func:`pamleg.plan.plan_takeoff_stiffness` (``diagonal``,
+        ``loaded``).
+
+    Returns
+    -------
+    StiffnessPlan
+
+    Raises
+    ------
+    LegError
+        If ``[takeoff]`` is missing, or both ``[plan]`` and ``[study]``.
+    """
+    leg.require("takeoff")
+    if leg.plan is not None:
+        return plan_takeoff_stiffness(leg, **options)  # type: ignore[arg-type]
+    if leg.study is None:
+        raise LegError(leg.source, "plan", None, "table is missing, and so is [study]: the "
+                       "stiffness-planning figures need a foot stiffness ellipse")
+    s = leg.study
+    return plan_takeoff_stiffness(leg, s.a, s.b, s.theta_e, **options)  # type: ignore[arg-type]
+
+
+def _figure(ncols: int, nrows: int = 1, width: float = 3.7, height: float = 3.4):
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(width * ncols, height * nrows), layout="constrained")
+
+
+def _runs(mask: NDArray) -> list[tuple[int, int]]:
+    """(first, last) index of each run of True."""
+    m = np.r_[False, np.asarray(mask, bool), False]
+    edges = np.flatnonzero(m[1:] != m[:-1])
+    return list(zip(edges[::2], edges[1::2] - 1, strict=True))
+
+
+def _fig_pressures(plan: StiffnessPlan) -> FigureArtifact:
+    t, p_max = plan.t, plan.leg.pam.p_max
+    fig = _figure(1, width=6.4, height=3.8)
+    ax = fig.subplots()
+    ax.axhspan(0.0, p_max / 1e6, color=style.COLORS["limit"], alpha=0.08, lw=0)
+    ax.axhline(p_max / 1e6, color=style.COLORS["limit"], ls="--", lw=1.2,
+               label=f"p_max = {p_max / 1e6:g} MPa")
+    ax.axhline(0.0, color=style.COLORS["limit"], ls=":", lw=1.2, label="p = 0")
+    for joint in ("knee", "hip"):
+        p = getattr(plan, f"p_{joint}") / 1e6
+        ok = getattr(plan, f"feasible_{joint}")
+        color = style.COLORS[_COLS[joint]]
+        ax.plot(t, np.where(ok, p, np.nan), color=color, lw=2, label=f"{joint}, feasible")
+        ax.plot(t, np.where(ok, np.nan, p), color=color, lw=1.2, ls="--",
+                label=f"{joint}, infeasible")
+    ax.set(xlabel="time t (s)", ylabel="planned PAM pressure p (MPa)",
+           title=f"Pressures for the planned joint stiffness ({plan.diagonal} diagonal)")
+    ax.legend(loc="best", fontsize=8)
+    s = plan.summary()
+    return FigureArtifact(
+        "plan_pressures", "Planned PAM pressures over the take-off",
+        "Pressures that give each joint the diagonal of K_q = Jᵀ K_F J (Eq. 22, ERRATA 6) "
+        "at every take-off sample, in closed form from the exact stiffness K = c p + k "
+        f"(ERRATA 4).  Dashed where the pressure leaves 0..p_max or the muscle is not ok: "
+        f"{s['feasible_fraction']:.0%} of the samples are feasible at both joints (knee "
+        f"{s['feasible_knee']:.0%}, hip {s['feasible_hip']:.0%}).",
+        fig, ("t (s)", "p_knee (Pa)", "p_hip (Pa)", "p_max (Pa)", "feasible knee",
+              "feasible hip"),
+        np.column_stack([t, plan.p_knee, plan.p_hip, np.full_like(t, p_max),
+                         plan.feasible_knee, plan.feasible_hip]))
+
+
+def _fig_ellipses(plan: StiffnessPlan) -> FigureArtifact:
+    from .report import ellipse_outline  # Eq. (17)'s geometry, drawn in one place
+
+    n = plan.t.size  # type: ignore[union-attr]
+    idx = sorted({min(n - 1, round(f * (n - 1))) for f in ELLIPSE_SAMPLES})
+    fig = _figure(len(idx), width=2.9, height=3.7)
+    axes = np.atleast_1d(fig.subplots(1, len(idx)))
+    rows = []
+    reach = 0.0
+    for ax, i in zip(axes, idx, strict=True):
+        req = ellipse_outline(plan.a[i], plan.b[i], plan.theta_e[i])
+        r = plan.realised
+        ax.plot(req[:, 0], req[:, 1], color=style.COLORS["requested"], lw=1.8,
+                label="requested (Eq. 20)")
+        if bool(r.positive_definite[i]):
+            real = ellipse_outline(r.a[i], r.b[i], r.theta_e[i])
+            ax.plot(real[:, 0], real[:, 1], color=style.COLORS["realised"], lw=1.8,
+                    label="realised by diag(K_q)")
+        else:
+            real = np.full_like(req, np.nan)
+            ax.text(0.5, 0.05, "realised: not positive definite", transform=ax.transAxes,
+                    ha="center", fontsize=8)
+        reach = max(reach, float(np.nanmax(np.abs(np.r_[req.ravel(), real.ravel()]))))
+        ax.set(xlabel="foot displacement ΔX (m)",
+               title=f"t = {plan.t[i]:.3g} s\nerror {plan.error[i]:.2f}, "  # type: ignore
+                     f"a-axis off {math.degrees(plan.axis_error[i]):.0f}°")
+        rows.append(np.column_stack([np.full(len(req), plan.t[i]), req, real]))  # type: ignore
+    for ax in axes:  # one scale for all panels, equal axes
+        ax.set(xlim=(-1.05 * reach, 1.05 * reach), ylim=(-1.05 * reach, 1.05 * reach),
+               aspect="equal")
+    axes[0].set_ylabel("foot displacement ΔY (m)")
+    axes[0].legend(loc="lower left", fontsize=8)
+    return FigureArtifact(
+        "plan_ellipses", "Requested and realised foot stiffness ellipses",
+        "Unit-energy displacement ellipses ΔXᵀ K_F ΔX = 1 (ERRATA 5) at a few take-off "
+        "samples: the one requested and the one a leg with one mono-articular PAM per joint "
+        "realises, J⁻ᵀ diag(K_q) J⁻¹ (Eq. 16), once the coupling K_q[0,1] is dropped "
+        "(ERRATA 6).  Titles: relative Frobenius error and the angle between the a-axes.",
+        fig, ("t (s)", "requested dX (m)", "requested dY (m)", "realised dX (m)",
+              "realised dY (m)"), np.vstack(rows))
+
+
+def _fig_torque(plan: StiffnessPlan) -> FigureArtifact | None:
+    if plan.torque_needed is None:
+        return None
+    gap, pre = plan.torque_gap, plan.preload()
+    fig = _figure(2, width=3.9, height=3.6)
+    cols, data = ["t (s)"], [plan.t]
+    for i, (ax, joint) in enumerate(zip(fig.subplots(1, 2, sharex=True), ("knee", "hip"),
+                                        strict=True)):
+        produced = getattr(plan, f"torque_{joint}")
+        ax.plot(plan.t, plan.torque_needed[:, i], color=style.COLORS["requested"], lw=1.6,
+                label="needed, Jᵀ(−f)")
+        ax.plot(plan.t, produced, color=style.COLORS[joint], lw=1.8,
+                label="produced at the planned pressure")
+        ax.plot(plan.t, gap[:, i], color=style.COLORS["torque_gap"], lw=1.2,  # type: ignore
+                ls="--", label="gap (needed − produced)")
+        ax.axhline(0.0, color=style.COLORS["limit"], lw=0.8)
+        p = pre[joint]  # type: ignore[index]
+        note = (f"spring rest {math.degrees(p.shift):+.1f}° closes the mean gap"
+                if math.isfinite(p.shift) else "no feasible sample")
+        ax.set(xlabel="time t (s)", ylabel=f"{joint} torque τ (N·m)",
+               title=f"{joint}: {note}")
+        ax.legend(loc="best", fontsize=7)
+        cols += [f"{joint} needed (N m)", f"{joint} produced (N m)", f"{joint} gap (N m)"]
+        data += [plan.torque_needed[:, i], produced, gap[:, i]]  # type: ignore[index]
+    return FigureArtifact(
+        "plan_torque_gap", "Torque the planned pressures produce vs the torque the take-off needs",
+        "With one PAM and one spring per joint one pressure sets both stiffness and torque.  "
+        "Needed: Jᵀ(−f) with f = m (a_c + g ŷ) the ground reaction of the planned centroid "
+        "acceleration ([body] mass at the hip, ERRATA 2).  Produced: muscle and spring torque "
+        "(evaluate_joint) at the planned pressure, feasible samples only.  A shift of the "
+        "spring's rest angle by mean gap / k closes the gap on average without changing the "
+        "stiffness.",
+        fig, tuple(cols), np.column_stack(data))
+
+
+def plan_figures(plan: StiffnessPlan) -> list[FigureArtifact]:
+    """Figures of a take-off stiffness plan: pressures, ellipses, torque gap.
+
+    Parameters
+    ----------
+    plan : StiffnessPlan
+        A take-off plan (one-dimensional, with times).
+
+    Returns
+    -------
+    list of FigureArtifact
+        ``plan_pressures``, ``plan_ellipses`` and, when the plan has a ground
+        reaction, ``plan_torque_gap``.
+    """
+    style.apply()
+    out = [_fig_pressures(plan), _fig_ellipses(plan)]
+    torque = _fig_torque(plan)
+    if torque is not None:
+        out.append(torque)
+    return out
+
+
+def figures(leg: Leg) -> list[FigureArtifact]:
+    """The planner's figures for the report of ``pamleg reproduce``.
+
+    Parameters
+    ----------
+    leg : Leg
+        Needs ``[takeoff]`` and ``[plan]`` or ``[study]``; ``[body]`` for the
+        torque figure.
+
+    Returns
+    -------
+    list of FigureArtifact
+
+    Raises
+    ------
+    LegError
+        If a table the planner needs is missing.
+    """
+    return plan_figures(report_plan(leg))
+
+
+def claims(leg: Leg) -> list[Claim]:
+    """Rows for the report's claims table that the planner can check.
+
+    Parameters
+    ----------
+    leg : Leg
+        As for :func:`figures`.
+
+    Returns
+    -------
+    list of Claim
+
+    Raises
+    ------
+    LegError
+        If a table the planner needs is missing.
+    """
+    plan = report_plan(leg)
+    s = plan.summary()
+    ell = (f"a = {plan.a[0]:.3g} m, b = {plan.b[0]:.3g} m, θe = "
+           f"{math.degrees(plan.theta_e[0]):.4g}°" if np.ptp(plan.a) == np.ptp(plan.b)
+           == np.ptp(plan.theta_e) == 0 else "the [plan] schedule")
+    out = [
+        Claim("Section 5.2 (planning)",
+              "the expected joint stiffness for jumping is planned from the foot ellipse "
+              "(a = 0.15, b = 0.09, θe = π/2 lies inside the output stiffness range); the "
+              "paper stops at joint stiffness and never plans pressures",
+              f"for {ell}: the pressures that give diag(K_q) lie in 0..p_max with the muscles "
+              f"ok at {s['feasible_fraction']:.0%} of the take-off samples (knee "
+              f"{s['feasible_knee']:.0%}, hip {s['feasible_hip']:.0%})",
+              s["feasible_fraction"] == 1.0,
+              "Per sample: the posture at time t must reach the stiffness asked at time t; a "
+              "range over all postures and pressures is not enough."),
+        Claim("Eq. (16), (21)-(22)",
+              "the diagonal joint stiffness A1/(a²b²), A2/(a²b²) realises the planned foot "
+              "stiffness ellipse",
+              f"J⁻ᵀ diag(K_q) J⁻¹ differs from the requested K_F by {s['error_mean']:.0%} on "
+              f"average (relative Frobenius, up to {s['error_max']:.0%}); its a-axis is off by "
+              f"{math.degrees(s['axis_error_mean']):.0f}° on average",
+              s["error_max"] <= 0.05,
+              "ERRATA 6: the coupling K_q[0,1] that one mono-articular PAM per joint cannot "
+              "produce is dropped; agreement is read as a relative error of at most 5 %."),
+    ]
+    best = report_plan(leg, diagonal="best").compare_best()
+    if best is not None:
+        b = best["summary"]
+        out.append(Claim(
+            "Eq. (22) (beyond the paper)",
+            "takes the diagonal of Jᵀ K_F J as the joint stiffness",
+            f"the diagonal closest to K_F (least squares, D >= 0) lowers the mean relative "
+            f"error from {b['error_mean_plain']:.2f} to {b['error_mean_best']:.2f}; feasible "
+            f"samples {b['feasible_fraction_plain']:.0%} -> {b['feasible_fraction_best']:.0%}",
+            None, "Not a claim of the paper: how much a better choice of diagonal recovers."))
+    if leg.body is not None:
+        loaded = report_plan(leg, loaded=True).compare_unloaded()
+        u = loaded["summary"]  # type: ignore[index]
+        out.append(Claim(
+            "Eq. (16) (ERRATA 7)",
+            "maps foot to joint stiffness by J alone, which holds only at an unloaded "
+            "equilibrium",
+            f"with the ground reaction of the take-off ({leg.body.mass:g} kg), the load term "
+            f"(∂Jᵀ/∂q) f moves the planned pressures by up to {u['dp_knee_max'] / 1e6:.2f} MPa "
+            f"(knee) and {u['dp_hip_max'] / 1e6:.2f} MPa (hip), p_max = "
+            f"{leg.pam.p_max / 1e6:g} MPa; feasible {u['feasible_fraction_unloaded']:.0%} -> "
+            f"{u['feasible_fraction_loaded']:.0%}",
+            None, "The paper does not consider the load; pamleg reports its size."))
+        pre = plan.preload()
+        words = []
+        for joint, p in pre.items():  # type: ignore[union-attr]
+            if p.samples:
+                words.append(f"{joint}: gap {p.gap_mean:+.2f} N·m mean (RMS {p.gap_rms:.2f}); "
+                             f"rest angle {math.degrees(p.shift):+.1f}° closes it on average")
+            else:
+                words.append(f"{joint}: no feasible sample")
+        out.append(Claim(
+            "Sections 4, 5.2 (beyond the paper)",
+            "plans joint stiffness only; with one PAM per joint the same pressure also sets "
+            "the joint torque",
+            "; ".join(words),
+            None, "Torque needed: Jᵀ(−f) from the planned centroid acceleration; produced: "
+                  "muscle and spring at the planned pressure."))
+    return out
