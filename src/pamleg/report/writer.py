@@ -242,7 +242,8 @@ def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = Fal
     out = check_output_dir(out)
     stream = (sys.stderr if sys.stderr.isatty() else None) if progress is True else (
         progress or None)
-    bar = _Progress(3 + len(_figures.BUILDERS) + 1, stream)  # compute, figures, plan, render, write
+    # compute, figures, planner, rendering (re-counted per figure below), writing
+    bar = _Progress(3 + len(_figures.BUILDERS) + 1, stream)
     try:
         c = compute(leg, n_values=n_values, n_grid=n_grid)
         bar.step("computing the studies")
@@ -253,10 +254,11 @@ def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = Fal
         if len(set(names)) != len(names):
             raise ValueError(f"two figures share a name: {sorted(names)}")
         files: dict[str, bytes] = {}
+        bar.total = bar.done + len(arts) + len(plan_figs) + 1  # now known: one per figure
         for art in arts + plan_figs:
             files.update(render_artifact(art))
             art.figure.clear()
-        bar.step("rendering")
+            bar.step(f"rendering {art.name}")
         cls = compute_claims(c) + plan_claims
         cols, rows = c.landing.table()
         files["table1.csv"] = csv_bytes(cols, rows)
