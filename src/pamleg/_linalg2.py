@@ -38,6 +38,11 @@ def inv2(M: ArrayLike) -> NDArray:
     ------
     numpy.linalg.LinAlgError
         If any matrix is exactly singular (as ``np.linalg.inv``).
+
+    Notes
+    -----
+    ``det`` is a product of entries, so their magnitudes must lie within
+    1e-150..1e150 (a Jacobian in m/rad always does).
     """
     M = np.asarray(M, dtype=float)
     m00, m01, m10, m11 = M[..., 0, 0], M[..., 0, 1], M[..., 1, 0], M[..., 1, 1]
@@ -61,7 +66,9 @@ def eigh2(S: ArrayLike) -> tuple[NDArray, NDArray]:
     eigenvector of ``m - d`` is taken from whichever row of ``S - (m - d) I``
     is better conditioned (its norm is at least ``d``), so it is accurate for
     every ``d > 0``; at ``d = 0`` (a multiple of the identity) the columns are
-    ``(1, 0)`` and ``(0, 1)``, as LAPACK returns them.
+    ``(1, 0)`` and ``(0, 1)``, as LAPACK returns them.  Entries are squared
+    (``np.hypot`` is five times slower), so their magnitudes must lie within
+    1e-150..1e150; a stiffness in SI units always does.
 
     Parameters
     ----------
@@ -78,7 +85,7 @@ def eigh2(S: ArrayLike) -> tuple[NDArray, NDArray]:
     p, r, q = S[..., 0, 0], S[..., 1, 1], S[..., 1, 0]
     m = 0.5 * (p + r)
     h = 0.5 * (p - r)
-    d = np.sqrt(h * h + q * q)  # not np.hypot: 5x slower; entries are far below 1e150
+    d = np.sqrt(h * h + q * q)  # not np.hypot: 5x slower (see the docstring)
     w = np.empty(S.shape[:-1])
     w[..., 0] = m - d
     w[..., 1] = m + d
