@@ -236,3 +236,16 @@ def test_stiffness_bounds_forms(ref):
     for form in ("exact", "paper"):
         lo, hi = b[form]["knee"]
         assert (lo[0], hi[0]) == rng.bounds("knee", form)
+
+
+def test_errata6_example(leg_dict):
+    """ERRATA 6: l1 = 0.22, l2 = 0.25 m, knee -60, hip 30 deg, asking for (0.15, 0.09, 94.5 deg)
+    gives back a = 0.13, b = 0.037, theta_e = 164 deg once the coupling is dropped."""
+    leg = pamleg.leg_from_dict(leg_dict, "<fixture>")
+    assert (leg.segments.l1, leg.segments.l2) == (0.22, 0.25)
+    r = realised_ellipse(leg, 0.15, 0.09, math.radians(94.5), math.radians(-60),
+                         math.radians(30))
+    # ERRATA 6 prints two significant figures (three for b, whole degrees).
+    assert round(float(r.realised.a), 2) == 0.13
+    assert round(float(r.realised.b), 3) == 0.037
+    assert round(math.degrees(float(r.realised.theta_e))) == 164
