@@ -160,7 +160,7 @@ def families(leg: Leg) -> dict[str, Family]:
     out = {
         "a": Family("a", "a", "a (m)", st.a_range, held),
         "b": Family("b", "b", "b (m)", st.b_range, held),
-        "theta_e": Family("theta_e", "theta_e", "theta_e (deg)", st.theta_e_range, held),
+        "theta_e": Family("theta_e", "theta_e", "θe (deg)", st.theta_e_range, held),
     }
     for r in st.ratios:
         key = f"ratio{r:g}"
