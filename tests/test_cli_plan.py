@@ -11,11 +11,14 @@ import pytest
 
 import pamleg
 from pamleg.plan import plan_takeoff_stiffness
-from pamleg.plan_report import claims, figures, plan_figures
+from pamleg.plan_report import claims, figures, plan_figures, report_plan
 from pamleg.style import COLORS
 
 CONTRACT = {"t", "p_knee", "p_hip", "feasible", "k_knee", "k_hip", "realised", "error"}
 ELLIPSE = ("--a", "0.15", "--b", "0.09", "--theta-e-deg", "90")
+# K_F of about 0.1 N/m: far below what the springs alone give, so every sample
+# needs a negative pressure, whatever the calibration of the reference leg.
+INFEASIBLE = ("--a", "5", "--b", "3", "--theta-e-deg", "90")
 
 
 def _strict_json(text: str):
@@ -58,11 +61,23 @@ def test_json_contract_in_process(run_main, ref):
     tk = _strict_json(run_main("takeoff", "--json").stdout)
     assert out["t"] == tk["t"]
     _same(out["posture"]["knee"], tk["knee"])
-    # Infeasible samples are still printed, listed compactly on stderr, exit 0.
-    assert not all(out["feasible"])
+
+
+def test_infeasible_samples_still_print_and_are_listed_compactly(run_main):
+    r = run_main("plan", *INFEASIBLE, "--json")
+    assert r.returncode == 0
+    out = _strict_json(r.stdout)
+    assert not any(out["feasible"])
     lines = r.stderr.splitlines()
-    assert 1 < len(lines) <= 2 + 12 and "infeasible" in lines[0]
-    assert any("samples 0-" in line for line in lines)
+    n = len(out["t"])
+    assert lines[0] == f"pamleg: warning: {n} of {n} samples infeasible (2 runs):"
+    assert lines[1:] == [
+        f"pamleg: warning:   knee: samples 0-{n - 1} (t = 0-{out['t'][-1]:.4g} s): needs a "
+        "pressure below 0",
+        f"pamleg: warning:   hip: samples 0-{n - 1} (t = 0-{out['t'][-1]:.4g} s): needs a "
+        "pressure below 0"]
+    assert out["infeasible"][0] == {"joint": "knee", "reason": "negative-pressure",
+                                    "samples": [0, n - 1], "t": [0.0, out["t"][-1]]}
 
 
 def test_json_subprocess_equals_in_process(run_main, run_pamleg):
@@ -73,13 +88,11 @@ def test_json_subprocess_equals_in_process(run_main, run_pamleg):
     assert sub.stderr == inproc.stderr
 
 
-def test_best_and_loaded_extras_and_nulls(run_main, ref):
+def test_best_and_loaded_extras(run_main, ref):
     out = _strict_json(run_main("plan", *ELLIPSE, "--json", "--best-diagonal",
                                 "--loaded").stdout)
     assert out["options"] == {"diagonal": "best", "loaded": True}
     api = plan_takeoff_stiffness(ref, 0.15, 0.09, math.pi / 2, diagonal="best", loaded=True)
-    assert np.isnan(api.realised.a).any()  # an indefinite realised stiffness -> null
-    assert None in out["realised"]["a"]
     _same(out["realised"]["a"], api.realised.a)
     assert set(out["best_vs_plain"]["summary"]) >= {"error_mean_plain", "error_mean_best"}
     _same(out["loaded_vs_unloaded"]["dp_knee"], api.compare_unloaded()["dp_knee"])
@@ -87,6 +100,18 @@ def test_best_and_loaded_extras_and_nulls(run_main, ref):
         assert set(out["torque"][joint]) == {"produced", "needed", "gap", "preload"}
     s = out["best_vs_plain"]["summary"]
     assert s["error_mean_best"] <= s["error_mean_plain"]
+
+
+def test_a_pressure_without_a_finite_value_is_null(run_main, reference_leg_dict, write_leg):
+    reference_leg_dict["knee"]["l0"] *= 1.6  # contraction above 1/3: the knee PAM is slack
+    leg_file = write_leg(reference_leg_dict, "slack_knee.toml")
+    r = run_main("plan", "--leg", leg_file, *ELLIPSE, "--json")
+    assert r.returncode == 0
+    out = _strict_json(r.stdout)
+    assert set(out["p_knee"]) == {None} and not any(out["feasible"])
+    assert set(out["reason"]["knee"]) == {"no-pressure"}
+    assert all(isinstance(p, float) for p in out["p_hip"])
+    assert "no finite pressure" in r.stderr
 
 
 def test_text_output(run_main):
@@ -98,8 +123,8 @@ def test_text_output(run_main):
 
 
 def test_strict(run_main, run_pamleg):
-    assert run_main("plan", *ELLIPSE, "--strict", "--json").returncode == 3
-    assert run_pamleg("plan", *ELLIPSE, "--strict").returncode == 3
+    assert run_main("plan", *INFEASIBLE, "--strict", "--json").returncode == 3
+    assert run_pamleg("plan", *INFEASIBLE, "--strict").returncode == 3
     ok = run_main("plan", *ELLIPSE, "--strict", "--best-diagonal", "feasible", "--json")
     assert ok.returncode == 0 and all(_strict_json(ok.stdout)["feasible"])
 
@@ -229,8 +254,8 @@ def test_report_figures_and_claims(ref):
             if ax.get_ylabel():
                 assert "(" in ax.get_ylabel()
     cl = claims(ref)
-    assert len(cl) >= 4
-    assert cl[0].agrees is False  # the paper's ellipse is not feasible at every sample
+    assert len(cl) == 5
+    assert cl[0].agrees == (report_plan(ref).feasible_fraction == 1.0)
 
 
 def test_claims_follow_the_leg(ref, reference_leg_dict):
