@@ -54,19 +54,20 @@ def _leg(d) -> pamleg.Leg:
     return pamleg.leg_from_dict(d, "<test>")
 
 
+#: A take-off for the fixture leg (the reference leg's of an earlier calibration,
+#: fixed here so that recalibrating the reference leg does not move these tests):
+#: knee about -110 to -44 deg, hip about 50 to 16 deg.
+TAKEOFF = {"duration": 0.4, "samples": 201, "start": [0.0, 0.32], "liftoff": [-0.03, 0.485],
+           "jump_height": 0.05, "jump_distance": -0.15, "start_acceleration": [0.0, 0.0],
+           "u1": 400.0, "u2": -500.0, "lambda1": 3, "lambda2": 3, "lambda3": 3, "lambda4": 3}
+
+
 @pytest.fixture(scope="module")
-def takeoff_leg_dict(reference_leg_dict_module):
+def takeoff_leg_dict():
     d = copy.deepcopy(FIXTURE_LEG)
-    d["takeoff"] = reference_leg_dict_module["takeoff"]
+    d["takeoff"] = copy.deepcopy(TAKEOFF)
     d["body"] = {"mass": 2.5}
     return d
-
-
-@pytest.fixture(scope="module")
-def reference_leg_dict_module():
-    import tomllib
-
-    return tomllib.loads(pamleg.reference_leg_text())
 
 
 @pytest.fixture(scope="module")
