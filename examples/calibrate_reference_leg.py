@@ -15,7 +15,11 @@ Eqs. (5) and (8).  Both forms equal the spring constant at zero pressure, so:
   ``max_contraction - 0.005``, so every muscle state along take-off is ``ok``.
 
 Everything else (segments, limits, take-off, the short offsets ``t1``, ``h1``,
-the DMSP-10 data) is fixed beforehand in the leg file.
+the DMSP-10 data) is fixed beforehand in the leg file; the segments and the
+take-off were chosen so that Section 5.2's statements hold (ERRATA 8), which
+``--check`` verifies too: at theta_e = pi/2, b = 0.09 m, every a from 0.13 to
+0.16 m keeps both joints inside the paper's ranges over the whole take-off,
+and the stiffness trends with a, b and theta_e have the paper's signs.
 
 Usage::
 
@@ -35,6 +39,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import brentq
 
+from pamleg.ellipse import ellipse_to_joint
 from pamleg.joint import pam_length, stiffness_pressure_coefficients
 from pamleg.leg import JointGeometry, leg_from_dict, reference_leg_text
 from pamleg.takeoff import plan_takeoff, stiffness_range
@@ -106,6 +111,28 @@ def check(text: str) -> list[str]:
                 problems.append(f"{name} paper-form bound {have:.4g} vs paper {want:.4g}")
         if rng.not_ok(name):
             problems.append(f"{name}: {rng.not_ok(name)} take-off points with a muscle not ok")
+    # Section 5.2 (ERRATA 8): at theta_e = pi/2, b = 0.09 m, a from 0.13 to 0.16 m keeps
+    # both joints inside the paper's ranges over the whole take-off; near theta_e = pi/2
+    # the knee stiffness falls and the hip stiffness rises as theta_e grows; both fall
+    # as a or b grow.
+    plan = rng.plan
+    for a in np.linspace(0.13, 0.16, 7):
+        K = ellipse_to_joint(leg, a, 0.09, np.pi / 2, plan.knee, plan.hip)
+        for i, (name, (lo, hi)) in enumerate(PAPER.items()):
+            if K[:, i, i].min() < lo or K[:, i, i].max() > hi:
+                problems.append(f"Section 5.2: {name} leaves its range at a = {a:.3f} m")
+    d = 1e-4
+    for param, sign, index in (("theta_e", -1, 0), ("theta_e", +1, 1), ("a", -1, 0),
+                               ("a", -1, 1), ("b", -1, 0), ("b", -1, 1)):
+        held = {"a": 0.15, "b": 0.09, "theta_e": np.pi / 2}
+        up, down = dict(held), dict(held)
+        up[param] += d
+        down[param] -= d
+        dK = (ellipse_to_joint(leg, **up, knee=plan.knee, hip=plan.hip)
+              - ellipse_to_joint(leg, **down, knee=plan.knee, hip=plan.hip))[:, index, index]
+        if not np.all(sign * dK > 0):
+            problems.append(f"Section 5.2: {('knee', 'hip')[index]} stiffness does not "
+                            f"{'rise' if sign > 0 else 'fall'} with {param} at every sample")
     span = {"knee": 85.0, "hip": 55.0}
     for name, angles in (("knee", rng.plan.knee), ("hip", rng.plan.hip)):
         if np.degrees(np.ptp(angles)) > span[name]:

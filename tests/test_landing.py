@@ -52,7 +52,7 @@ def test_vertical_postures_put_the_centroid_above_the_foot(ref):
 
 def test_vertical_postures_reproduce_the_table(ref):
     """The [landing] angles are vertical_postures of the heights in its comment."""
-    ik = vertical_postures(ref, [0.33, 0.365, 0.40, 0.435, 0.47])
+    ik = vertical_postures(ref, [0.42, 0.45, 0.48, 0.51, 0.54])
     np.testing.assert_allclose(np.degrees(ik.knee), np.degrees(ref.landing.knee), atol=1e-4)
     np.testing.assert_allclose(np.degrees(ik.hip), np.degrees(ref.landing.hip), atol=1e-4)
 

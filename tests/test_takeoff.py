@@ -170,16 +170,16 @@ def test_path_stays_inside_the_motion_space(plan, ref):
 
 
 def test_limit_violation_names_joint_time_and_angle(reference_leg_dict):
-    reference_leg_dict["takeoff"].update(u1=0.0, u2=0.0)  # the bare quintic dips deeper
+    reference_leg_dict["takeoff"].update(u1=0.0, u2=1000.0)  # a countermovement dip
     leg = _leg(reference_leg_dict)
-    with pytest.raises(TakeoffError, match=r"hip angle .* deg at t = .* s .*outside"):
+    with pytest.raises(TakeoffError, match=r"knee angle .* deg at t = .* s .*outside"):
         plan_takeoff(leg)
     plan = plan_takeoff(leg, allow_violations=True)
-    assert plan.violations and plan.violations[0].joint == "hip"
+    assert plan.violations and plan.violations[0].joint == "knee"
     assert not plan.within_limits.all()
     v = plan.violations[0]
     i = int(np.argmin(np.abs(plan.t - v.t)))
-    assert plan.hip[i] == pytest.approx(plan.hip.max())
+    assert plan.knee[i] == pytest.approx(plan.knee.min()) == pytest.approx(v.angle)
 
 
 BAD_TAKEOFF = [
