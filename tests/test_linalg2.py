@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from pamleg._linalg2 import eigh2, inv2
+from pamleg._linalg2 import congruence2, eigh2, inv2
 
 # eigh2 squares its entries (no np.hypot, for speed): magnitudes in 1e-150..1e150
 # do not under- or overflow; stiffness entries are 1e-3..1e6.
@@ -67,3 +67,15 @@ def test_inv2_raises_on_an_exactly_singular_matrix_like_numpy():
         inv2(np.array([[[1.0, 2.0], [2.0, 4.0]], [[1.0, 0.0], [0.0, 1.0]]]))
     with pytest.raises(np.linalg.LinAlgError):
         np.linalg.inv(np.array([[1.0, 2.0], [2.0, 4.0]]))
+
+
+@settings(deadline=None, max_examples=100)
+@given(st.sampled_from([((5, 2, 2), (5, 2, 2)), ((4, 2, 2), (2, 2)), ((2, 2), (3, 2, 2, 2)),
+                        ((3, 1, 2, 2), (1, 4, 2, 2))]), st.integers(0, 2**32 - 1))
+def test_congruence2_matches_matmul(shapes, seed):
+    rng = np.random.default_rng(seed)
+    A, K = rng.normal(size=shapes[0]), rng.normal(size=shapes[1])
+    ref = np.swapaxes(A, -1, -2) @ K @ A
+    got = congruence2(A, K)
+    assert got.shape == ref.shape
+    np.testing.assert_allclose(got, ref, rtol=1e-13, atol=1e-13 * np.abs(ref).max())

@@ -9,9 +9,12 @@ leading axes and are drop-in replacements with the same conventions:
   singular matrix, as it does);
 * :func:`eigh2` is ``np.linalg.eigh`` (lower triangle, eigenvalues ascending,
   unit eigenvectors in the columns; an eigenvector's sign is arbitrary in
-  both).
+  both);
+* :func:`congruence2` is ``swapaxes(A) @ K @ A`` (to rounding: matmul sums
+  in its own order), without matmul's per-matrix overhead.
 
-Used by :mod:`pamleg.ellipse` (``J^-1`` of Eq. 16 and the inverse of Eq. 20);
+Used by :mod:`pamleg.ellipse` (``J^-1`` and the congruences of Eqs. 16 and 21,
+the inverse of Eq. 20);
 kept private so each formula still has one public home.
 """
 
@@ -20,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["eigh2", "inv2"]
+__all__ = ["congruence2", "eigh2", "inv2"]
 
 
 def inv2(M: ArrayLike) -> NDArray:
@@ -108,3 +111,34 @@ def eigh2(S: ArrayLike) -> tuple[NDArray, NDArray]:
     v[..., 1, 1] = np.where(upper, qn, hn)
     v[circle] = np.eye(2)
     return w, v
+
+
+def congruence2(A: ArrayLike, K: ArrayLike) -> NDArray:
+    """``A^T K A`` for stacks of 2x2 matrices, as ``swapaxes(A) @ K @ A``.
+
+    Evaluated as ``(A^T K) A``, element by element on whole arrays (about twice
+    as fast as ``matmul`` on large stacks; equal to it up to rounding).
+
+    Parameters
+    ----------
+    A, K : array_like, shape ``(..., 2, 2)``
+        Broadcast against each other.
+
+    Returns
+    -------
+    ndarray, shape ``broadcast(A, K).shape``
+    """
+    A = np.asarray(A, dtype=float)
+    K = np.asarray(K, dtype=float)
+    a00, a01, a10, a11 = A[..., 0, 0], A[..., 0, 1], A[..., 1, 0], A[..., 1, 1]
+    k00, k01, k10, k11 = K[..., 0, 0], K[..., 0, 1], K[..., 1, 0], K[..., 1, 1]
+    t00 = a00 * k00 + a10 * k10  # T = A^T K
+    t01 = a00 * k01 + a10 * k11
+    t10 = a01 * k00 + a11 * k10
+    t11 = a01 * k01 + a11 * k11
+    out = np.empty(np.broadcast_shapes(A.shape, K.shape))
+    out[..., 0, 0] = t00 * a00 + t01 * a10  # T A
+    out[..., 0, 1] = t00 * a01 + t01 * a11
+    out[..., 1, 0] = t10 * a00 + t11 * a10
+    out[..., 1, 1] = t10 * a01 + t11 * a11
+    return out

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _kernels
-from ._linalg2 import eigh2, inv2
+from ._linalg2 import congruence2, eigh2, inv2
 from .errors import PamlegError
 from .kinematics import jacobian, require_regular
 from .leg import Leg
@@ -143,9 +143,8 @@ def joint_stiffness_from_foot(J: ArrayLike, K_F: ArrayLike) -> NDArray:
     -------
     ndarray, N m/rad, shape ``(..., 2, 2)``
     """
-    J = np.asarray(J, float)
-    # K_q (...,2,2) = J^T (...,2,2) @ K_F (...,2,2) @ J (...,2,2)
-    return np.swapaxes(J, -1, -2) @ np.asarray(K_F, float) @ J
+    # K_q (...,2,2) = J^T (...,2,2) @ K_F (...,2,2) @ J (...,2,2), closed form
+    return congruence2(J, K_F)
 
 
 def foot_stiffness_from_joint(J: ArrayLike, K_q: ArrayLike) -> NDArray:
@@ -162,8 +161,8 @@ def foot_stiffness_from_joint(J: ArrayLike, K_q: ArrayLike) -> NDArray:
     ndarray, N/m, shape ``(..., 2, 2)``
     """
     Jinv = inv2(J)  # closed form, = np.linalg.inv (raises on an exactly singular J)
-    # K_F (...,2,2) = J^-T @ K_q @ J^-1
-    return np.swapaxes(Jinv, -1, -2) @ np.asarray(K_q, float) @ Jinv
+    # K_F (...,2,2) = J^-T @ K_q @ J^-1, closed form
+    return congruence2(Jinv, K_q)
 
 
 def _check_axes(a: ArrayLike, b: ArrayLike, theta_e: ArrayLike) -> None:
