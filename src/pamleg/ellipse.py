@@ -199,6 +199,17 @@ def ellipse_to_joint(leg: Leg, a: ArrayLike, b: ArrayLike, theta_e: ArrayLike,
     fast = _kernels.ellipse_to_joint(leg.segments, a, b, theta_e, knee, hip)
     if fast is not None:
         return fast
+    return _ellipse_to_joint_numpy(leg, a, b, theta_e, knee, hip)
+
+
+def _ellipse_to_joint_numpy(leg: Leg, a: ArrayLike, b: ArrayLike, theta_e: ArrayLike,
+                            knee: ArrayLike, hip: ArrayLike) -> NDArray:
+    """The NumPy path of :func:`ellipse_to_joint`, without input checks.
+
+    Composes the one-place functions: ``K_F`` of Eq. (20), ``J`` of Eq. (11)
+    and the full ``J^T K_F J`` (ERRATA 6).  The compiled kernel of
+    :mod:`pamleg._kernels` is tested against it.
+    """
     shape = np.broadcast_shapes(*(np.shape(v) for v in (a, b, theta_e, knee, hip)))
     K_F = foot_stiffness(a, b, theta_e)
     J = jacobian(leg.segments, knee, hip)
