@@ -202,16 +202,23 @@ def _interval_claims(c: Computation) -> list[Claim]:
             topic = {"knee": "Section 5.2.1", "hip": "Section 5.2.2",
                      "both": "Section 5.2 (both joints)"}[which]
             who = "both joints" if which == "both" else f"the {which}"
+            found = (f"paper-form ranges: {format_intervals(fe['paper'], which)}; exact: "
+                     f"{format_intervals(fe['exact'], which)}; per posture: "
+                     f"{format_intervals(fe['posture'], which)}")
+            inside = any(iv.contains(plo) and iv.contains(phi)
+                         for iv in fe["paper"].intervals[which])
             out.append(Claim(
-                topic, f"{_paper_interval(param, plo, phi)} keeps {who} in range",
-                f"paper-form ranges: {format_intervals(fe['paper'], which)}; exact: "
-                f"{format_intervals(fe['exact'], which)}; per posture: "
-                f"{format_intervals(fe['posture'], which)}",
-                ok,
+                topic, f"every value of {_paper_interval(param, plo, phi)} keeps {who} in "
+                "range", found, inside,
                 f"Search over the whole take-off (studies.feasible_intervals, grid step "
-                f"{_step(fe['paper'])}); agreement: the paper-form interval nearest the held "
-                f"value has both ends within the paper's printed resolution "
-                f"({_res(param)})."))
+                f"{_step(fe['paper'])}); agreement: one paper-form feasible interval holds "
+                "the paper's whole interval."))
+            out.append(Claim(
+                topic, f"{_paper_interval(param, plo, phi)} is the whole feasible range for "
+                f"{who} (outside it {'a joint' if which == 'both' else who} leaves range)",
+                found, ok,
+                f"Same search; agreement: the paper-form interval nearest the held value has "
+                f"both ends within the paper's printed resolution ({_res(param)})."))
     return out
 
 
