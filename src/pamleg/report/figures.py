@@ -300,6 +300,7 @@ def _fig11_landing_postures(c: Computation) -> list[FigureArtifact]:
     _draw_legs(ax, c, pts, shift)
     ax.set(xlabel="x (m), each state's foot frame shifted right", ylabel="y (m)",
            aspect="equal", title="Five landing states (knee increasing, hip decreasing)")
+    ax.margins(y=0.12)  # room for the state numbers under the title
     _fig_legend(fig)
     n = L.n
     return [FigureArtifact(
@@ -335,6 +336,7 @@ def _fig12_landing_ellipses(c: Computation) -> list[FigureArtifact]:
     _draw_ellipses(ax, e.a, e.b, e.theta_e, centers, COLORS["realised"], "foot stiffness ellipse")
     ax.set(xlabel="x (m), each state's foot frame shifted right", ylabel="y (m)",
            aspect="equal", title="Foot stiffness ellipses of the landing states")
+    ax.margins(y=0.12)  # room for the state numbers under the title
     _fig_legend(fig, ncols=3)
     cols, rows = L.table()
     return [FigureArtifact(
