@@ -240,11 +240,14 @@ def ellipse_to_joint(seg, a, b, theta_e, knee, hip):
         None when numba is missing, the ellipse is not a scalar, or the batch
         has fewer than :data:`MIN_BATCH` postures.
     """
-    if any(np.ndim(v) for v in (a, b, theta_e)):
+    # Cheap exits first: the NumPy path serves single postures and small batches.
+    if np.shape(a) or np.shape(b) or np.shape(theta_e):
+        return None
+    sk, sh = np.shape(knee), np.shape(hip)
+    shape = sk if sk == sh or not sh else sh if not sk else np.broadcast_shapes(sk, sh)
+    if math.prod(shape) < MIN_BATCH or not available():
         return None
     knee, hip = np.broadcast_arrays(np.asarray(knee, dtype=float), np.asarray(hip, dtype=float))
-    if knee.size < MIN_BATCH or not available():
-        return None
     from .ellipse import foot_stiffness  # Eq. (20), one place
 
     K = foot_stiffness(a, b, theta_e)
