@@ -14,7 +14,9 @@ numba's JIT, for
 
 (a) and (d) both allocate their (n, 2, 2) output on every call, as the
 public function must; the lines marked "into a preallocated output" show the
-cost without the page faults of a fresh 320 MB array.  Then the maximal
+cost without the page faults of a fresh 320 MB array, and one line shows the
+kernel's loop with ``math.sin``/``math.cos`` (scalar libm calls, which numba
+cannot vectorise without SVML) instead of its own sin/cos.  Then the maximal
 relative difference between the paths, and the start-up cost (import, first
 call with and without numba's on-disk cache) in fresh processes.
 
@@ -182,6 +184,13 @@ def main(argv: list[str] | None = None) -> int:
         kernel_pre()
         rows.append(("    numba kernel into a preallocated output",
                      best_ns(kernel_pre, n, repeats)))
+
+        def kernel_libm():  # the kernel's fallback loop: math.sin/math.cos, not vectorised
+            _kernels._block(seg.l1, seg.l2, k11, k12, k22, knee, hip, pre.reshape(-1), False)
+        kernel_libm()
+        diffs.append(("    numba kernel with math.sin/cos", rel_diff(pre, ref)))
+        rows.append(("    same with math.sin/cos (libm), preallocated",
+                     best_ns(kernel_libm, n, repeats)))
     rows.append(("(b) NumPy path", t_numpy))
 
     # (c) a naive loop, one posture per call.
