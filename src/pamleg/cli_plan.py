@@ -173,7 +173,7 @@ def _report_infeasible(plan: StiffnessPlan) -> None:
         return
     bad = int(np.count_nonzero(~plan.feasible))
     sys.stderr.write(f"pamleg: warning: {bad} of {plan.feasible.size} samples infeasible "
-                     f"({len(runs)} runs):\n")
+                     f"({len(runs)} run{'s' if len(runs) > 1 else ''}):\n")
     for r in runs[:MAX_LISTED_RUNS]:
         sys.stderr.write(f"pamleg: warning:   {r}\n")
     if len(runs) > MAX_LISTED_RUNS:
