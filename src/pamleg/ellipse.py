@@ -213,7 +213,10 @@ def _ellipse_to_joint_numpy(leg: Leg, a: ArrayLike, b: ArrayLike, theta_e: Array
     shape = np.broadcast_shapes(*(np.shape(v) for v in (a, b, theta_e, knee, hip)))
     K_F = foot_stiffness(a, b, theta_e)
     J = jacobian(leg.segments, knee, hip)
-    return np.broadcast_to(joint_stiffness_from_foot(J, K_F), shape + (2, 2))
+    K_q = joint_stiffness_from_foot(J, K_F)
+    if K_q.shape != shape + (2, 2):  # a scalar posture with array ellipses, say
+        K_q = np.broadcast_to(K_q, shape + (2, 2)).copy()  # writable, like the kernel's
+    return K_q
 
 
 @dataclass(frozen=True)
