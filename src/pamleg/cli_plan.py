@@ -227,7 +227,7 @@ def _print_table(plan: StiffnessPlan) -> None:
         print("torque check needs a [body] table (mass) in the leg file")
 
 
-@command("plan", "PAM pressures for a foot stiffness ellipse over take-off (issue 5)",
+@command("plan", "PAM pressures for a foot stiffness ellipse over take-off, with feasibility",
          _cfg_plan)
 def _cmd_plan(args: argparse.Namespace) -> int:
     a = _number("--a", args.a, positive=True)
