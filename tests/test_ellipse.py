@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 import sympy as sp
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import pamleg
@@ -389,3 +389,49 @@ def test_large_broadcast_batches_equal_numpy_path(leg, knee_shape, hip_shape):
     want = _numpy_path(leg, 0.1, 0.05, 0.3, knee, hip)
     assert got.shape == np.broadcast_shapes(knee_shape, hip_shape) + (2, 2)
     np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * np.abs(want).max())
+
+
+# --------------------------------------------------- ellipse error measures (plan, studies)
+
+
+@settings(deadline=None, max_examples=60)
+@given(st.floats(0.02, 0.5), st.floats(0.02, 0.5), st.floats(0.0, 2 * np.pi),
+       st.floats(0.02, 0.5), st.floats(0.02, 0.5), st.floats(0.0, 2 * np.pi),
+       st.floats(0.0, np.pi))
+def test_axis_error_is_symmetric_bounded_and_rotation_invariant(a1, b1, t1, a2, b2, t2, rot):
+    from pamleg.ellipse import axis_error
+
+    assume(abs(a1 - b1) > 1e-3 and abs(a2 - b2) > 1e-3)
+    e1 = ellipse_from_stiffness(foot_stiffness(a1, b1, t1))
+    e2 = ellipse_from_stiffness(foot_stiffness(a2, b2, t2))
+    err = float(axis_error(e1, e2))
+    assert 0.0 <= err <= np.pi / 2 + 1e-12
+    assert err == pytest.approx(float(axis_error(e2, e1)), abs=1e-12)
+    r1 = ellipse_from_stiffness(foot_stiffness(a1, b1, t1 + rot))
+    r2 = ellipse_from_stiffness(foot_stiffness(a2, b2, t2 + rot))
+    assert float(axis_error(r1, r2)) == pytest.approx(err, abs=1e-7)
+    # the long axes' directions, from Eq. (17): (cos th, -sin th) for the longer of a, b
+    def axis(a, b, t):
+        t = t if a >= b else t + np.pi / 2
+        return np.array([np.cos(t), -np.sin(t)])
+    cos = abs(axis(a1, b1, t1) @ axis(a2, b2, t2))
+    assert err == pytest.approx(np.arccos(min(cos, 1.0)), abs=1e-6)
+
+
+def test_axis_error_undefined_for_a_circle():
+    from pamleg.ellipse import axis_error
+
+    circle = ellipse_from_stiffness(foot_stiffness(0.1, 0.1, 0.3))
+    other = ellipse_from_stiffness(foot_stiffness(0.2, 0.1, 0.3))
+    assert np.isnan(axis_error(circle, other))
+
+
+def test_stiffness_error_is_relative_frobenius():
+    from pamleg.ellipse import stiffness_error
+
+    K = foot_stiffness(0.15, 0.09, 1.2)
+    assert stiffness_error(K, K) == 0.0
+    assert stiffness_error(2 * K, K) == pytest.approx(1.0, rel=1e-14)
+    d = np.array([[1.0, 2.0], [2.0, -1.0]])
+    assert stiffness_error(K + d, K) == pytest.approx(np.sqrt(10.0) / np.linalg.norm(K),
+                                                      rel=1e-14)

@@ -29,6 +29,7 @@ from .leg import Leg
 __all__ = [
     "Ellipse",
     "JointFromEllipse",
+    "axis_error",
     "ellipse_from_stiffness",
     "ellipse_to_joint",
     "ellipse_to_joint_result",
@@ -36,6 +37,7 @@ __all__ = [
     "foot_stiffness_from_joint",
     "joint_to_ellipse",
     "joint_stiffness_from_foot",
+    "stiffness_error",
 ]
 
 
@@ -129,6 +131,45 @@ def ellipse_from_stiffness(K_F: ArrayLike) -> Ellipse:
     dirs *= np.where(dirs[..., :, :1] < 0, -1.0, 1.0)
     return Ellipse(K_F=K, a=a, b=b, theta_e=theta_e,
                    principal_stiffness=w[..., ::-1].copy(), principal_directions=dirs)
+
+
+def stiffness_error(K_F: ArrayLike, K_ref: ArrayLike) -> NDArray:
+    """Relative Frobenius error of a foot stiffness, ``||K_F - K_ref|| / ||K_ref||``.
+
+    Parameters
+    ----------
+    K_F : array_like, N/m, shape ``(..., 2, 2)``
+        Stiffness obtained (e.g. realised by a diagonal K_q).
+    K_ref : array_like, N/m, shape ``(..., 2, 2)``
+        Stiffness asked for.
+
+    Returns
+    -------
+    ndarray, dimensionless, shape ``(...)``
+    """
+    d = np.asarray(K_F, float) - np.asarray(K_ref, float)
+    ref = np.asarray(K_ref, float)
+    return np.sqrt(np.einsum("...ij,...ij->...", d, d) / np.einsum("...ij,...ij->...", ref, ref))
+
+
+def axis_error(ellipse: Ellipse, reference: Ellipse) -> NDArray:
+    """Angle between the a-axes (compliant axes) of two ellipses, rad, in ``[0, pi/2]``.
+
+    Parameters
+    ----------
+    ellipse, reference : Ellipse
+        In the canonical form of :func:`ellipse_from_stiffness` (``a >= b``).
+
+    Returns
+    -------
+    ndarray, rad
+        NaN where either ellipse is a circle (no axis) or does not exist.
+    """
+    gap = np.abs(ellipse.theta_e - reference.theta_e) % np.pi
+    out = np.minimum(gap, np.pi - gap)
+    defined = ((ellipse.a != ellipse.b) & (reference.a != reference.b)
+               & ellipse.positive_definite & reference.positive_definite)
+    return np.where(defined, out, np.nan)
 
 
 def joint_stiffness_from_foot(J: ArrayLike, K_F: ArrayLike) -> NDArray:

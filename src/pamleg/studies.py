@@ -48,7 +48,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .ellipse import Ellipse, ellipse_to_joint_result, joint_to_ellipse
+from .ellipse import (
+    Ellipse,
+    axis_error,
+    ellipse_to_joint_result,
+    joint_to_ellipse,
+    stiffness_error,
+)
 from .leg import Leg, Study
 from .takeoff import StiffnessRange, TakeoffPlan, plan_takeoff, stiffness_range
 
@@ -638,15 +644,12 @@ class Realisation:
     @property
     def error(self) -> NDArray:
         """Relative Frobenius error ``||K_F,real - K_F,req|| / ||K_F,req||``."""
-        d = self.realised.K_F - self.requested.K_F
-        return np.linalg.norm(d, axis=(-2, -1)) / np.linalg.norm(self.requested.K_F,
-                                                                 axis=(-2, -1))
+        return stiffness_error(self.realised.K_F, self.requested.K_F)
 
     @property
     def angle_error(self) -> NDArray:
         """Angle between the requested and realised a-axes, rad, in ``[0, pi/2]``."""
-        d = np.abs(self.realised.theta_e - self.requested.theta_e) % np.pi
-        return np.minimum(d, np.pi - d)
+        return axis_error(self.realised, self.requested)
 
 
 def realised_ellipse(leg: Leg, a: ArrayLike, b: ArrayLike, theta_e: ArrayLike,
