@@ -435,3 +435,42 @@ def test_stiffness_error_is_relative_frobenius():
     d = np.array([[1.0, 2.0], [2.0, -1.0]])
     assert stiffness_error(K + d, K) == pytest.approx(np.sqrt(10.0) / np.linalg.norm(K),
                                                       rel=1e-14)
+
+
+@settings(deadline=None, max_examples=80)
+@given(st.floats(0.02, 0.5), st.floats(0.02, 0.5), st.floats(-7.0, 7.0))
+def test_ellipse_from_axes_equals_the_eigen_decomposition(a, b, th):
+    from pamleg.ellipse import ellipse_from_axes
+
+    assume(abs(a - b) > 1e-4 * max(a, b))
+    fast = ellipse_from_axes(a, b, th)
+    ref = ellipse_from_stiffness(foot_stiffness(a, b, th))
+    np.testing.assert_allclose([fast.a, fast.b], [ref.a, ref.b], rtol=1e-9)
+    gap = abs(float(fast.theta_e - ref.theta_e))
+    assert min(gap, np.pi - gap) < 1e-7
+    np.testing.assert_allclose(fast.principal_stiffness, ref.principal_stiffness, rtol=1e-9)
+    np.testing.assert_allclose(fast.K_F, ref.K_F, rtol=1e-12)
+    # same unit directions up to sign
+    dots = np.abs(np.einsum("ij,ij->i", fast.principal_directions, ref.principal_directions))
+    np.testing.assert_allclose(dots, 1.0, atol=1e-7)
+    assert np.all(fast.principal_directions[:, 0] >= 0)
+
+
+@settings(deadline=None, max_examples=200)
+@given(st.floats(-1e6, 1e6))
+def test_mod_pi_is_the_remainder_in_zero_to_pi(x):
+    from pamleg.ellipse import mod_pi
+
+    y = float(mod_pi(x))
+    assert 0.0 <= y < np.pi
+    gap = abs(y - float(np.mod(x, np.pi)))
+    assert min(gap, np.pi - gap) <= 1e-9 * max(1.0, abs(x))
+
+
+def test_mod_pi_edges():
+    from pamleg.ellipse import mod_pi
+
+    x = np.array([0.0, -0.0, np.pi, -np.pi, 2 * np.pi, -1e-17, np.pi - 1e-16, 7.5, np.nan])
+    y = mod_pi(x)
+    assert np.all((y[:-1] >= 0) & (y[:-1] < np.pi)) and np.isnan(y[-1])
+    np.testing.assert_allclose(y[:5], 0.0, atol=1e-15)

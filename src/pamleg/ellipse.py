@@ -30,6 +30,7 @@ __all__ = [
     "Ellipse",
     "JointFromEllipse",
     "axis_error",
+    "ellipse_from_axes",
     "ellipse_from_stiffness",
     "ellipse_to_joint",
     "ellipse_to_joint_result",
@@ -37,8 +38,32 @@ __all__ = [
     "foot_stiffness_from_joint",
     "joint_to_ellipse",
     "joint_stiffness_from_foot",
+    "mod_pi",
     "stiffness_error",
 ]
+
+
+def mod_pi(angle: ArrayLike) -> NDArray:
+    """Angle modulo pi, in ``[0, pi)``: ``angle % pi`` without its cost on most inputs.
+
+    Parameters
+    ----------
+    angle : array_like, rad
+
+    Returns
+    -------
+    ndarray, rad
+    """
+    x = np.asarray(angle, dtype=float)
+    # One shift either way covers (-pi, 2 pi), where angles from arctan2 and
+    # differences of canonical angles lie; anything else takes np.mod.
+    y = np.where(x < 0.0, x + np.pi, x)
+    y = np.where(y >= np.pi, y - np.pi, y)
+    bad = ~((y >= 0.0) & (y < np.pi))
+    if np.any(bad):
+        y = np.where(bad, np.mod(x, np.pi), y)
+        y = np.where(y >= np.pi, 0.0, y)  # np.mod can round up to pi itself
+    return y
 
 
 def foot_stiffness(a: ArrayLike, b: ArrayLike, theta_e: ArrayLike) -> NDArray:
@@ -95,7 +120,7 @@ class Ellipse:
     def principal_angle(self) -> NDArray:
         """Angle of the stiffest direction from the foot X axis, rad, in ``[0, pi)``."""
         d = self.principal_directions[..., 0, :]
-        return np.arctan2(d[..., 1], d[..., 0]) % np.pi
+        return mod_pi(np.arctan2(d[..., 1], d[..., 0]))
 
     @property
     def positive_definite(self) -> NDArray[np.bool_]:
@@ -123,10 +148,9 @@ def ellipse_from_stiffness(K_F: ArrayLike) -> Ellipse:
         a = np.where(w[..., 0] > 0, 1.0 / np.sqrt(np.where(w[..., 0] > 0, w[..., 0], 1.0)), np.nan)
         b = np.where(w[..., 1] > 0, 1.0 / np.sqrt(np.where(w[..., 1] > 0, w[..., 1], 1.0)), np.nan)
     va = v[..., :, 0]  # a-axis direction = (cos th, -sin th)   (ERRATA 5)
-    theta_e = np.arctan2(-va[..., 1], va[..., 0]) % np.pi
-    circle = np.isclose(w[..., 0], w[..., 1], rtol=1e-12, atol=0.0)
+    theta_e = mod_pi(np.arctan2(-va[..., 1], va[..., 0]))
+    circle = np.abs(w[..., 1] - w[..., 0]) <= 1e-12 * np.abs(w[..., 1])  # equal eigenvalues
     theta_e = np.where(circle, 0.0, theta_e)
-    theta_e = np.where(theta_e >= np.pi, 0.0, theta_e)
     dirs = np.swapaxes(v[..., :, ::-1], -1, -2).copy()  # rows: stiffest first
     dirs *= np.where(dirs[..., :, :1] < 0, -1.0, 1.0)
     return Ellipse(K_F=K, a=a, b=b, theta_e=theta_e,
@@ -165,11 +189,43 @@ def axis_error(ellipse: Ellipse, reference: Ellipse) -> NDArray:
     ndarray, rad
         NaN where either ellipse is a circle (no axis) or does not exist.
     """
-    gap = np.abs(ellipse.theta_e - reference.theta_e) % np.pi
+    gap = mod_pi(np.abs(ellipse.theta_e - reference.theta_e))
     out = np.minimum(gap, np.pi - gap)
     defined = ((ellipse.a != ellipse.b) & (reference.a != reference.b)
                & ellipse.positive_definite & reference.positive_definite)
     return np.where(defined, out, np.nan)
+
+
+def ellipse_from_axes(a: ArrayLike, b: ArrayLike, theta_e: ArrayLike) -> Ellipse:
+    """The ellipse of Eq. (20) for given parameters, in canonical form, without eigensolver.
+
+    Equal to ``ellipse_from_stiffness(foot_stiffness(a, b, theta_e))`` (up to
+    rounding): ``(a, b, theta_e)`` and ``(b, a, theta_e + pi/2)`` are the same
+    ellipse, returned with ``a >= b`` and ``theta_e`` in ``[0, pi)``.
+
+    Parameters
+    ----------
+    a, b : array_like, m
+        Semi-axes, positive.
+    theta_e : array_like, rad
+
+    Returns
+    -------
+    Ellipse
+    """
+    a, b, th = np.broadcast_arrays(*(np.asarray(v, float) for v in (a, b, theta_e)))
+    swap = a < b
+    long, short = np.where(swap, b, a), np.where(swap, a, b)
+    th = mod_pi(np.where(swap, th + 0.5 * np.pi, th))
+    th = np.where(long == short, 0.0, th)  # a circle has no axis: as ellipse_from_stiffness
+    c, s = np.cos(th), np.sin(th)
+    dirs = np.empty(a.shape + (2, 2))
+    dirs[..., 0, 0], dirs[..., 0, 1] = s, c  # the stiff b-axis, perpendicular to the a-axis
+    sign = np.where(c < 0, -1.0, 1.0)  # rows with a non-negative x component
+    dirs[..., 1, 0], dirs[..., 1, 1] = sign * c, -sign * s  # the a-axis, at -theta_e (ERRATA 5)
+    return Ellipse(K_F=foot_stiffness(a, b, theta_e), a=long, b=short, theta_e=th,
+                   principal_stiffness=np.stack([1.0 / short**2, 1.0 / long**2], -1),
+                   principal_directions=dirs)
 
 
 def joint_stiffness_from_foot(J: ArrayLike, K_F: ArrayLike) -> NDArray:

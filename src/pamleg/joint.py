@@ -31,9 +31,11 @@ if TYPE_CHECKING:  # pragma: no cover
     from .leg import PAM, JointGeometry
 
 __all__ = [
+    "JointPosture",
     "JointResult",
     "evaluate_joint",
     "exact_stiffness",
+    "joint_posture",
     "pam_length",
     "paper_stiffness",
     "stiffness_pressure_coefficients",
@@ -64,11 +66,12 @@ def pam_length(theta: ArrayLike, R: float, t: float, phi: float
     d2l : ndarray, m/rad^2
         ``d2l/dtheta2``.
     """
-    psi = np.asarray(theta, dtype=float) + phi
+    half = 0.5 * (np.asarray(theta, dtype=float) + phi)
+    s, c = np.sin(half), np.cos(half)
     # R^2 + t^2 - 2 R t cos(psi), written without cancellation near R = t, psi = 0
-    l = np.sqrt((R - t) ** 2 + 4.0 * R * t * np.sin(0.5 * psi) ** 2)
-    dl = R * t * np.sin(psi) / l
-    d2l = (R * t * np.cos(psi) - dl * dl) / l
+    l = np.sqrt((R - t) ** 2 + 4.0 * R * t * s * s)
+    dl = R * t * (2.0 * s * c) / l  # sin(psi) = 2 s c
+    d2l = (R * t * (c - s) * (c + s) - dl * dl) / l  # cos(psi) = c^2 - s^2
     return l, dl, d2l
 
 
@@ -155,12 +158,9 @@ def stiffness_pressure_coefficients(theta: ArrayLike, joint: JointGeometry, pam:
     k : ndarray, N m/rad
         The spring constant, broadcast to the shape of `theta`.
     """
-    l, dl, d2l = pam_length(theta, joint.R, joint.t, joint.phi)
-    unit_f = chou_force(l, 1.0, joint.l0, pam.d0, pam.alpha0)
-    unit_s = chou_force_slope(l, 1.0, joint.l0, pam.d0, pam.alpha0)
-    c_exact = exact_stiffness(unit_f, unit_s, dl, d2l, 0.0)
-    c_paper = paper_stiffness(unit_s, dl, joint.arm, 0.0)
-    return c_exact, c_paper, np.full_like(l, joint.k)
+    posture = joint_posture(joint, pam, theta)
+    c_exact, c_paper = posture.pressure_coefficients()
+    return c_exact, c_paper, np.full_like(posture.length, joint.k)
 
 
 @dataclass(frozen=True)
@@ -217,6 +217,103 @@ class JointResult:
         return self.state == 0
 
 
+@dataclass(frozen=True)
+class JointPosture:
+    """A joint's muscle geometry at given angles, to be evaluated at any pressure.
+
+    The geometry (Figs. 4-5, ERRATA 3) does not depend on pressure, so it is
+    computed once here; :meth:`at` adds the pressure (Eqs. 2-9).
+
+    Attributes
+    ----------
+    joint : JointGeometry
+    pam : PAM
+    angle : ndarray, rad
+    length : ndarray, m
+    moment_arm : ndarray, m/rad
+        ``dl/dtheta``.
+    curvature : ndarray, m/rad^2
+        ``d2l/dtheta2``.
+    """
+
+    joint: JointGeometry
+    pam: PAM
+    angle: NDArray
+    length: NDArray
+    moment_arm: NDArray
+    curvature: NDArray
+
+    def pressure_coefficients(self) -> tuple[NDArray, NDArray]:
+        """Stiffness per unit pressure, exact and paper form (see
+        :func:`stiffness_pressure_coefficients`).
+
+        Returns
+        -------
+        c_exact, c_paper : ndarray, N m/(rad Pa)
+        """
+        j, pam, l = self.joint, self.pam, self.length
+        unit_f = chou_force(l, 1.0, j.l0, pam.d0, pam.alpha0)
+        unit_s = chou_force_slope(l, 1.0, j.l0, pam.d0, pam.alpha0)
+        return (exact_stiffness(unit_f, unit_s, self.moment_arm, self.curvature, 0.0),
+                paper_stiffness(unit_s, self.moment_arm, j.arm, 0.0))
+
+    def at(self, pressure: ArrayLike) -> JointResult:
+        """Torque, stiffness and muscle state at `pressure`, Eqs. (2)-(9).
+
+        Parameters
+        ----------
+        pressure : array_like, Pa
+            Broadcasts against the angles.
+
+        Returns
+        -------
+        JointResult
+        """
+        j, pam = self.joint, self.pam
+        theta, l, dl, d2l, pressure = np.broadcast_arrays(
+            self.angle, self.length, self.moment_arm, self.curvature,
+            np.asarray(pressure, dtype=float))
+        force = chou_force(l, pressure, j.l0, pam.d0, pam.alpha0)
+        slope = chou_force_slope(l, pressure, j.l0, pam.d0, pam.alpha0)
+        torque_pam = -force * dl
+        torque_spring = -j.k * (theta - j.spring_rest)
+        return JointResult(
+            angle=theta,
+            pressure=pressure,
+            length=l,
+            contraction=(j.l0 - l) / j.l0,
+            force=force,
+            moment_arm=dl,
+            torque=torque_pam + torque_spring,
+            torque_pam=torque_pam,
+            torque_spring=torque_spring,
+            stiffness=exact_stiffness(force, slope, dl, d2l, j.k),
+            stiffness_paper=paper_stiffness(slope, dl, j.arm, j.k),
+            state=muscle_state(l, pressure, j.l0, pam.alpha0, pam.p_max, pam.max_contraction),
+        )
+
+
+def joint_posture(joint: JointGeometry, pam: PAM, theta: ArrayLike) -> JointPosture:
+    """The muscle geometry of `joint` at angles `theta` (law of cosines, ERRATA 3).
+
+    Parameters
+    ----------
+    joint : JointGeometry
+        Knee or hip of a :class:`pamleg.leg.Leg`.
+    pam : PAM
+        Muscle parameters.
+    theta : array_like, rad
+        Joint angle.
+
+    Returns
+    -------
+    JointPosture
+    """
+    theta = np.asarray(theta, dtype=float)
+    l, dl, d2l = pam_length(theta, joint.R, joint.t, joint.phi)
+    return JointPosture(joint, pam, theta, l, dl, d2l)
+
+
 def evaluate_joint(joint: JointGeometry, pam: PAM, theta: ArrayLike, pressure: ArrayLike
                    ) -> JointResult:
     """Torque, stiffness and muscle state of one joint, Eqs. (2)-(9).
@@ -236,24 +333,4 @@ def evaluate_joint(joint: JointGeometry, pam: PAM, theta: ArrayLike, pressure: A
     -------
     JointResult
     """
-    theta, pressure = np.broadcast_arrays(np.asarray(theta, dtype=float),
-                                          np.asarray(pressure, dtype=float))
-    l, dl, d2l = pam_length(theta, joint.R, joint.t, joint.phi)
-    force = chou_force(l, pressure, joint.l0, pam.d0, pam.alpha0)
-    slope = chou_force_slope(l, pressure, joint.l0, pam.d0, pam.alpha0)
-    torque_pam = -force * dl
-    torque_spring = -joint.k * (theta - joint.spring_rest)
-    return JointResult(
-        angle=theta,
-        pressure=pressure,
-        length=l,
-        contraction=(joint.l0 - l) / joint.l0,
-        force=force,
-        moment_arm=dl,
-        torque=torque_pam + torque_spring,
-        torque_pam=torque_pam,
-        torque_spring=torque_spring,
-        stiffness=exact_stiffness(force, slope, dl, d2l, joint.k),
-        stiffness_paper=paper_stiffness(slope, dl, joint.arm, joint.k),
-        state=muscle_state(l, pressure, joint.l0, pam.alpha0, pam.p_max, pam.max_contraction),
-    )
+    return joint_posture(joint, pam, theta).at(pressure)

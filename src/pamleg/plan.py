@@ -11,11 +11,11 @@ stops there.  This module goes on to the muscles, per take-off sample:
    :func:`best_diagonal`;
 3. the PAM pressures that produce it, in closed form: the exact stiffness is
    affine in pressure, ``K = c p + k``
-   (:func:`pamleg.joint.stiffness_pressure_coefficients`), so
+   (:meth:`pamleg.joint.JointPosture.pressure_coefficients`), so
    ``p = (K - k) / c``; NaN where ``c = 0`` (a slack muscle) or the quotient
    is not finite;
 4. feasibility per sample and joint: a finite pressure in ``0 .. p_max`` at
-   which the muscle state (:func:`pamleg.joint.evaluate_joint`) is ``ok``,
+   which the muscle state (:meth:`pamleg.joint.JointPosture.at`) is ``ok``,
    with the reason (:class:`Reason`) where not;
 5. the foot stiffness actually realised, ``J^-T (D - G) J^-1`` (Eq. 16 with the
    load term ``G``), its ellipse, and its error against the request: the
@@ -68,13 +68,15 @@ from numpy.typing import ArrayLike, NDArray
 from ._linalg2 import inv2
 from .ellipse import (
     Ellipse,
+    axis_error,
+    ellipse_from_axes,
     ellipse_from_stiffness,
-    foot_stiffness,
     foot_stiffness_from_joint,
     joint_stiffness_from_foot,
+    stiffness_error,
 )
 from .errors import PamlegError
-from .joint import evaluate_joint, stiffness_pressure_coefficients
+from .joint import joint_posture
 from .kinematics import geometric_stiffness, jacobian, require_regular
 from .leg import Body, Leg, StiffnessSchedule
 from .muscle import MuscleState
@@ -454,7 +456,8 @@ def _plan_block(leg: Leg, knee: NDArray, hip: NDArray, a: NDArray, b: NDArray,
                 ) -> dict[str, NDArray | None]:
     """The arrays of :class:`StiffnessPlan` for one block of 1-d samples."""
     J = jacobian(leg.segments, knee, hip)  # Eq. (11)
-    K_F = foot_stiffness(a, b, theta_e)  # Eq. (20)
+    requested = ellipse_from_axes(a, b, theta_e)  # Eq. (20), canonical (ERRATA 5)
+    K_F = requested.K_F
     K_q = joint_stiffness_from_foot(J, K_F)  # ERRATA 6: the full J^T K_F J
     G = None
     if loaded:
@@ -462,8 +465,10 @@ def _plan_block(leg: Leg, knee: NDArray, hip: NDArray, a: NDArray, b: NDArray,
         K_q = K_q + G
 
     # The exact stiffness is affine in pressure: K = c p + k (ERRATA 4).
-    c_knee, _, k_knee0 = stiffness_pressure_coefficients(knee, leg.knee, leg.pam)
-    c_hip, _, k_hip0 = stiffness_pressure_coefficients(hip, leg.hip, leg.pam)
+    # (the geometry of each joint is computed once and evaluated at two pressures)
+    pk, ph = joint_posture(leg.knee, leg.pam, knee), joint_posture(leg.hip, leg.pam, hip)
+    (c_knee, _), k_knee0 = pk.pressure_coefficients(), leg.knee.k
+    (c_hip, _), k_hip0 = ph.pressure_coefficients(), leg.hip.k
     if diagonal == "plain":  # Eq. (22): the diagonal of K_q
         k_knee, k_hip = K_q[..., 0, 0], K_q[..., 1, 1]
     else:
@@ -482,26 +487,16 @@ def _plan_block(leg: Leg, knee: NDArray, hip: NDArray, a: NDArray, b: NDArray,
     D[..., 0, 0], D[..., 1, 1] = k_knee, k_hip
     # Eq. (16) under load: D = J^T K_F,real J + G  ->  K_F,real = J^-T (D - G) J^-1
     realised = ellipse_from_stiffness(foot_stiffness_from_joint(J, D if G is None else D - G))
-    diff = realised.K_F - K_F
-    # relative Frobenius error (einsum: 4x faster than .sum over the 2x2 axes)
-    error = np.sqrt(np.einsum("...ij,...ij->...", diff, diff)
-                    / np.einsum("...ij,...ij->...", K_F, K_F))
+    error = stiffness_error(realised.K_F, K_F)  # relative Frobenius
+    angle = axis_error(realised, requested)  # between the a-axes, NaN for a circle
 
-    # a-axis = the long (compliant) semi-axis; Eq. (20) puts it at -theta_e when a >= b.
-    th_req = np.where(a >= b, theta_e, theta_e + 0.5 * np.pi)
-    gap = np.abs(realised.theta_e - th_req) % np.pi
-    axis_error = np.minimum(gap, np.pi - gap)
-    axis_error = np.where((a != b) & (realised.a != realised.b) & realised.positive_definite,
-                          axis_error, np.nan)
-
-    rk = evaluate_joint(leg.knee, leg.pam, knee, p_knee)
-    rh = evaluate_joint(leg.hip, leg.pam, hip, p_hip)
+    rk, rh = pk.at(p_knee), ph.at(p_hip)
     reason_knee, reason_hip = _reason(p_knee, rk.state), _reason(p_hip, rh.state)
     return {
         "K_F": K_F, "K_q": K_q, "load_term": G, "k_knee": k_knee, "k_hip": k_hip,
         "p_knee": p_knee, "p_hip": p_hip, "state_knee": rk.state, "state_hip": rh.state,
         "reason_knee": reason_knee, "reason_hip": reason_hip,
-        "error": error, "axis_error": axis_error,
+        "error": error, "axis_error": angle,
         "torque_knee": np.where(reason_knee == Reason.OK, rk.torque, np.nan),
         "torque_hip": np.where(reason_hip == Reason.OK, rh.torque, np.nan),
         "torque_needed": None if f is None else joint_torque_from_force(J, -f),
