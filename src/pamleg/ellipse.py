@@ -141,8 +141,8 @@ def ellipse_from_stiffness(K_F: ArrayLike) -> Ellipse:
     Ellipse
         For a circle (``a == b``) ``theta_e`` is 0.
     """
-    K = np.asarray(K_F, dtype=float)
-    K = 0.5 * (K + np.swapaxes(K, -1, -2))
+    K = np.array(K_F, dtype=float)  # a copy: symmetrised in place
+    K[..., 0, 1] = K[..., 1, 0] = 0.5 * (K[..., 0, 1] + K[..., 1, 0])
     w, v = eigh2(K)  # ascending: w[..., 0] = 1/a^2 (compliant axis); = np.linalg.eigh
     with np.errstate(divide="ignore", invalid="ignore"):
         a = np.where(w[..., 0] > 0, 1.0 / np.sqrt(np.where(w[..., 0] > 0, w[..., 0], 1.0)), np.nan)
