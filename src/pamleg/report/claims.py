@@ -14,6 +14,7 @@ import numpy as np
 
 from ..artifacts import Claim
 from ..joint import evaluate_joint
+from ..kinematics import jacobian
 from ..studies import JOINTS, Family, Feasibility, Interval
 from .compute import Computation
 from .paper import PAPER
@@ -311,6 +312,24 @@ def _influence_claim(c: Computation) -> Claim:
         "sensitivity larger at the hip at: " + ", ".join(rel) + " samples.")
 
 
+def _weight_claim(c: Computation) -> Claim:
+    plan = c.studies.plan
+    J = jacobian(c.leg.segments, plan.knee, plan.hip)  # Eq. (11), (n, 2, 2)
+    # K_q,ii = J[:, i]^T K_F J[:, i]: its gradient in K_F is J[:, i] J[:, i]^T, of size |J[:, i]|^2
+    weight = np.einsum("nji,nji->ni", J, J)  # (n, 2): knee, hip
+    ratio = weight[:, 1] / weight[:, 0]
+    return Claim(
+        "Conclusion 2", "the foot stiffness has a greater influence on the hip stiffness than "
+        "on the knee stiffness",
+        f"weight of K_F on each joint, |∂K_ii/∂K_F| = |J[:, i]|²: hip / knee "
+        f"{ratio.min():.2f}–{ratio.max():.2f} over the take-off",
+        bool(np.all(ratio > 1.0)),
+        "K_q,ii = J[:, i]ᵀ K_F J[:, i] (Eq. 21), whose gradient in K_F is J[:, i] J[:, i]ᵀ: "
+        "the foot stiffness weighs on a joint by the squared length of its Jacobian column "
+        "(the hip's spans the whole leg, the knee's the shank).  Per ellipse parameter the "
+        "answer differs (the row above).")
+
+
 def _landing_claims(c: Computation) -> list[Claim]:
     L = c.landing
     e = L.ellipse
@@ -389,6 +408,6 @@ def claims(c: Computation) -> list[Claim]:
     out += _trend_claims(c)
     out += _interval_claims(c)
     out += _ratio_claims(c)
-    out.append(_influence_claim(c))
+    out += [_influence_claim(c), _weight_claim(c)]
     out += _landing_claims(c)
     return out
