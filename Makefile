@@ -16,6 +16,7 @@ reproduce: $(STAMP)
 	$(BIN)/pamleg reproduce
 
 test: $(STAMP)
+	$(BIN)/ruff check src tests benchmarks examples
 	$(BIN)/python -m pytest
 
 lint: $(STAMP)
