@@ -51,6 +51,7 @@ from numpy.typing import ArrayLike, NDArray
 from .ellipse import (
     Ellipse,
     axis_error,
+    ellipse_from_axes,
     ellipse_to_joint_result,
     joint_to_ellipse,
     stiffness_error,
@@ -670,14 +671,12 @@ def realised_ellipse(leg: Leg, a: ArrayLike, b: ArrayLike, theta_e: ArrayLike,
     -------
     Realisation
     """
-    from .ellipse import ellipse_from_stiffness
-
     r = ellipse_to_joint_result(leg, a, b, theta_e, knee, hip)
-    kn, hp = np.broadcast_arrays(np.asarray(knee, float), np.asarray(hip, float))
     shape = r.K_q.shape[:-2]
-    real = joint_to_ellipse(leg, r.k_knee, r.k_hip, np.broadcast_to(kn, shape),
-                            np.broadcast_to(hp, shape))
-    return Realisation(ellipse_from_stiffness(r.K_F), r.K_q, real)
+    a, b, theta_e, kn, hp = (np.broadcast_to(np.asarray(v, float), shape)
+                             for v in (a, b, theta_e, knee, hip))
+    real = joint_to_ellipse(leg, r.k_knee, r.k_hip, kn, hp)
+    return Realisation(ellipse_from_axes(a, b, theta_e), r.K_q, real)
 
 
 # --------------------------------------------------------------------------- all studies
