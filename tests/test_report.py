@@ -18,11 +18,12 @@ import pytest
 import pamleg
 from pamleg.artifacts import Claim, FigureArtifact
 from pamleg.errors import LegError
+from pamleg.output import _TMP_PREFIX
 from pamleg.report import OutputError, check_output_dir, reproduce
 from pamleg.report import claims as claims_mod
 from pamleg.report import compute as compute_mod
 from pamleg.report import figures as figures_mod
-from pamleg.report.writer import _TMP_PREFIX, csv_bytes, render_artifact
+from pamleg.report.writer import csv_bytes, render_artifact
 from pamleg.style import COLORS
 
 LOW = {"n_values": 31, "n_grid": 301}
@@ -334,3 +335,4 @@ def test_plan_report_skipped_when_the_leg_lacks_a_table(tmp_path, monkeypatch):
 def test_claim_thresholds_are_documented():
     assert 0 < claims_mod.RANGE_TOLERANCE < 1
     assert math.isclose(pamleg.report.paper.PAPER["resolution"]["theta_e"], math.pi / 32)
+

@@ -28,14 +28,13 @@ import argparse
 import csv
 import io
 import math
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from .cli import _emit_json, _leg, _table, command
+from .output import OutputError, check_output_dir, render_artifact, write_atomic
 from .plan import PlanError, StiffnessPlan, load_schedule_csv, plan_takeoff_stiffness
 
 __all__: list[str] = []
@@ -78,31 +77,6 @@ def _number(flag: str, text: str | None, *, positive: bool) -> float | None:
         need = "positive and finite" if positive else "finite"
         raise PlanError(f"{flag} must be {need}, got {text}")
     return value
-
-
-def _writable_dir(path: str) -> Path:
-    out = Path(path)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=out, prefix=".pamleg-check-"):
-            pass
-    except OSError as exc:
-        raise PlanError(f"--out {path}: cannot write there: {exc.strerror or exc}") from None
-    return out
-
-
-def _write_atomic(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the usual permissions
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _plan_csv(plan: StiffnessPlan) -> bytes:
@@ -148,23 +122,8 @@ def _write_out(out: Path, plan: StiffnessPlan) -> list[Path]:
 
     files: dict[str, bytes] = {"plan.csv": _plan_csv(plan)}
     for art in plan_figures(plan):  # render everything first, then write
-        for fmt in ("png", "svg"):
-            buf = io.BytesIO()
-            art.figure.savefig(buf, format=fmt)
-            files[f"{art.name}.{fmt}"] = buf.getvalue()
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(art.columns)
-        w.writerows([repr(float(v)) for v in row] for row in art.data)
-        files[f"{art.name}.csv"] = buf.getvalue().encode("utf-8")
-        import matplotlib.pyplot as plt
-
-        plt.close(art.figure)
-    written = []
-    for name, data in files.items():
-        _write_atomic(out / name, data)
-        written.append(out / name)
-    return written
+        files.update(render_artifact(art))
+    return write_atomic(out, files)
 
 
 def _report_infeasible(plan: StiffnessPlan) -> None:
@@ -238,7 +197,12 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         raise PlanError("give --a, --b and --theta-e-deg together (or a --schedule)")
     if all(given) and args.schedule is not None:
         raise PlanError("give either --a/--b/--theta-e-deg or --schedule, not both")
-    out = _writable_dir(args.out) if args.out is not None else None
+    out = None
+    if args.out is not None:
+        try:
+            out = check_output_dir(args.out)
+        except OutputError as exc:
+            raise PlanError(f"--out: {exc}") from None
     leg = _leg(args)
     schedule = load_schedule_csv(args.schedule) if args.schedule is not None else None
     if not all(given) and schedule is None and leg.plan is None:

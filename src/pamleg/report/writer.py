@@ -6,17 +6,15 @@ import csv
 import io
 import os
 import sys
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
-import numpy as np
-
 from ..artifacts import Claim, FigureArtifact
-from ..errors import LegError, PamlegError
+from ..errors import LegError
 from ..leg import Leg
+from ..output import OutputError, check_output_dir, csv_bytes, render_artifact, write_atomic
 from . import figures as _figures
 from .claims import claims as compute_claims
 from .compute import Computation, compute
@@ -31,124 +29,12 @@ __all__ = [
     "reproduce",
 ]
 
-_TMP_PREFIX = ".pamleg-tmp-"
-
-
-class OutputError(PamlegError):
-    """The output folder cannot be created or written."""
-
-
-def check_output_dir(path: str | os.PathLike) -> Path:
-    """Create the output folder if needed and check that a file can be written in it.
-
-    Parameters
-    ----------
-    path : str or path-like
-        The folder.
-
-    Returns
-    -------
-    Path
-
-    Raises
-    ------
-    OutputError
-        With one line saying which folder and why.
-    """
-    out = Path(path)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=_TMP_PREFIX, dir=out)
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        why = exc.strerror or type(exc).__name__
-        raise OutputError(f"cannot write to output folder {str(out)!r}: {why}") from None
-    return out
-
-
-def csv_bytes(columns: Sequence[str], data: np.ndarray) -> bytes:
-    """A numeric table as CSV: header with units, ``%.10g`` numbers, NaN as an empty cell.
-
-    Parameters
-    ----------
-    columns : sequence of str
-    data : ndarray, shape ``(rows, len(columns))``
-
-    Returns
-    -------
-    bytes
-        UTF-8, ``\\n`` line ends.
-    """
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(columns)
-    for row in np.asarray(data, float):
-        w.writerow("" if np.isnan(v) else f"{v:.10g}" for v in row)
-    return buf.getvalue().encode("utf-8")
-
-
 def _text_csv(header: Sequence[str], rows: Sequence[Sequence[object]]) -> bytes:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(header)
     w.writerows(rows)
     return buf.getvalue().encode("utf-8")
-
-
-def render_artifact(art: FigureArtifact) -> dict[str, bytes]:
-    """PNG, SVG and CSV of one artifact, deterministic (no dates, fixed SVG ids).
-
-    The figure's layout is frozen by the first drawing (its layout engine is
-    set to ``'none'``), so rendering it again gives the same bytes.
-
-    Parameters
-    ----------
-    art : FigureArtifact
-
-    Returns
-    -------
-    dict of str to bytes
-        ``{name.png, name.svg, name.csv}``.
-    """
-    out = {}
-    fig = art.figure
-    for fmt in ("png", "svg"):
-        buf = io.BytesIO()
-        fig.savefig(buf, format=fmt, metadata={"Date": None})
-        out[f"{art.name}.{fmt}"] = buf.getvalue()
-        # The first drawing settles the layout; freeze it, so that the SVG (and
-        # any later rendering) has exactly the PNG's layout without redoing it.
-        fig.set_layout_engine("none")
-    out[f"{art.name}.csv"] = csv_bytes(art.columns, art.data)
-    return out
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-def _write_atomic(out: Path, files: dict[str, bytes]) -> list[Path]:
-    """Write each file to a temporary name in `out`, then rename it into place."""
-    written = []
-    mode = 0o666 & ~_umask()  # what open() would give; mkstemp makes 0600
-    for name, content in files.items():
-        fd, tmp = tempfile.mkstemp(prefix=_TMP_PREFIX, dir=out)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                fh.write(content)
-            os.chmod(tmp, mode)
-            os.replace(tmp, out / name)
-        except BaseException:
-            try:
-                os.unlink(tmp)
-            except FileNotFoundError:
-                pass
-            raise
-        written.append(out / name)
-    return written
 
 
 class _Progress:
@@ -271,7 +157,7 @@ def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = Fal
         files["report.html"] = render_html(
             c, cls, arts + plan_figs, pngs, note,
             plan_names=[a.name for a in plan_figs]).encode("utf-8")
-        written = _write_atomic(out, files)
+        written = write_atomic(out, files)
         bar.step("writing")
     finally:
         bar.close()
