@@ -336,3 +336,30 @@ def test_claim_thresholds_are_documented():
     assert 0 < claims_mod.RANGE_TOLERANCE < 1
     assert math.isclose(pamleg.report.paper.PAPER["resolution"]["theta_e"], math.pi / 32)
 
+
+
+_SEED_SCRIPT = """
+import sys
+import pamleg
+from pamleg.report.writer import reproduce
+reproduce(pamleg.reference_leg(), sys.argv[1], n_values=41, n_grid=201)
+"""
+
+
+def test_svg_bytes_do_not_depend_on_the_hash_seed(tmp_path):
+    """Regression: the SVG clip ids hashed the layout solver's last digits, which
+    changed from run to run (here: with PYTHONHASHSEED 1 vs 3), so two runs of
+    `make reproduce` wrote different fig10 SVGs."""
+    import os
+    import subprocess
+    import sys
+
+    outs = []
+    for seed in ("1", "3"):
+        out = tmp_path / f"seed{seed}"
+        env = {**os.environ, "PYTHONHASHSEED": seed, "PAMLEG_NO_NUMBA": "1"}
+        subprocess.run([sys.executable, "-c", _SEED_SCRIPT, str(out)], check=True, env=env,
+                       timeout=300)
+        outs.append({p.name: p.read_bytes() for p in sorted(out.glob("*.svg"))})
+    assert outs[0].keys() == outs[1].keys() and len(outs[0]) > 10
+    assert [n for n in outs[0] if outs[0][n] != outs[1][n]] == []

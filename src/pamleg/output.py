@@ -120,7 +120,8 @@ def render_artifact(art: FigureArtifact) -> dict[str, bytes]:
     """PNG, SVG and CSV of one artifact, deterministic (no dates, fixed SVG ids).
 
     The figure's layout is frozen by the first drawing (its layout engine is
-    set to ``'none'``), so rendering it again gives the same bytes.
+    set to ``'none'`` and the axes boxes rounded to 1e-9 of the figure), so
+    the bytes do not depend on the run, the hash seed or a second rendering.
 
     Parameters
     ----------
@@ -137,8 +138,13 @@ def render_artifact(art: FigureArtifact) -> dict[str, bytes]:
         buf = io.BytesIO()
         fig.savefig(buf, format=fmt, metadata={"Date": None})
         out[f"{art.name}.{fmt}"] = buf.getvalue()
-        # The first drawing settles the layout; freeze it, so that the SVG (and
-        # any later rendering) has exactly the PNG's layout without redoing it.
-        fig.set_layout_engine("none")
+        if fmt == "png":
+            # The first drawing settles the layout; freeze it, so that the SVG
+            # (and any later rendering) has the PNG's layout without redoing it,
+            # and round the axes boxes: the layout solver's last digits vary
+            # with Python's hash seed, and the SVG's clip ids hash those digits.
+            fig.set_layout_engine("none")
+            for ax in fig.axes:
+                ax.set_position(np.round(ax.get_position().bounds, 9))
     out[f"{art.name}.csv"] = csv_bytes(art.columns, art.data)
     return out
