@@ -119,9 +119,10 @@ def csv_bytes(columns: Sequence[str], data: np.ndarray) -> bytes:
 def render_artifact(art: FigureArtifact) -> dict[str, bytes]:
     """PNG, SVG and CSV of one artifact, deterministic (no dates, fixed SVG ids).
 
-    The figure's layout is frozen by the first drawing (its layout engine is
-    set to ``'none'`` and the axes boxes rounded to 1e-9 of the figure), so
-    the bytes do not depend on the run, the hash seed or a second rendering.
+    The figure's layout is settled once, before either format is drawn, and
+    frozen (layout engine ``'none'``, axes boxes rounded to 1e-9 of the
+    figure), so PNG and SVG share one layout and the bytes depend neither on
+    the run nor on how often the artifact is rendered.
 
     Parameters
     ----------
@@ -134,17 +135,18 @@ def render_artifact(art: FigureArtifact) -> dict[str, bytes]:
     """
     out = {}
     fig = art.figure
+    if fig.get_layout_engine() is not None:
+        # Settle the layout once and freeze it, rounding the axes boxes: the
+        # layout solver's last digits vary from run to run (with Python's hash
+        # seed, say), and the SVG's clip ids hash them.  Every rendering after
+        # this gives the same bytes.
+        fig.draw_without_rendering()
+        fig.set_layout_engine("none")
+        for ax in fig.axes:
+            ax.set_position(np.round(ax.get_position().bounds, 9))
     for fmt in ("png", "svg"):
         buf = io.BytesIO()
         fig.savefig(buf, format=fmt, metadata={"Date": None})
         out[f"{art.name}.{fmt}"] = buf.getvalue()
-        if fmt == "png":
-            # The first drawing settles the layout; freeze it, so that the SVG
-            # (and any later rendering) has the PNG's layout without redoing it,
-            # and round the axes boxes: the layout solver's last digits vary
-            # with Python's hash seed, and the SVG's clip ids hash those digits.
-            fig.set_layout_engine("none")
-            for ax in fig.axes:
-                ax.set_position(np.round(ax.get_position().bounds, 9))
     out[f"{art.name}.csv"] = csv_bytes(art.columns, art.data)
     return out
