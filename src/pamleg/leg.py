@@ -6,10 +6,12 @@ stored here in radians (the attribute drops the suffix).  Tables:
 ``[segments]`` ``l1`` shank, ``l2`` thigh, ``l3`` foot offset (Eq. 10), m.
 ``[limits]`` ``knee_deg``, ``hip_deg`` as ``[min, max]``.
 ``[pam]`` ``d0`` (m), ``alpha0_deg``, ``p_max`` (Pa), ``max_contraction``.
+``[[muscle]]`` and ``[[spring]]`` the muscle set (any number of mono- and
+bi-articular PAMs, :mod:`pamleg.io.muscles`); or, the paper's layout,
 ``[knee]`` ``t1``, ``r2``, ``t2``, ``l0`` (m), ``k`` (N m/rad), optional
-``spring_rest_deg`` (Fig. 4, ERRATA 3).
+``spring_rest_deg`` (Fig. 4, ERRATA 3) and
 ``[hip]`` ``h1``, ``h2``, ``t4``, ``l0``, ``k``, optional ``spring_rest_deg``
-(Fig. 5).
+(Fig. 5), which mean two muscles ``knee`` and ``hip`` and two springs.
 ``[takeoff]`` the take-off of Eq. (1), see :class:`Takeoff`.
 ``[body]`` ``mass`` (kg), optional ``gravity`` (m/s^2).
 ``[landing]`` the landing states of Section 6, see :class:`Landing`.
@@ -23,6 +25,7 @@ missing key, a non-number, NaN, infinity or an unphysical value raises
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from collections.abc import Callable, Mapping
@@ -35,7 +38,16 @@ from typing import Any
 import numpy as np
 
 from .errors import LegError
+from .io.muscles import (
+    check_muscle_paths,
+    legacy_muscles,
+    pam_parameters,
+    read_muscles,
+    read_springs,
+)
+from .io.tables import Table
 from .joint import pam_length
+from .model import Muscle, Spring
 from .muscle import STRETCH_TOLERANCE, beta_coefficients
 
 __all__ = [
@@ -56,7 +68,6 @@ __all__ = [
     "reference_leg_text",
 ]
 
-MAX_BRAID_DEG = 54.7  # ERRATA 8 / issue: at or above this the muscle cannot contract
 MIN_TAKEOFF_SAMPLES = 10
 STANDARD_GRAVITY = 9.81  # m/s^2
 
@@ -372,19 +383,66 @@ class StiffnessSchedule:
 
 @dataclass(frozen=True)
 class Leg:
-    """A validated leg: segments, limits, muscles, joints and optional tables."""
+    """A validated leg: segments, limits, muscle set and optional tables.
+
+    Attributes
+    ----------
+    muscles : tuple of Muscle
+        The muscle set in file order (:attr:`muscle_names`).
+    springs : tuple of Spring
+        Torsional springs, any number per joint.
+    pam : PAM or None
+        The ``[pam]`` defaults (always present in the paper's layout).
+    knee, hip : JointGeometry or None
+        The paper's ``[knee]``/``[hip]`` tables, kept for the paper's
+        constant-arm stiffness (Eqs. 5 and 8), which exists only for that
+        layout; None for a ``[[muscle]]`` leg.
+    """
 
     segments: Segments
     limits: Limits
-    pam: PAM
-    knee: JointGeometry
-    hip: JointGeometry
+    muscles: tuple[Muscle, ...]
+    springs: tuple[Spring, ...] = ()
+    pam: PAM | None = None
+    knee: JointGeometry | None = None
+    hip: JointGeometry | None = None
     takeoff: Takeoff | None = None
     body: Body | None = None
     landing: Landing | None = None
     study: Study | None = None
     plan: StiffnessSchedule | None = None
     source: str = field(default="<dict>", compare=False)
+
+    @property
+    def muscle_names(self) -> tuple[str, ...]:
+        """Muscle names in file order: the labels of every per-muscle axis."""
+        return tuple(m.name for m in self.muscles)
+
+    @property
+    def legacy(self) -> bool:
+        """True for the paper's layout (one ``[knee]`` and one ``[hip]`` PAM)."""
+        return self.knee is not None and self.hip is not None
+
+    def muscle(self, name: str) -> Muscle:
+        """The muscle called `name`.
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        Muscle
+
+        Raises
+        ------
+        KeyError
+            If the leg has no such muscle.
+        """
+        for m in self.muscles:
+            if m.name == name:
+                return m
+        raise KeyError(f"no muscle {name!r}; the leg has {', '.join(self.muscle_names)}")
 
     @property
     def gravity(self) -> float:
@@ -413,130 +471,39 @@ class Leg:
 # --------------------------------------------------------------------------- reading
 
 
-class _Table:
-    """Reads one TOML table, checking every key; errors name file, table, key."""
-
-    def __init__(self, source: str, name: str, data: Any):
-        self.source, self.name = source, name
-        if not isinstance(data, dict):
-            raise LegError(source, name, None, "must be a table")
-        self.data = data
-        self.used: set[str] = set()
-
-    def fail(self, key: str | None, what: str) -> LegError:
-        return LegError(self.source, self.name, key, what)
-
-    def _raw(self, key: str, default: Any) -> Any:
-        self.used.add(key)
-        if key not in self.data:
-            if default is _REQUIRED:
-                raise self.fail(key, "missing")
-            return default
-        return self.data[key]
-
-    def _check_number(self, key: str, value: Any) -> float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.fail(key, f"must be a number, got {value!r}")
-        value = float(value)
-        if not math.isfinite(value):
-            raise self.fail(key, f"must be finite, got {value}")
-        return value
-
-    def number(self, key: str, default: Any = None, *, positive: bool = False,
-               nonnegative: bool = False, below: float | None = None,
-               above: float | None = None) -> float:
-        raw = self._raw(key, _REQUIRED if default is None else default)
-        value = self._check_number(key, raw)
-        if positive and value <= 0.0:
-            raise self.fail(key, f"must be positive, got {value:g}")
-        if nonnegative and value < 0.0:
-            raise self.fail(key, f"must not be negative, got {value:g}")
-        if below is not None and value >= below:
-            raise self.fail(key, f"must be below {below:g}, got {value:g}")
-        if above is not None and value <= above:
-            raise self.fail(key, f"must be above {above:g}, got {value:g}")
-        return value
-
-    def optional_number(self, key: str, **kw: Any) -> float | None:
-        if key not in self.data:
-            self.used.add(key)
-            return None
-        return self.number(key, **kw)
-
-    def integer(self, key: str, default: Any = None, *, minimum: int) -> int:
-        raw = self._raw(key, _REQUIRED if default is None else default)
-        if isinstance(raw, bool) or not isinstance(raw, int):
-            raise self.fail(key, f"must be a whole number, got {raw!r}")
-        if raw < minimum:
-            raise self.fail(key, f"must be at least {minimum}, got {raw}")
-        return raw
-
-    def vector(self, key: str, n: int | None, default: Any = None, *,
-               positive: bool = False) -> tuple[float, ...]:
-        raw = self._raw(key, _REQUIRED if default is None else default)
-        if not isinstance(raw, list):
-            raise self.fail(key, f"must be an array of numbers, got {raw!r}")
-        if n is not None and len(raw) != n:
-            raise self.fail(key, f"must have {n} entries, got {len(raw)}")
-        if n is None and len(raw) == 0:
-            raise self.fail(key, "must not be empty")
-        values = tuple(self._check_number(key, v) for v in raw)
-        if positive and any(v <= 0.0 for v in values):
-            raise self.fail(key, f"entries must be positive, got {list(values)}")
-        return values
-
-    def interval(self, key: str, default: Any = None) -> tuple[float, float]:
-        lo, hi = self.vector(key, 2, default)
-        if lo >= hi:
-            raise self.fail(key, f"[min, max] needs min < max, got [{lo:g}, {hi:g}]")
-        return lo, hi
-
-    def finish(self) -> None:
-        unknown = sorted(set(self.data) - self.used)
-        if unknown:
-            raise self.fail(unknown[0], "unknown key (check its spelling)")
-
-
-_REQUIRED = object()
 _rad = math.radians
 
 
-def _segments(t: _Table) -> Segments:
+def _segments(t: Table) -> Segments:
     return Segments(t.number("l1", positive=True), t.number("l2", positive=True),
                     t.number("l3", positive=True))
 
 
-def _limits(t: _Table) -> Limits:
+def _limits(t: Table) -> Limits:
     knee = tuple(map(_rad, t.interval("knee_deg")))
     hip = tuple(map(_rad, t.interval("hip_deg")))
     return Limits(knee=knee, hip=hip)  # type: ignore[arg-type]
 
 
-def _pam(t: _Table) -> PAM:
-    d0 = t.number("d0", positive=True)
-    alpha0 = t.number("alpha0_deg", positive=True)
-    if alpha0 >= MAX_BRAID_DEG:
-        raise t.fail("alpha0_deg", f"braid angle {alpha0:g} deg is at or above 54.7 deg "
-                     "(arctan sqrt 2): the muscle cannot contract")
-    return PAM(d0=d0, alpha0=_rad(alpha0), p_max=t.number("p_max", positive=True),
-               max_contraction=t.number("max_contraction", positive=True, below=1.0))
+def _pam(t: Table) -> PAM:
+    return PAM(**pam_parameters(t, None))
 
 
-def _knee(t: _Table) -> JointGeometry:
+def _knee(t: Table) -> JointGeometry:
     return JointGeometry.knee(
         t.number("t1", positive=True), t.number("r2", positive=True),
         t.number("t2", positive=True), t.number("l0", positive=True),
         t.number("k", nonnegative=True), _rad(t.number("spring_rest_deg", 0.0)))
 
 
-def _hip(t: _Table) -> JointGeometry:
+def _hip(t: Table) -> JointGeometry:
     return JointGeometry.hip(
         t.number("h1", positive=True), t.number("h2", positive=True),
         t.number("t4", positive=True), t.number("l0", positive=True),
         t.number("k", nonnegative=True), _rad(t.number("spring_rest_deg", 0.0)))
 
 
-def _takeoff(t: _Table) -> Takeoff:
+def _takeoff(t: Table) -> Takeoff:
     duration = t.number("duration", positive=True)
     samples = t.integer("samples", minimum=MIN_TAKEOFF_SAMPLES)
     start = t.vector("start", 2)
@@ -574,12 +541,12 @@ def _takeoff(t: _Table) -> Takeoff:
     )
 
 
-def _body(t: _Table) -> Body:
+def _body(t: Table) -> Body:
     return Body(mass=t.number("mass", positive=True),
                 gravity=t.number("gravity", STANDARD_GRAVITY, positive=True))
 
 
-def _landing(t: _Table) -> Landing:
+def _landing(t: Table) -> Landing:
     knee = tuple(map(_rad, t.vector("knee_deg", None)))
     hip = tuple(map(_rad, t.vector("hip_deg", None)))
     n = len(knee)
@@ -598,7 +565,7 @@ def _landing(t: _Table) -> Landing:
     return Landing(knee=knee, hip=hip, p_knee=p[0], p_hip=p[1])
 
 
-def _study(t: _Table) -> Study:
+def _study(t: Table) -> Study:
     a_range = t.interval("a_range")
     b_range = t.interval("b_range")
     for key, (lo, _) in (("a_range", a_range), ("b_range", b_range)):
@@ -616,7 +583,7 @@ def _study(t: _Table) -> Study:
 # ------------------------------------------------ [plan]: stiffness schedule (pamleg.plan)
 
 
-def _plan(t: _Table) -> StiffnessSchedule:
+def _plan(t: Table) -> StiffnessSchedule:
     times = t.vector("t", None)
     n = len(times)
     if times[0] < 0.0:
@@ -639,13 +606,13 @@ def _plan(t: _Table) -> StiffnessSchedule:
 # ------------------------------------------------ end of [plan]
 
 
-_REQUIRED_TABLES: dict[str, Callable[[_Table], Any]] = {
-    "segments": _segments, "limits": _limits, "pam": _pam, "knee": _knee, "hip": _hip,
-}
-_OPTIONAL_TABLES: dict[str, Callable[[_Table], Any]] = {
+_REQUIRED_TABLES: dict[str, Callable[[Table], Any]] = {"segments": _segments, "limits": _limits}
+_LEGACY_TABLES: dict[str, Callable[[Table], Any]] = {"pam": _pam, "knee": _knee, "hip": _hip}
+_OPTIONAL_TABLES: dict[str, Callable[[Table], Any]] = {
     "takeoff": _takeoff, "body": _body, "landing": _landing, "study": _study,
     "plan": _plan,
 }
+_MUSCLE_ARRAYS = ("muscle", "spring")
 
 
 def _check_reach(leg: Leg) -> None:
@@ -697,20 +664,47 @@ def leg_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Leg:
     LegError
         On the first missing, unknown or invalid table or key.
     """
-    unknown = sorted(set(data) - set(_REQUIRED_TABLES) - set(_OPTIONAL_TABLES))
+    known = {*_REQUIRED_TABLES, *_LEGACY_TABLES, *_OPTIONAL_TABLES, *_MUSCLE_ARRAYS}
+    unknown = sorted(set(data) - known)
     if unknown:
         raise LegError(source, unknown[0], None, "unknown table (check its spelling)")
+    muscle_layout = any(name in data for name in _MUSCLE_ARRAYS)
+    if muscle_layout:
+        for name in ("knee", "hip"):
+            if name in data:
+                raise LegError(source, name, None, "a leg file holds either [[muscle]] and "
+                               "[[spring]] tables or the [knee]/[hip] layout, not both")
+        if "muscle" not in data:
+            raise LegError(source, "muscle", None, "table is missing ([[spring]] needs "
+                           "[[muscle]] tables)")
+        required = {**_REQUIRED_TABLES}
+        optional = {"pam": _pam, **_OPTIONAL_TABLES}
+    else:
+        required = {**_REQUIRED_TABLES, **_LEGACY_TABLES}
+        optional = _OPTIONAL_TABLES
     parts: dict[str, Any] = {}
-    for name, reader in {**_REQUIRED_TABLES, **_OPTIONAL_TABLES}.items():
+    for name, reader in {**required, **optional}.items():
         if name not in data:
-            if name in _REQUIRED_TABLES:
+            if name in required:
                 raise LegError(source, name, None, "table is missing")
             continue
-        table = _Table(source, name, data[name])
+        table = Table(source, name, data[name])
         parts[name] = reader(table)
         table.finish()
-    leg = Leg(**parts, source=source)
-    _check_reach(leg)
+    pam = parts.get("pam")
+    pam_defaults = dataclasses.asdict(pam) if pam is not None else None
+    if muscle_layout:
+        muscles = read_muscles(source, data["muscle"], pam_defaults)
+        springs = read_springs(source, data.get("spring", []))
+        limits = parts["limits"]
+        check_muscle_paths(source, muscles, parts["segments"].l2,
+                           {"knee": limits.knee, "hip": limits.hip})
+    else:
+        muscles, springs = legacy_muscles(parts["segments"].l2, pam_defaults, parts["knee"],
+                                          parts["hip"])
+    leg = Leg(**parts, muscles=muscles, springs=springs, source=source)
+    if leg.legacy:
+        _check_reach(leg)
     return leg
 
 

@@ -1,0 +1,38 @@
+"""PAM force laws behind one interface, and the registry of laws.
+
+:data:`LAWS` maps a law's name (a muscle's ``law``) to its implementation;
+contract tests (``tests/forcelaw/``) run over every registered law.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from types import MappingProxyType
+
+from .base import ForceLaw, parameter
+from .chou import ChouLaw
+
+__all__ = ["LAWS", "ChouLaw", "ForceLaw", "get_law", "parameter"]
+
+#: Registered force laws by name (read-only).
+LAWS: Mapping[str, ForceLaw] = MappingProxyType({law.name: law for law in (ChouLaw(),)})
+
+
+def get_law(name: str) -> ForceLaw:
+    """The registered force law called `name`.
+
+    Parameters
+    ----------
+    name : str
+        E.g. ``'chou'``.
+
+    Returns
+    -------
+    ForceLaw
+
+    Raises
+    ------
+    KeyError
+        If no law has that name.
+    """
+    return LAWS[name]

@@ -1,0 +1,297 @@
+"""The ``[[muscle]]`` and ``[[spring]]`` tables, and the legacy ``[knee]``/``[hip]`` sugar.
+
+A leg file describes its muscles either as an array of ``[[muscle]]`` tables
+with ``[[spring]]`` tables, or in the paper's layout of one ``[knee]`` and one
+``[hip]`` table, which means two mono-articular muscles named ``knee`` and
+``hip`` and two springs (:func:`legacy_muscles`).  Frames:
+:mod:`pamleg.model.muscles`.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from scipy.optimize import minimize
+
+from ..errors import LegError
+from ..forcelaw import LAWS
+from ..geometry.paths import attachment_points, path_arrays
+from ..model import BODIES, JOINTS, Attachment, Muscle, Spring
+from ..muscle import STRETCH_TOLERANCE
+from .tables import Table
+
+__all__ = ["AXIS_CLEARANCE", "MAX_BRAID_DEG", "check_muscle_paths", "legacy_muscles",
+           "read_muscles", "read_springs"]
+
+MAX_BRAID_DEG = 54.7  # at or above arctan(sqrt 2) the muscle cannot contract
+
+#: A muscle path may pass no closer than this to the axis of a joint it spans
+#: (m): a straight PAM cannot run through the joint's axle, and within 1 mm
+#: its moment arm about that joint changes sign.
+AXIS_CLEARANCE = 1e-3
+
+_NAME = re.compile(r"^[A-Za-z0-9_-]+$")
+_PAM_KEYS = ("d0", "alpha0_deg", "p_max", "max_contraction")
+
+
+def pam_parameters(t: Table, defaults: Mapping[str, float] | None) -> dict[str, float]:
+    """``d0``, ``alpha0`` (rad), ``p_max``, ``max_contraction`` from `t`, else `defaults`.
+
+    Parameters
+    ----------
+    t : Table
+        A ``[pam]`` or ``[[muscle]]`` table.
+    defaults : mapping or None
+        Values (``alpha0`` in rad) for keys the table does not give; None: all required.
+
+    Returns
+    -------
+    dict
+    """
+    d = defaults or {}
+
+    def get(key: str, attr: str, **kw: Any) -> float:
+        if key not in t.data and attr in d:
+            t.used.add(key)
+            return d[attr]
+        if key not in t.data:
+            raise t.fail(key, "missing" if defaults is None
+                         else "missing (and no [pam] table gives a default)")
+        return t.number(key, **kw)
+
+    d0 = get("d0", "d0", positive=True)
+    if "alpha0_deg" in t.data or "alpha0" not in d:
+        alpha0_deg = get("alpha0_deg", "alpha0_deg", positive=True)
+        if alpha0_deg >= MAX_BRAID_DEG:
+            raise t.fail("alpha0_deg", f"braid angle {alpha0_deg:g} deg is at or above 54.7 "
+                         "deg (arctan sqrt 2): the muscle cannot contract")
+        alpha0 = math.radians(alpha0_deg)
+    else:
+        t.used.add("alpha0_deg")
+        alpha0 = d["alpha0"]
+    return {"d0": d0, "alpha0": alpha0, "p_max": get("p_max", "p_max", positive=True),
+            "max_contraction": get("max_contraction", "max_contraction", positive=True,
+                                   below=1.0)}
+
+
+def _attachment(t: Table, key: str) -> Attachment:
+    raw = t.data.get(key)
+    t.used.add(key)
+    if raw is None:
+        raise t.fail(key, "missing (an inline table { body = ..., at = [along, across] })")
+    sub = Table(t.source, t.name, raw) if isinstance(raw, dict) else None
+    if sub is None:
+        raise t.fail(key, f"must be an inline table {{ body = ..., at = [along, across] }}, "
+                     f"got {raw!r}")
+    try:
+        body = sub.string("body", choices=BODIES)
+        along, across = sub.vector("at", 2)
+        sub.finish()
+    except LegError as exc:
+        raise t.fail(f"{key}.{exc.key}", exc.what) from None
+    return Attachment(body, along, across)
+
+
+def read_muscles(source: str, tables: Any, pam: Mapping[str, float] | None
+                 ) -> tuple[Muscle, ...]:
+    """Read the ``[[muscle]]`` array of tables.
+
+    Parameters
+    ----------
+    source : str
+        File name for error messages.
+    tables : list of dict
+        The parsed array.
+    pam : mapping or None
+        Defaults from ``[pam]`` (see :func:`pam_parameters`).
+
+    Returns
+    -------
+    tuple of Muscle
+        In file order.
+
+    Raises
+    ------
+    LegError
+        Naming ``muscle[i]`` (1-based) and the key.
+    """
+    if not isinstance(tables, list) or not tables:
+        raise LegError(source, "muscle", None, "must be an array of tables ([[muscle]])")
+    muscles: list[Muscle] = []
+    for i, data in enumerate(tables, start=1):
+        t = Table(source, f"muscle[{i}]", data)
+        name = t.string("name")
+        if not _NAME.match(name):
+            raise t.fail("name", f"must be letters, digits, '_' or '-', got {name!r}")
+        if any(m.name == name for m in muscles):
+            raise t.fail("name", f"duplicate muscle name {name!r}")
+        t.name = f"muscle[{i}] {name}"
+        origin, insertion = _attachment(t, "origin"), _attachment(t, "insertion")
+        if origin.body == insertion.body:
+            raise t.fail("insertion", f"both ends are on the {origin.body}: a muscle must span "
+                         "a joint")
+        l0 = t.number("l0", positive=True)
+        params = pam_parameters(t, pam if pam is not None else {})
+        law = t.string("law", "chou", choices=tuple(LAWS))
+        t.finish()
+        muscles.append(Muscle(name, origin, insertion, l0, law=law, **params))
+    return tuple(muscles)
+
+
+def read_springs(source: str, tables: Any) -> tuple[Spring, ...]:
+    """Read the ``[[spring]]`` array of tables (``joint``, ``k``, optional ``rest_deg``).
+
+    Parameters
+    ----------
+    source : str
+    tables : list of dict
+
+    Returns
+    -------
+    tuple of Spring
+    """
+    if not isinstance(tables, list):
+        raise LegError(source, "spring", None, "must be an array of tables ([[spring]])")
+    springs = []
+    for i, data in enumerate(tables, start=1):
+        t = Table(source, f"spring[{i}]", data)
+        joint = t.string("joint", choices=JOINTS)
+        springs.append(Spring(joint, t.number("k", nonnegative=True),
+                              math.radians(t.number("rest_deg", 0.0))))
+        t.finish()
+    return tuple(springs)
+
+
+def legacy_muscles(l2: float, pam: Mapping[str, float], knee: Any, hip: Any
+                   ) -> tuple[tuple[Muscle, ...], tuple[Spring, ...]]:
+    """The paper's layout as a muscle set: muscles ``knee`` and ``hip``, two springs.
+
+    Fig. 4 (ERRATA 3): the knee PAM runs from ``(t1, r2)`` on the thigh, ``r2``
+    above the knee and ``t1`` behind the thigh axis, to a lever ``t2`` that
+    points up from the knee along the shank.  Fig. 5: the hip PAM runs from
+    ``(h1, h2)`` on the body, ``h2`` above the hip and ``h1`` forward, to a
+    lever ``t4`` pointing up from the hip along the thigh.  The law of cosines
+    of :func:`pamleg.joint.pam_length` is these paths' length.
+
+    Parameters
+    ----------
+    l2 : float, m
+        Thigh length.
+    pam : mapping
+        ``d0``, ``alpha0``, ``p_max``, ``max_contraction``.
+    knee, hip : JointGeometry
+        The ``[knee]`` and ``[hip]`` tables.
+
+    Returns
+    -------
+    muscles : tuple of Muscle
+    springs : tuple of Spring
+    """
+    kp, hp = knee.params, hip.params
+    muscles = (
+        Muscle("knee", Attachment("thigh", l2 - kp["r2"], -kp["t1"]),
+               Attachment("shank", -kp["t2"], 0.0), knee.l0, **pam),
+        Muscle("hip", Attachment("trunk", -hp["h2"], hp["h1"]),
+               Attachment("thigh", -hp["t4"], 0.0), hip.l0, **pam),
+    )
+    springs = (Spring("knee", knee.k, knee.spring_rest), Spring("hip", hip.k, hip.spring_rest))
+    return muscles, springs
+
+
+def _segment_distance(o: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Distance from points `o` to segments `p`-`q`, all ``(..., 2)``."""
+    pq, po = q - p, o - p
+    s = np.clip(np.einsum("...c,...c", po, pq) / np.maximum(np.einsum("...c,...c", pq, pq),
+                                                               1e-300), 0.0, 1.0)
+    return np.linalg.norm(po - s[..., None] * pq, axis=-1)
+
+
+class _PathMeasures:
+    """Length of one muscle and its clearance from the axes of the joints it spans."""
+
+    def __init__(self, geometry: Any, spans: tuple[str, ...], l2: float):
+        self.geometry, self.spans, self.l2 = geometry, spans, l2
+
+    def __call__(self, knee: np.ndarray, hip: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        pts = attachment_points(self.geometry, knee, hip)[..., :, 0, :]  # (..., 2 ends, 2)
+        p, q = pts[..., 0, :], pts[..., 1, :]
+        centres = {"hip": np.zeros_like(p),
+                   "knee": self.l2 * np.stack([-np.sin(hip), -np.cos(hip)], -1)}
+        gap = np.min([_segment_distance(centres[j], p, q) for j in self.spans], axis=0)
+        return np.linalg.norm(q - p, axis=-1), gap
+
+
+def _extreme(measure: _PathMeasures, which: int, sign: float, grid: list[np.ndarray],
+             box: list[tuple[float, float]]) -> tuple[float, float, float]:
+    """Max (sign 1) or min (sign -1) of measure `which` over the box: value, knee, hip.
+
+    The grid's extreme, refined by a bounded local search started there.
+    """
+    values = measure(*grid)[which]
+    j = np.unravel_index(np.argmax(sign * values), values.shape)
+    x0 = np.array([grid[0][j], grid[1][j]])
+    res = minimize(lambda x: -sign * float(measure(x[0], x[1])[which]), x0,
+                   method="L-BFGS-B", bounds=box)
+    refined = -sign * float(res.fun)
+    if sign * refined > sign * float(values[j]):
+        return refined, float(res.x[0]), float(res.x[1])
+    return float(values[j]), float(x0[0]), float(x0[1])
+
+
+def check_muscle_paths(source: str, muscles: Sequence[Muscle], l2: float,
+                       limits: Mapping[str, tuple[float, float]]) -> None:
+    """Every muscle must reach its attachments and clear the joint axes over the joint range.
+
+    Over the whole box of joint limits (a grid, refined by a bounded local
+    search from its worst point) a muscle must not be longer than
+    ``l0 (1 + STRETCH_TOLERANCE)``, its ends must not meet, and its path must
+    stay :data:`AXIS_CLEARANCE` away from the axis of every joint it spans.
+
+    Parameters
+    ----------
+    source : str
+    muscles : sequence of Muscle
+    l2 : float, m
+    limits : mapping
+        ``{'knee': (lo, hi), 'hip': (lo, hi)}``, rad.
+
+    Raises
+    ------
+    LegError
+        Naming ``muscle[i] name`` and the key (``l0``, ``origin``).
+    """
+    for i, m in enumerate(muscles, start=1):
+        spans = m.joints
+        box = [limits[j] if j in spans else (limits[j][0], limits[j][0]) for j in JOINTS]
+        n = {1: 2001, 2: 201}[len(spans)]
+        axes = [np.linspace(lo, hi, n if hi > lo else 1) for lo, hi in box]
+        grid = np.meshgrid(*axes, indexing="ij")
+        measure = _PathMeasures(path_arrays([m], l2), spans, l2)
+        table = f"muscle[{i}] {m.name}"
+
+        def worst(which: int, sign: float, measure=measure, grid=grid, box=box):
+            return _extreme(measure, which, sign, grid, box)
+
+        longest, kq, hq = worst(0, 1.0)
+        if longest > m.l0 * (1.0 + STRETCH_TOLERANCE):
+            raise LegError(source, table, "l0",
+                           f"the PAM cannot reach its attachment points: it must span "
+                           f"{longest:.4g} m at knee {math.degrees(kq):.1f} deg, hip "
+                           f"{math.degrees(hq):.1f} deg but rest length {m.l0:g} m stretches "
+                           f"to at most {m.l0 * (1 + STRETCH_TOLERANCE):.4g} m")
+        shortest, kq, hq = worst(0, -1.0)
+        if shortest <= AXIS_CLEARANCE:
+            raise LegError(source, table, "insertion",
+                           f"the attachment points coincide (within {shortest:.2g} m) at knee "
+                           f"{math.degrees(kq):.1f} deg, hip {math.degrees(hq):.1f} deg")
+        closest, kq, hq = worst(1, -1.0)
+        if closest < AXIS_CLEARANCE:
+            raise LegError(source, table, "origin",
+                           f"the path passes {closest * 1e3:.2g} mm from the "
+                           f"{' or '.join(spans)} axis at knee {math.degrees(kq):.1f} deg, hip "
+                           f"{math.degrees(hq):.1f} deg (it must clear every joint it spans by "
+                           f"{AXIS_CLEARANCE * 1e3:g} mm)")

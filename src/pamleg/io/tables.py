@@ -1,0 +1,106 @@
+"""Reading one TOML table with every key checked; errors name file, table and key."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from ..errors import LegError
+
+__all__: list[str] = []  # used by the readers of pamleg.io and pamleg.leg only
+
+
+class Table:
+    """Reads one TOML table, checking every key; errors name file, table, key."""
+
+    def __init__(self, source: str, name: str, data: Any):
+        self.source, self.name = source, name
+        if not isinstance(data, dict):
+            raise LegError(source, name, None, "must be a table")
+        self.data = data
+        self.used: set[str] = set()
+
+    def fail(self, key: str | None, what: str) -> LegError:
+        return LegError(self.source, self.name, key, what)
+
+    def _raw(self, key: str, default: Any) -> Any:
+        self.used.add(key)
+        if key not in self.data:
+            if default is REQUIRED:
+                raise self.fail(key, "missing")
+            return default
+        return self.data[key]
+
+    def _check_number(self, key: str, value: Any) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.fail(key, f"must be a number, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.fail(key, f"must be finite, got {value}")
+        return value
+
+    def number(self, key: str, default: Any = None, *, positive: bool = False,
+               nonnegative: bool = False, below: float | None = None,
+               above: float | None = None) -> float:
+        raw = self._raw(key, REQUIRED if default is None else default)
+        value = self._check_number(key, raw)
+        if positive and value <= 0.0:
+            raise self.fail(key, f"must be positive, got {value:g}")
+        if nonnegative and value < 0.0:
+            raise self.fail(key, f"must not be negative, got {value:g}")
+        if below is not None and value >= below:
+            raise self.fail(key, f"must be below {below:g}, got {value:g}")
+        if above is not None and value <= above:
+            raise self.fail(key, f"must be above {above:g}, got {value:g}")
+        return value
+
+    def optional_number(self, key: str, **kw: Any) -> float | None:
+        if key not in self.data:
+            self.used.add(key)
+            return None
+        return self.number(key, **kw)
+
+    def integer(self, key: str, default: Any = None, *, minimum: int) -> int:
+        raw = self._raw(key, REQUIRED if default is None else default)
+        if isinstance(raw, bool) or not isinstance(raw, int):
+            raise self.fail(key, f"must be a whole number, got {raw!r}")
+        if raw < minimum:
+            raise self.fail(key, f"must be at least {minimum}, got {raw}")
+        return raw
+
+    def vector(self, key: str, n: int | None, default: Any = None, *,
+               positive: bool = False) -> tuple[float, ...]:
+        raw = self._raw(key, REQUIRED if default is None else default)
+        if not isinstance(raw, list):
+            raise self.fail(key, f"must be an array of numbers, got {raw!r}")
+        if n is not None and len(raw) != n:
+            raise self.fail(key, f"must have {n} entries, got {len(raw)}")
+        if n is None and len(raw) == 0:
+            raise self.fail(key, "must not be empty")
+        values = tuple(self._check_number(key, v) for v in raw)
+        if positive and any(v <= 0.0 for v in values):
+            raise self.fail(key, f"entries must be positive, got {list(values)}")
+        return values
+
+    def interval(self, key: str, default: Any = None) -> tuple[float, float]:
+        lo, hi = self.vector(key, 2, default)
+        if lo >= hi:
+            raise self.fail(key, f"[min, max] needs min < max, got [{lo:g}, {hi:g}]")
+        return lo, hi
+
+    def string(self, key: str, default: Any = None, *,
+               choices: tuple[str, ...] | None = None) -> str:
+        raw = self._raw(key, REQUIRED if default is None else default)
+        if not isinstance(raw, str):
+            raise self.fail(key, f"must be a string, got {raw!r}")
+        if choices is not None and raw not in choices:
+            raise self.fail(key, f"must be one of {', '.join(map(repr, choices))}, got {raw!r}")
+        return raw
+
+    def finish(self) -> None:
+        unknown = sorted(set(self.data) - self.used)
+        if unknown:
+            raise self.fail(unknown[0], "unknown key (check its spelling)")
+
+
+REQUIRED = object()

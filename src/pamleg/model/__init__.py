@@ -1,0 +1,10 @@
+"""Frozen data of a leg: its muscles, springs and the names of its joints and bodies.
+
+Nothing here computes physics; :mod:`pamleg.io`-level readers build these
+objects from a leg file and the physics packages (:mod:`pamleg.geometry`,
+:mod:`pamleg.forcelaw`, :mod:`pamleg.stiffness`) evaluate them.
+"""
+
+from .muscles import BODIES, JOINTS, Attachment, Muscle, Spring, spanned_joints
+
+__all__ = ["BODIES", "JOINTS", "Attachment", "Muscle", "Spring", "spanned_joints"]

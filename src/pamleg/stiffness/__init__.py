@@ -1,0 +1,15 @@
+"""Joint torque and stiffness of a leg's muscle set (ERRATA 4 generalised)."""
+
+from .muscleset import (
+    AffineTerms,
+    MuscleSetState,
+    affine_terms,
+    evaluate_muscles,
+    leg_stiffness,
+    leg_torque,
+    spring_stiffness,
+    spring_torque,
+)
+
+__all__ = ["AffineTerms", "MuscleSetState", "affine_terms", "evaluate_muscles",
+           "leg_stiffness", "leg_torque", "spring_stiffness", "spring_torque"]
