@@ -50,7 +50,7 @@ def test_stiffness_json_matches_the_api(leg, fixture_leg_file, run_main, knee, h
     r = run_main(*_stiffness_argv(knee, hip, pk, ph), "--leg", fixture_leg_file, "--json")
     assert r.returncode == 0 and r.stderr == ""
     out = _one_json_object(r.stdout)
-    assert set(out) == {"knee", "hip"}
+    assert set(out) == {"knee", "hip", "K_q", "torque", "muscles"}
     for name, deg, mpa in (("knee", knee, pk), ("hip", hip, ph)):
         got = out[name]
         assert set(got) == JOINT_KEYS
@@ -89,10 +89,10 @@ def test_stiffness_text_is_a_table(run_main):
     r = run_main(*_stiffness_argv(-60, 30, 0.3, 0.3))
     assert r.returncode == 0 and r.stderr == ""
     lines = r.stdout.splitlines()
-    assert lines[0].split() == ["quantity", "unit", "knee", "hip"]
+    assert lines[0].split()[:3] == ["muscle", "p", "(MPa)"]
     assert set(lines[1]) <= {"-", " "}
-    names = [line.split()[0] for line in lines[2:]]
-    assert set(names) == JOINT_KEYS
+    assert [line.split()[0] for line in lines[2:4]] == ["knee", "hip"]
+    assert any(line.startswith("K_q (N m/rad") for line in lines)
     with pytest.raises(json.JSONDecodeError):
         json.loads(r.stdout)
 
@@ -225,8 +225,7 @@ E2J = _e2j_argv(0.15, 0.09, 94.5, -60, 30)
 BAD_FLAGS = [
     ("no-command", []),
     ("unknown-command", ["stifness"]),
-    ("missing-required", ["stiffness", "--knee-deg", "-60", "--hip-deg", "30",
-                          "--p-knee-mpa", "0.3"]),
+    ("missing-required", ["stiffness", "--knee-deg", "-60", "--p-knee-mpa", "0.3"]),
     ("not-a-number", _stiffness_argv("abc", 30, 0.3, 0.3)),
     ("nan", _stiffness_argv("nan", 30, 0.3, 0.3)),
     ("inf", _stiffness_argv(-60, "inf", 0.3, 0.3)),

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from .errors import PamlegError
-from .leg import Leg, load_leg, reference_leg, reference_leg_text
+from .leg import SHIPPED_LEGS, Leg, load_leg, reference_leg, shipped_leg_text
 
 __all__ = ["main", "to_jsonable"]
 
@@ -128,36 +128,87 @@ def posture_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--hip-deg", type=_finite, required=True, help="hip angle, deg")
 
 
+def _pressure_pair(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"expected NAME=MPA, got {text!r}")
+    return name, _finite(value) * 1e6
+
+
 def _cfg_stiffness(p: argparse.ArgumentParser) -> None:
     posture_args(p)
-    p.add_argument("--p-knee-mpa", type=_finite, required=True, help="knee PAM pressure, MPa")
-    p.add_argument("--p-hip-mpa", type=_finite, required=True, help="hip PAM pressure, MPa")
+    p.add_argument("--pressure", type=_pressure_pair, action="append", default=[],
+                   metavar="NAME=MPA", help="pressure of muscle NAME, MPa (repeat per muscle; "
+                   "a muscle not named gets 0)")
+    p.add_argument("--p-knee-mpa", type=_finite, help="knee PAM pressure, MPa (the paper's "
+                   "[knee]/[hip] layout: the muscle 'knee')")
+    p.add_argument("--p-hip-mpa", type=_finite, help="hip PAM pressure, MPa (the muscle 'hip')")
 
 
-@command("stiffness", "joint torque and stiffness from pressure and angle (Eqs. 2-9)",
-         _cfg_stiffness)
+def _named_pressures(leg: Leg, args: argparse.Namespace) -> np.ndarray:
+    """Pressures (Pa) in ``leg.muscle_names`` order from --pressure and the legacy flags."""
+    given: dict[str, float] = {}
+    pairs = list(args.pressure)
+    for flag, name, mpa in (("--p-knee-mpa", "knee", args.p_knee_mpa),
+                            ("--p-hip-mpa", "hip", args.p_hip_mpa)):
+        if mpa is not None:
+            if not leg.legacy:
+                raise PamlegError(f"{leg.source}: {flag} is for the [knee]/[hip] layout; "
+                                  f"this leg's muscles are {', '.join(leg.muscle_names)}: "
+                                  "use --pressure NAME=MPA")
+            pairs.append((name, mpa * 1e6))
+    for name, pa in pairs:
+        if name not in leg.muscle_names:
+            raise PamlegError(f"{leg.source}: --pressure {name}: no such muscle; the leg has "
+                              f"{', '.join(leg.muscle_names)}")
+        if name in given:
+            raise PamlegError(f"--pressure: muscle {name!r} is given twice")
+        given[name] = pa
+    return np.array([given.get(name, 0.0) for name in leg.muscle_names])
+
+
+@command("stiffness", "joint torque and full stiffness K_q of the leg's muscles at a posture "
+         "and pressures (Eqs. 2-9, ERRATA 4)", _cfg_stiffness)
 def _cmd_stiffness(args: argparse.Namespace) -> int:
     from .joint import evaluate_joint
+    from .stiffness import evaluate_muscles
 
     leg = _leg(args)
-    out: dict[str, dict[str, Any]] = {}
-    for name, joint, deg, mpa in (("knee", leg.knee, args.knee_deg, args.p_knee_mpa),
-                                  ("hip", leg.hip, args.hip_deg, args.p_hip_mpa)):
-        r = evaluate_joint(joint, leg.pam, math.radians(deg), mpa * 1e6)
-        out[name] = {
-            "angle": r.angle, "pressure": r.pressure, "length": r.length,
-            "contraction": r.contraction, "force": r.force, "moment_arm": r.moment_arm,
-            "torque": r.torque, "stiffness": r.stiffness,
-            "stiffness_paper": r.stiffness_paper, "state": str(r.state_name),
-        }
+    pressures = _named_pressures(leg, args)
+    knee, hip = math.radians(args.knee_deg), math.radians(args.hip_deg)
+    r = evaluate_muscles(leg, knee, hip, pressures)
+    out: dict[str, Any] = {}
+    if leg.legacy:  # the paper's per-joint view, with its constant-arm form
+        for name, joint, angle in (("knee", leg.knee, knee), ("hip", leg.hip, hip)):
+            j = evaluate_joint(joint, leg.pam, angle, pressures[leg.muscle_names.index(name)])
+            out[name] = {
+                "angle": j.angle, "pressure": j.pressure, "length": j.length,
+                "contraction": j.contraction, "force": j.force, "moment_arm": j.moment_arm,
+                "torque": j.torque, "stiffness": j.stiffness,
+                "stiffness_paper": j.stiffness_paper, "state": str(j.state_name),
+            }
+    out["K_q"] = r.K_q
+    out["torque"] = r.torque
+    out["muscles"] = {}
+    for name in leg.muscle_names:
+        m = r.muscle(name)
+        out["muscles"][name] = {"pressure": m["pressure"], "length": m["length"],
+                                "contraction": m["contraction"], "force": m["force"],
+                                "moment_arm": m["moment_arm"], "state": str(m["state"])}
     if args.json:
         _emit_json(out)
         return 0
-    units = {"angle": "rad", "pressure": "Pa", "length": "m", "contraction": "-",
-             "force": "N", "moment_arm": "m/rad", "torque": "N m", "stiffness": "N m/rad",
-             "stiffness_paper": "N m/rad", "state": ""}
-    rows = [[k, u, out["knee"][k], out["hip"][k]] for k, u in units.items()]
-    print(_table(rows, ["quantity", "unit", "knee", "hip"]))
+    rows = [[name, v["pressure"] / 1e6, v["length"], v["contraction"], v["force"],
+             v["moment_arm"][0], v["moment_arm"][1], v["state"]]
+            for name, v in out["muscles"].items()]
+    print(_table(rows, ["muscle", "p (MPa)", "length (m)", "contraction", "force (N)",
+                        "arm knee (m/rad)", "arm hip (m/rad)", "state"]))
+    print(f"\nK_q (N m/rad, knee/hip)  {_matrix(r.K_q)}")
+    print(f"torque (N m)            knee {r.torque[0]:.6g}, hip {r.torque[1]:.6g}")
+    if leg.legacy:
+        print("paper's constant-arm form (Eqs. 5, 8): knee "
+              f"{float(out['knee']['stiffness_paper']):.6g}, hip "
+              f"{float(out['hip']['stiffness_paper']):.6g} N m/rad")
     return 0
 
 
@@ -221,10 +272,19 @@ def _cmd_j2e(args: argparse.Namespace) -> int:
 
 
 
-@command("leg", "print the reference leg file (copy it and edit)", json_flag=False,
-         leg_flag=False)
+def _cfg_leg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("name", nargs="?", default="reference",
+                   help="shipped leg to print (default: reference)")
+    p.add_argument("--list", action="store_true", help="print the shipped legs' names")
+
+
+@command("leg", "print a shipped leg file (copy it and edit); --list names them",
+         _cfg_leg, json_flag=False, leg_flag=False)
 def _cmd_leg(args: argparse.Namespace) -> int:
-    sys.stdout.write(reference_leg_text())
+    if args.list:
+        sys.stdout.write("".join(f"{name}\n" for name in SHIPPED_LEGS))
+        return 0
+    sys.stdout.write(shipped_leg_text(args.name))
     return 0
 
 

@@ -33,9 +33,11 @@ from dataclasses import dataclass, field
 from functools import cache
 from importlib import resources
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .errors import LegError
 from .io.muscles import (
@@ -51,6 +53,7 @@ from .model import Muscle, Spring
 from .muscle import STRETCH_TOLERANCE, beta_coefficients
 
 __all__ = [
+    "SHIPPED_LEGS",
     "Body",
     "Landing",
     "Leg",
@@ -66,6 +69,8 @@ __all__ = [
     "load_leg",
     "reference_leg",
     "reference_leg_text",
+    "shipped_leg",
+    "shipped_leg_text",
 ]
 
 MIN_TAKEOFF_SAMPLES = 10
@@ -308,14 +313,41 @@ class Landing:
     ----------
     knee, hip : tuple of float, rad
         Joint angles of each state.
-    p_knee, p_hip : tuple of float, Pa
-        Muscle pressure of each state, from which the joint stiffness follows.
+    pressures : Mapping[str, tuple of float], Pa
+        Muscle name -> pressure in each state, from which the joint stiffness
+        follows (``p_knee``/``p_hip`` in the paper's layout, a ``pressure``
+        inline table otherwise); a muscle not named is at 0 Pa.
     """
 
     knee: tuple[float, ...]
     hip: tuple[float, ...]
-    p_knee: tuple[float, ...]
-    p_hip: tuple[float, ...]
+    pressures: Mapping[str, tuple[float, ...]]
+
+    @property
+    def p_knee(self) -> tuple[float, ...]:
+        """Pressures of the muscle ``knee`` (the paper's layout), Pa."""
+        return self.pressures.get("knee", (0.0,) * len(self.knee))
+
+    @property
+    def p_hip(self) -> tuple[float, ...]:
+        """Pressures of the muscle ``hip`` (the paper's layout), Pa."""
+        return self.pressures.get("hip", (0.0,) * len(self.knee))
+
+    def pressure_array(self, names: tuple[str, ...]) -> NDArray:
+        """Pressures as an array, Pa, ``(n, M)`` with the muscle axis in `names` order.
+
+        Parameters
+        ----------
+        names : tuple of str
+            The leg's ``muscle_names``.
+
+        Returns
+        -------
+        ndarray, Pa
+        """
+        zero = (0.0,) * len(self.knee)
+        return np.array([self.pressures.get(name, zero) for name in names], float).T.reshape(
+            len(self.knee), len(names))
 
 
 @dataclass(frozen=True)
@@ -552,17 +584,30 @@ def _landing(t: Table) -> Landing:
     n = len(knee)
     if len(hip) != n:
         raise t.fail("hip_deg", f"must have as many entries as knee_deg ({n}), got {len(hip)}")
-    p = []
-    for key in ("p_knee", "p_hip"):
-        values = t.vector(key, None)
+
+    def per_state(table: Table, key: str, label: str) -> tuple[float, ...]:
+        values = table.vector(key, None)
         if len(values) == 1:
             values = values * n
         if len(values) != n:
-            raise t.fail(key, f"must have 1 or {n} entries, got {len(values)}")
+            raise t.fail(label, f"must have 1 or {n} entries, got {len(values)}")
         if any(v < 0.0 for v in values):
-            raise t.fail(key, f"pressures must not be negative, got {list(values)}")
-        p.append(values)
-    return Landing(knee=knee, hip=hip, p_knee=p[0], p_hip=p[1])
+            raise t.fail(label, f"pressures must not be negative, got {list(values)}")
+        return values
+
+    if "pressure" in t.data:
+        for key in ("p_knee", "p_hip"):
+            if key in t.data:
+                raise t.fail(key, "give the pressures either as p_knee/p_hip or as a "
+                             "pressure table, not both")
+        t.used.add("pressure")
+        sub = Table(t.source, t.name, t.data["pressure"])
+        pressures = {name: per_state(sub, name, f"pressure.{name}") for name in sub.data}
+        sub.used.update(sub.data)
+    else:
+        pressures = {"knee": per_state(t, "p_knee", "p_knee"),
+                     "hip": per_state(t, "p_hip", "p_hip")}
+    return Landing(knee=knee, hip=hip, pressures=MappingProxyType(pressures))
 
 
 def _study(t: Table) -> Study:
@@ -703,6 +748,12 @@ def leg_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Leg:
         muscles, springs = legacy_muscles(parts["segments"].l2, pam_defaults, parts["knee"],
                                           parts["hip"])
     leg = Leg(**parts, muscles=muscles, springs=springs, source=source)
+    if leg.landing is not None:
+        for name in leg.landing.pressures:
+            if name not in leg.muscle_names:
+                key = "pressure." + name if muscle_layout else f"p_{name}"
+                raise LegError(source, "landing", key, f"no muscle {name!r}; the leg has "
+                               f"{', '.join(leg.muscle_names)}")
     if leg.legacy:
         _check_reach(leg)
     return leg
@@ -743,6 +794,53 @@ def _parse(text: str, source: str) -> Leg:
     return leg_from_dict(data, source)
 
 
+#: The legs pamleg ships (``pamleg leg --list``), name -> file in ``pamleg/data``.
+SHIPPED_LEGS: Mapping[str, str] = MappingProxyType({
+    "reference": "reference_leg.toml",
+    "biarticular": "biarticular_leg.toml",
+    "antagonistic": "antagonistic_leg.toml",
+})
+
+
+def shipped_leg_text(name: str = "reference") -> str:
+    """A shipped leg file as text, with its comments (``pamleg leg NAME``).
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`SHIPPED_LEGS`.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    LegError
+        If pamleg ships no leg of that name.
+    """
+    if name not in SHIPPED_LEGS:
+        raise LegError(name, None, None, f"no shipped leg of that name; pamleg ships "
+                       f"{', '.join(SHIPPED_LEGS)}")
+    return resources.files("pamleg").joinpath(f"data/{SHIPPED_LEGS[name]}").read_text("utf-8")
+
+
+@cache
+def shipped_leg(name: str = "reference") -> Leg:
+    """A shipped leg, validated (immutable: the same object on every call).
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`SHIPPED_LEGS`.
+
+    Returns
+    -------
+    Leg
+    """
+    return _parse(shipped_leg_text(name), f"<{name} leg>")
+
+
 def reference_leg_text() -> str:
     """The reference leg file as shipped, with its comments.
 
@@ -751,7 +849,7 @@ def reference_leg_text() -> str:
     str
         A valid leg file a user can copy and edit (``pamleg leg``).
     """
-    return resources.files("pamleg").joinpath("data/reference_leg.toml").read_text("utf-8")
+    return shipped_leg_text("reference")
 
 
 @cache
@@ -764,4 +862,4 @@ def reference_leg() -> Leg:
         Calibrated to the paper's reported ranges (ERRATA 8); immutable, so
         the same object is returned on every call.
     """
-    return _parse(reference_leg_text(), "<reference leg>")
+    return shipped_leg("reference")
