@@ -36,6 +36,7 @@ import numpy as np
 from .cli import _emit_json, _leg, _table, command
 from .output import OutputError, check_output_dir, render_artifact, write_atomic
 from .plan import PlanError, StiffnessPlan, load_schedule_csv, plan_takeoff_stiffness
+from .planning import PressurePlan, plan_takeoff_pressures
 
 __all__: list[str] = []
 
@@ -61,6 +62,12 @@ def _cfg_plan(p: argparse.ArgumentParser) -> None:
     p.add_argument("--loaded", action="store_true",
                    help="include the load term (dJ^T/dq) f of the ground reaction "
                         "(ERRATA 7; needs [body]); the unloaded plan is reported beside it")
+    p.add_argument("--with-torque", action="store_true",
+                   help="also realise the torque the take-off needs, J^T (-f) (needs [body]); "
+                        "for any muscle set, by one bounded solve over all muscles")
+    p.add_argument("--torque-weight", metavar="W", default=None,
+                   help="with --with-torque: weight of 1 N of foot-force error against 1 N/m "
+                        "of foot-stiffness error, 1/m (default 1)")
     p.add_argument("--strict", action="store_true",
                    help="exit with status 3 if any sample is infeasible")
     p.add_argument("--out", metavar="DIR", help="write plan.csv and the figures to DIR")
@@ -108,6 +115,10 @@ def _plan_csv(plan: StiffnessPlan) -> bytes:
     if "unloaded" in plan.comparisons:
         un = plan.comparisons["unloaded"]
         cols.update({"unloaded_p_knee (Pa)": un.p_knee, "unloaded_p_hip (Pa)": un.p_hip})
+    return _csv(cols)
+
+
+def _csv(cols: dict[str, np.ndarray]) -> bytes:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(cols)
@@ -115,6 +126,82 @@ def _plan_csv(plan: StiffnessPlan) -> bytes:
         w.writerow([repr(float(v)) if isinstance(v, float | np.floating) else str(v)
                     for v in row])
     return buf.getvalue().encode("utf-8")
+
+
+def _muscle_plan_csv(plan: PressurePlan) -> bytes:
+    cols: dict[str, np.ndarray] = {"t (s)": plan.t, "knee (rad)": plan.knee,
+                                   "hip (rad)": plan.hip}
+    for i, name in enumerate(plan.names):
+        cols[f"p_{name} (Pa)"] = plan.pressures[:, i]
+    for (i, j), key in (((0, 0), "11"), ((0, 1), "12"), ((1, 1), "22")):
+        cols[f"K{key}_target (N m/rad)"] = plan.K_q_target[:, i, j]
+        cols[f"K{key}_realised (N m/rad)"] = plan.K_q_realised[:, i, j]
+    if plan.torque_needed is not None:
+        for i, joint in enumerate(("knee", "hip")):
+            cols[f"torque_needed_{joint} (N m)"] = plan.torque_needed[:, i]
+            cols[f"torque_realised_{joint} (N m)"] = plan.torque_realised[:, i]
+    cols.update({"realised_a (m)": plan.realised.a, "realised_b (m)": plan.realised.b,
+                 "realised_theta_e (rad)": plan.realised.theta_e, "error": plan.error,
+                 "exact": plan.exact.astype(int), "reason": plan.reason_labels})
+    return _csv(cols)
+
+
+def _write_muscle_out(out: Path, plan: PressurePlan) -> list[Path]:
+    from .report.muscleset import muscle_plan_figures
+
+    files: dict[str, bytes] = {"plan.csv": _muscle_plan_csv(plan)}
+    for art in muscle_plan_figures(plan):
+        files.update(render_artifact(art))
+    return write_atomic(out, files)
+
+
+def _report_muscle_runs(plan: PressurePlan) -> None:
+    runs = plan.runs()
+    if not runs:
+        return
+    bad = int(np.count_nonzero(~plan.feasible))
+    sys.stderr.write(f"pamleg: warning: {bad} of {plan.feasible.size} samples not realised "
+                     f"exactly ({len(runs)} run{'s' if len(runs) > 1 else ''}):\n")
+    for r in runs[:MAX_LISTED_RUNS]:
+        first, last = r["samples"]
+        t0, t1 = r["t"]
+        sys.stderr.write(f"pamleg: warning:   samples {first}-{last} (t = {t0:.4g}-{t1:.4g} s):"
+                         f" {r['why']}\n")
+    if len(runs) > MAX_LISTED_RUNS:
+        sys.stderr.write(f"pamleg: warning:   ... and {len(runs) - MAX_LISTED_RUNS} more runs "
+                         "(see --json 'infeasible')\n")
+
+
+def _print_muscle_table(plan: PressurePlan) -> None:
+    n = plan.t.size  # type: ignore[union-attr]
+    idx = np.unique(np.linspace(0, n - 1, min(n, 21)).round().astype(int))
+    rows = []
+    for i in idx:
+        row = [plan.t[i], math.degrees(plan.knee[i]), math.degrees(plan.hip[i]),  # type: ignore
+               plan.K_q_target[i, 0, 0], plan.K_q_target[i, 0, 1], plan.K_q_target[i, 1, 1]]
+        row += [plan.pressures[i, m] / 1e6 for m in range(len(plan.names))]
+        row += [plan.error[i], "yes" if plan.feasible[i] else "no", plan.reason_labels[i]]
+        rows.append(row)
+    print(_table(rows, ["t (s)", "knee (deg)", "hip (deg)", "K11 (N m/rad)", "K12", "K22",
+                        *[f"p_{n} (MPa)" for n in plan.names], "rel. error", "exact",
+                        "reason"]))
+    s = plan.summary()
+    what = "stiffness and torque" if plan.with_torque else "the full K_q"
+    print(f"{n} samples, muscles {', '.join(plan.names)}: {what} realised exactly at "
+          f"{s['feasible_fraction']:.1%} of samples; foot stiffness error mean "
+          f"{s['error_mean']:.3g}, max {s['error_max']:.3g}")
+    if plan.torque_needed is not None:
+        gap = s["torque_gap_rms"]
+        print(f"torque gap (needed minus realised), RMS: knee {gap[0]:.3g} N m, "
+              f"hip {gap[1]:.3g} N m")
+
+
+def _legacy_contract(plan: StiffnessPlan) -> dict:
+    """The keys every leg's plan prints: pressures per muscle, K_q target and realised."""
+    D = np.zeros(plan.K_q.shape)
+    D[..., 0, 0], D[..., 1, 1] = plan.k_knee, plan.k_hip
+    return {"pressures": {"knee": plan.p_knee, "hip": plan.p_hip}, "K_q_target": plan.K_q,
+            "K_q_realised": D}
 
 
 def _write_out(out: Path, plan: StiffnessPlan) -> list[Path]:
@@ -208,13 +295,35 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if not all(given) and schedule is None and leg.plan is None:
         raise PlanError("no foot stiffness ellipse: give --a, --b and --theta-e-deg, or "
                         f"--schedule CSV, or a [plan] table in {leg.source}")
+    torque_weight = _number("--torque-weight", args.torque_weight, positive=True)
+    if torque_weight is not None and not args.with_torque:
+        raise PlanError("--torque-weight goes with --with-torque")
+    if not leg.legacy or args.with_torque:
+        if args.best_diagonal is not None:
+            raise PlanError(f"{leg.source}: --best-diagonal plans a diagonal K_q for the "
+                            "[knee]/[hip] layout without torque; this plan solves the full K_q"
+                            + (" and the torque" if args.with_torque else "")
+                            + " over all muscles")
+        mplan = plan_takeoff_pressures(
+            leg, a, b, None if th is None else math.radians(th), schedule=schedule,
+            loaded=args.loaded, with_torque=args.with_torque,
+            torque_weight=1.0 if torque_weight is None else torque_weight)
+        if args.json:
+            _emit_json(mplan.to_dict())
+        else:
+            _print_muscle_table(mplan)
+        if out is not None:
+            written = _write_muscle_out(out, mplan)
+            sys.stderr.write(f"pamleg: wrote {len(written)} files to {out}\n")
+        _report_muscle_runs(mplan)
+        return 3 if args.strict and not np.all(mplan.feasible) else 0
     diagonal = {None: "plain", "nonnegative": "best", "feasible": "best-feasible"}[
         args.best_diagonal]
     plan = plan_takeoff_stiffness(
         leg, a, b, None if th is None else math.radians(th), schedule=schedule,
         loaded=args.loaded, diagonal=diagonal)
     if args.json:
-        _emit_json(plan.to_dict())
+        _emit_json({**plan.to_dict(), **_legacy_contract(plan)})
     else:
         _print_table(plan)
     if out is not None:

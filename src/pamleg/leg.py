@@ -398,7 +398,7 @@ class StiffnessSchedule:
     a, b : tuple of float, m
         Semi-axes of Eq. (20) (ERRATA 5), positive.
     theta_e : tuple of float, rad
-        Ellipse angle, interpolated as given (no wrap-around).
+        Ellipse angle, interpolated modulo pi (the shorter way between axis angles).
     source : str
         Where it came from, for error messages (``'leg.toml [plan]'``).
     """

@@ -344,9 +344,17 @@ def best_diagonal(J: ArrayLike, K_q: ArrayLike, lower: ArrayLike = 0.0,
 
 
 def _pressure(K: NDArray, c: NDArray, k: NDArray) -> NDArray:
-    """Closed-form pressure for the exact stiffness ``K = c p + k``; NaN if none is finite."""
+    """Closed-form pressure for the exact stiffness ``K = c p + k``; NaN if none is finite.
+
+    A request equal to the spring constant to rounding (``|K - k|`` within a
+    few ulps of ``max(|K|, |k|)``) is 0 Pa, not a tiny negative pressure
+    (regression: such samples were flagged as needing a negative pressure).
+    """
     with np.errstate(divide="ignore", invalid="ignore"):
-        p = (K - k) / c
+        diff = K - k
+        diff = np.where(np.abs(diff) <= 8.0 * np.finfo(float).eps
+                        * np.maximum(np.abs(K), np.abs(k)), 0.0, diff)
+        p = diff / c
     return np.where((c != 0.0) & np.isfinite(p), p, np.nan)
 
 
@@ -888,6 +896,7 @@ def schedule_on_samples(schedule: StiffnessSchedule, t: ArrayLike, duration: flo
     -------
     a, b, theta_e : ndarray
         m, m, rad at `t`; the end values are held outside the schedule's span.
+        ``theta_e`` is interpolated modulo pi (the shorter way between axis angles).
 
     Raises
     ------
@@ -901,8 +910,11 @@ def schedule_on_samples(schedule: StiffnessSchedule, t: ArrayLike, duration: flo
             raise PlanError(f"{schedule.source}: column t, {word} {i + 1}: t = {ti:g} s is "
                             f"outside the take-off [0, {duration:g}] s")
     t = np.asarray(t, dtype=float)
+    # theta_e is an axis angle (Eq. 20 has period pi): interpolate along the
+    # shorter way round, so 170 deg -> 10 deg passes through 0, not 90 deg.
+    theta = np.unwrap(np.asarray(schedule.theta_e, dtype=float), period=np.pi)
     return tuple(np.interp(t, ts, np.asarray(v, dtype=float))  # type: ignore[return-value]
-                 for v in (schedule.a, schedule.b, schedule.theta_e))
+                 for v in (schedule.a, schedule.b, theta))
 
 
 def load_schedule_csv(path: str | Path) -> StiffnessSchedule:

@@ -1,0 +1,436 @@
+"""Muscle pressures that realise a requested joint stiffness (and torque), for any muscle set.
+
+With a pressure-affine force law the muscle set's stiffness and torque are
+affine in the pressures (:func:`pamleg.stiffness.affine_terms`):
+``K_q(p) = K0 + sum_m p_m C_m``, ``tau(p) = tau0 + sum_m p_m T_m``.  At every
+sample this module solves, for ``p`` in ``[0, p_max]^M``,
+
+* ``K_q(p) = K_target`` in all three entries (K11, K12, K22), and with
+  ``torque`` also ``tau(p) = tau_needed``,
+
+exactly where the system allows and otherwise as a bounded least squares
+(:func:`pamleg.planning.bvls.bounded_lstsq`) in the foot-stiffness error norm
+already used by ``pamleg plan``: ``|J^-T (K_q(p) - K_target) J^-1|_F`` (N/m),
+the Frobenius norm of the foot stiffness error (Eq. 16).  Torque rows enter
+as the foot force they correspond to, ``J^-T (tau(p) - tau_needed)`` (N),
+times ``torque_weight`` (1/m): with the default 1/m, 1 N of foot-force error
+counts as much as 1 N/m of foot-stiffness error.
+
+Before solving, each sample is diagnosed (:class:`PlanReason`): the request
+may need a coupling ``K12`` of a sign no muscle can give, more equations than
+there are muscles, a negative pressure or one above ``p_max``; the planner
+says so instead of fitting silently, and still returns the bounded fit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import IntEnum
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._linalg2 import inv2
+from ..ellipse import Ellipse, axis_error, ellipse_from_stiffness, foot_stiffness_from_joint
+from ..ellipse import stiffness_error as _stiffness_error
+from ..muscle import MuscleState, state_names
+from ..stiffness import affine_terms, evaluate_muscles
+from .bvls import bounded_lstsq
+
+__all__ = ["EXACT_RTOL", "PlanReason", "PressurePlan", "solve_pressures"]
+
+#: A sample is realised exactly when the foot-stiffness error (and, with
+#: torque, the foot-force error) is below this fraction of the request.
+EXACT_RTOL = 1e-9
+
+_SQRT2 = np.sqrt(2.0)
+
+
+class PlanReason(IntEnum):
+    """Why a sample is not realised exactly (first that applies, in this order)."""
+
+    OK = 0
+    NO_COUPLING = 1
+    COUPLING_SIGN = 2
+    TOO_FEW_MUSCLES = 3
+    NEGATIVE_PRESSURE = 4
+    ABOVE_P_MAX = 5
+    OUTSIDE = 6
+    MUSCLE_STATE = 7
+
+    @property
+    def label(self) -> str:
+        """Short label, e.g. ``'coupling-sign'``."""
+        return self.name.lower().replace("_", "-")
+
+    @property
+    def description(self) -> str:
+        """One line for a person."""
+        return _DESCRIPTIONS[self]
+
+
+_DESCRIPTIONS = {
+    PlanReason.OK: "realised exactly",
+    PlanReason.NO_COUPLING: "the request couples the joints (K12 != 0) but no muscle spans "
+                            "both: it needs a bi-articular muscle",
+    PlanReason.TOO_FEW_MUSCLES: "more conditions than muscles: the muscle set cannot meet "
+                                "them all",
+    PlanReason.COUPLING_SIGN: "the requested coupling K12 has a sign no muscle's routing gives",
+    PlanReason.NEGATIVE_PRESSURE: "needs a negative pressure (less than the springs give)",
+    PlanReason.ABOVE_P_MAX: "needs a pressure above p_max",
+    PlanReason.OUTSIDE: "outside what 0..p_max can produce",
+    PlanReason.MUSCLE_STATE: "a muscle is not 'ok' at the planned pressure",
+}
+_LABELS = np.array([r.label for r in PlanReason])
+
+
+def _rows(Jinv: NDArray, S: NDArray) -> NDArray:
+    """``(E11, sqrt2 E12, E22)`` of ``E = J^-T S J^-1``: the foot-norm rows, ``(..., 3)``."""
+    E = np.einsum("...ki,...kl,...lj->...ij", Jinv, S, Jinv)
+    return np.stack([E[..., 0, 0], _SQRT2 * E[..., 0, 1], E[..., 1, 1]], -1)
+
+
+@dataclass(frozen=True)
+class PressurePlan:
+    """Planned pressures of a muscle set and what they realise, per sample.
+
+    Axes: samples ``(n,)``, muscles ``M`` (labels :attr:`names`), joints
+    (knee, hip).
+
+    Attributes
+    ----------
+    names : tuple of str
+    knee, hip : ndarray, rad, ``(n,)``
+    pressures : ndarray, Pa, ``(n, M)``
+        The solution, inside ``[0, p_max]``.
+    unconstrained : ndarray, Pa, ``(n, M)``
+        The least-squares pressures without bounds (what the request asks for).
+    active : ndarray of int8, ``(n, M)``
+        -1 at 0 Pa, +1 at p_max, 0 inside.
+    K_q_target, K_q_realised : ndarray, N m/rad, ``(n, 2, 2)``
+    K_F_target : ndarray, N/m, ``(n, 2, 2)``
+        The requested foot stiffness (without load term).
+    realised : Ellipse
+        Ellipse of the realised foot stiffness ``J^-T (K_q_realised - G) J^-1``.
+    error : ndarray, ``(n,)``
+        Relative Frobenius foot-stiffness error.
+    axis_error : ndarray, rad, ``(n,)``
+        Angle between requested and realised a-axes.
+    residual : ndarray, ``(n,)``
+        Norm of the weighted least-squares residual (N/m).
+    torque_needed, torque_realised : ndarray, N m, ``(n, 2)``, or None
+    with_torque : bool
+        Whether the torque rows were solved for.
+    exact : ndarray of bool, ``(n,)``
+        Stiffness (and torque) realised to :data:`EXACT_RTOL`.
+    state : ndarray of int8, ``(n, M)``
+        Muscle states at the planned pressures.
+    reason : ndarray of int8, ``(n,)``
+        :class:`PlanReason`.
+    reason_muscle : ndarray of int, ``(n,)``
+        The muscle the reason names (index into :attr:`names`), -1 if none.
+    p_max : ndarray, Pa, ``(M,)``
+        Each muscle's highest pressure.
+    t : ndarray, s, ``(n,)``, or None
+    options : dict
+    """
+
+    names: tuple[str, ...]
+    knee: NDArray
+    hip: NDArray
+    pressures: NDArray
+    unconstrained: NDArray
+    active: NDArray
+    K_q_target: NDArray
+    K_q_realised: NDArray
+    K_F_target: NDArray
+    realised: Ellipse
+    error: NDArray
+    axis_error: NDArray
+    residual: NDArray
+    torque_needed: NDArray | None
+    torque_realised: NDArray
+    with_torque: bool
+    exact: NDArray
+    state: NDArray
+    reason: NDArray
+    reason_muscle: NDArray
+    p_max: NDArray
+    t: NDArray | None = None
+    options: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def feasible(self) -> NDArray[np.bool_]:
+        """Realised exactly with every muscle ``ok``, ``(n,)``."""
+        return self.reason == PlanReason.OK
+
+    @property
+    def feasible_fraction(self) -> float:
+        """Fraction of samples realised exactly with every muscle ``ok``."""
+        return float(np.mean(self.feasible)) if self.feasible.size else float("nan")
+
+    @property
+    def reason_labels(self) -> NDArray[np.str_]:
+        """:class:`PlanReason` labels, ``(n,)``."""
+        return _LABELS[self.reason]
+
+    def pressure(self, name: str) -> NDArray:
+        """Pressures of muscle `name`, Pa, ``(n,)``.
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        ndarray
+        """
+        return self.pressures[:, self.names.index(name)]
+
+    def describe(self, i: int) -> str:
+        """The reason of sample `i` as a sentence naming the muscle.
+
+        Parameters
+        ----------
+        i : int
+
+        Returns
+        -------
+        str
+        """
+        reason = PlanReason(int(self.reason[i]))
+        m = int(self.reason_muscle[i])
+        text = reason.description
+        if m >= 0:
+            text += f" ({self.names[m]}"
+            if reason == PlanReason.MUSCLE_STATE:
+                text += f" {state_names(self.state[i, m])}"
+            elif reason in (PlanReason.NEGATIVE_PRESSURE, PlanReason.ABOVE_P_MAX):
+                text += f": {self.unconstrained[i, m] / 1e6:.3g} MPa"
+            text += ")"
+        return text
+
+    def runs(self) -> list[dict[str, Any]]:
+        """Runs of consecutive samples with the same non-OK reason and muscle.
+
+        Returns
+        -------
+        list of dict
+            ``reason`` (label), ``muscle`` (name or None), ``samples``
+            ``[first, last]``, ``t`` ``[first, last]`` (s or None), ``why``.
+        """
+        key = self.reason.astype(np.int64) * 1000 + self.reason_muscle + 1
+        out = []
+        if key.size == 0:
+            return out
+        starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+        ends = np.r_[starts[1:] - 1, key.size - 1]
+        for s, e in zip(starts, ends, strict=True):
+            if self.reason[s] == PlanReason.OK:
+                continue
+            m = int(self.reason_muscle[s])
+            out.append({"reason": str(_LABELS[self.reason[s]]),
+                        "muscle": self.names[m] if m >= 0 else None,
+                        "samples": [int(s), int(e)],
+                        "t": None if self.t is None else [float(self.t[s]), float(self.t[e])],
+                        "why": self.describe(int(s))})
+        return out
+
+    def summary(self) -> dict[str, Any]:
+        """Scalar figures: fractions, error statistics, torque gap.
+
+        Returns
+        -------
+        dict
+        """
+        out = {"samples": int(self.reason.size), "feasible_fraction": self.feasible_fraction,
+               "exact_fraction": float(np.mean(self.exact)) if self.exact.size else None,
+               "error_mean": float(np.mean(self.error)), "error_max": float(np.max(self.error)),
+               "axis_error_mean": float(np.nanmean(self.axis_error))
+               if np.any(np.isfinite(self.axis_error)) else None,
+               "reasons": {r.label: int(np.sum(self.reason == r)) for r in PlanReason}}
+        if self.torque_needed is not None:
+            gap = self.torque_needed - self.torque_realised
+            out["torque_gap_rms"] = np.sqrt(np.mean(gap * gap, axis=0))
+            out["torque_gap_max"] = np.max(np.abs(gap), axis=0)
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON object of ``pamleg plan`` for any muscle set.
+
+        Returns
+        -------
+        dict
+            ``pressures`` {name: [Pa]}, ``K_q_target``, ``K_q_realised``
+            (per sample 2x2), with torque ``torque_needed``,
+            ``torque_realised``; and ``t``, ``feasible``, ``exact``,
+            ``realised`` (a, b, theta_e), ``error``, ``axis_error``,
+            ``residual``, ``active`` {name: [-1/0/1]}, ``unconstrained``
+            {name: [Pa]}, ``state`` {name: [labels]}, ``reason``,
+            ``infeasible`` (runs), ``summary``, ``options``.
+        """
+        out: dict[str, Any] = {
+            "muscle_names": list(self.names),
+            "t": self.t,
+            "pressures": {n: self.pressures[:, i] for i, n in enumerate(self.names)},
+            "K_q_target": self.K_q_target, "K_q_realised": self.K_q_realised,
+            "feasible": self.feasible, "exact": self.exact,
+            "realised": {"a": self.realised.a, "b": self.realised.b,
+                         "theta_e": self.realised.theta_e},
+            "error": self.error, "axis_error": self.axis_error, "residual": self.residual,
+            "active": {n: self.active[:, i] for i, n in enumerate(self.names)},
+            "unconstrained": {n: self.unconstrained[:, i] for i, n in enumerate(self.names)},
+            "state": {n: state_names(self.state[:, i]) for i, n in enumerate(self.names)},
+            "reason": self.reason_labels, "infeasible": self.runs(),
+            "summary": self.summary(), "options": dict(self.options),
+            "posture": {"knee": self.knee, "hip": self.hip},
+        }
+        if self.with_torque:
+            out["torque_needed"] = self.torque_needed
+            out["torque_realised"] = self.torque_realised
+        return out
+
+
+def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa: ANN001
+                    K_q_target: ArrayLike, *, torque_needed: ArrayLike | None = None,
+                    torque_weight: float = 1.0, load_term: ArrayLike | None = None,
+                    t: ArrayLike | None = None) -> PressurePlan:
+    """Pressures in ``[0, p_max]^M`` that realise `K_q_target` (and `torque_needed`).
+
+    Parameters
+    ----------
+    leg : Leg
+        Any muscle set whose laws are affine in pressure.
+    knee, hip : array_like, rad, ``(n,)``
+        Regular postures.
+    J : array_like, m/rad, ``(n, 2, 2)``
+        Jacobians of Eq. (11) at the postures.
+    K_q_target : array_like, N m/rad, ``(n, 2, 2)``
+        Requested joint stiffness (``J^T K_F J``, plus the load term if loaded).
+    torque_needed : array_like, N m, ``(n, 2)``, optional
+        Also solve ``tau(p) = torque_needed``.
+    torque_weight : float, 1/m
+        Weight of a foot-force error (N) against a foot-stiffness error (N/m).
+    load_term : array_like, N m/rad, ``(n, 2, 2)``, optional
+        ``(dJ^T/dq) f`` contained in `K_q_target` (ERRATA 7); the realised
+        foot stiffness is ``J^-T (K_q - G) J^-1``.
+    t : array_like, s, ``(n,)``, optional
+        Sample times, kept for reports.
+
+    Returns
+    -------
+    PressurePlan
+    """
+    knee = np.atleast_1d(np.asarray(knee, float))
+    hip = np.atleast_1d(np.asarray(hip, float))
+    J = np.asarray(J, float).reshape(knee.shape + (2, 2))
+    K_t = np.asarray(K_q_target, float).reshape(knee.shape + (2, 2))
+    if not (np.isfinite(torque_weight) and torque_weight > 0.0):
+        raise ValueError(f"torque_weight must be positive and finite, got {torque_weight}")
+    terms = affine_terms(leg, knee, hip)
+    M = len(terms.names)
+    Jinv = inv2(J)
+    A = np.swapaxes(_rows(Jinv[..., None, :, :], terms.C), -1, -2)         # (n, 3, M)
+    b = _rows(Jinv, K_t - terms.K0)                                        # (n, 3)
+    tau_t = None
+    if torque_needed is not None:
+        tau_t = np.asarray(torque_needed, float).reshape(knee.shape + (2,))
+        JinvT = np.swapaxes(Jinv, -1, -2)
+        At = torque_weight * np.einsum("...ij,...mj->...im", JinvT, terms.T)  # (n, 2, M)
+        bt = torque_weight * np.einsum("...ij,...j->...i", JinvT, tau_t - terms.tau0)
+        A, b = np.concatenate([A, At], -2), np.concatenate([b, bt], -1)
+    lower = np.zeros(M)
+    upper = terms.p_max
+    sol = bounded_lstsq(A, b, lower, upper)
+    p = sol.x
+    unconstrained = _unconstrained(A, b)
+
+    state_eval = evaluate_muscles(leg, knee, hip, p)
+    K_real = state_eval.K_q
+    tau_real = state_eval.torque
+    G = None if load_term is None else np.asarray(load_term, float).reshape(K_t.shape)
+    K_F_target = foot_stiffness_from_joint(J, K_t if G is None else K_t - G)
+    realised = ellipse_from_stiffness(foot_stiffness_from_joint(J, K_real if G is None
+                                                                else K_real - G))
+    requested = ellipse_from_stiffness(K_F_target)
+    error = _stiffness_error(realised.K_F, K_F_target)
+    exact = error <= EXACT_RTOL
+    if tau_t is not None:
+        scale = np.linalg.norm(tau_t, axis=-1) + np.linalg.norm(tau_real, axis=-1)
+        exact &= np.linalg.norm(tau_real - tau_t, axis=-1) <= EXACT_RTOL * np.maximum(
+            scale, 1e-300)
+
+    reason, which = _diagnose(A, b, terms, K_t, unconstrained, exact, state_eval.state,
+                              tau_t is not None)
+    with np.errstate(invalid="ignore"):
+        angle = axis_error(realised, requested)
+    return PressurePlan(
+        names=terms.names, knee=knee, hip=hip, pressures=p, unconstrained=unconstrained,
+        active=sol.active, K_q_target=K_t, K_q_realised=K_real, K_F_target=K_F_target,
+        realised=realised, error=error, axis_error=angle, residual=sol.residual,
+        torque_needed=tau_t, torque_realised=tau_real, with_torque=tau_t is not None,
+        exact=exact, state=state_eval.state, reason=reason, reason_muscle=which,
+        p_max=terms.p_max,
+        t=None if t is None else np.asarray(t, float),
+        options={"with_torque": tau_t is not None, "torque_weight": torque_weight,
+                 "loaded": G is not None})
+
+
+def _unconstrained(A: NDArray, b: NDArray) -> NDArray:
+    """What the request asks for without bounds: the solution of a regular square system,
+    else the minimum-norm least-squares solution (pseudo-inverse)."""
+    n, m_rows, M = A.shape
+    x = np.empty((n, M))
+    done = np.zeros(n, bool)
+    if m_rows == M and n:
+        det_ok = np.abs(np.linalg.det(A)) > 1e-12 * np.prod(
+            np.linalg.norm(A, axis=-2), axis=-1)
+        if np.any(det_ok):
+            x[det_ok] = np.linalg.solve(A[det_ok], b[det_ok][..., None])[..., 0]
+            done = det_ok
+    if not np.all(done):
+        rest = ~done
+        x[rest] = np.einsum("...mk,...k->...m", np.linalg.pinv(A[rest]), b[rest])
+    return x
+
+
+def _diagnose(A: NDArray, b: NDArray, terms: Any, K_t: NDArray, unconstrained: NDArray,
+              exact: NDArray, state: NDArray, with_torque: bool) -> tuple[NDArray, NDArray]:
+    """:class:`PlanReason` and the muscle it names, per sample (first that applies)."""
+    n, m_rows, M = A.shape
+    reason = np.full(n, PlanReason.OK, dtype=np.int8)
+    which = np.full(n, -1, dtype=np.int64)
+    todo = ~exact
+
+    def mark(mask: NDArray, code: PlanReason, muscle: NDArray | None = None) -> None:
+        nonlocal todo
+        mask = mask & todo
+        reason[mask] = code
+        if muscle is not None:
+            which[mask] = muscle[mask]
+        todo = todo & ~mask
+
+    # rank of the system: can the muscles meet every condition at all (unbounded)?
+    resid_free = np.linalg.norm(np.einsum("...km,...m->...k", A, unconstrained) - b, axis=-1)
+    scale = np.linalg.norm(b, axis=-1) + 1e-300
+    unreachable = resid_free > 1e-9 * scale
+    # the coupling: what K12 the muscles can add to K0's, against what is asked
+    need12 = K_t[:, 0, 1] - terms.K0[:, 0, 1]
+    c12 = terms.C[:, :, 0, 1] * terms.p_max                                # (n, M)
+    can_up, can_down = np.any(c12 > 0, axis=-1), np.any(c12 < 0, axis=-1)
+    tiny = 1e-12 * (np.abs(K_t).max(axis=(-1, -2)) + 1e-300)
+    wrong_sign = ((need12 > tiny) & ~can_up) | ((need12 < -tiny) & ~can_down)
+    mark(wrong_sign & ~can_up & ~can_down, PlanReason.NO_COUPLING)
+    mark(wrong_sign, PlanReason.COUPLING_SIGN)
+    mark(unreachable, PlanReason.TOO_FEW_MUSCLES)
+    p_max = terms.p_max
+    neg = unconstrained < -1e-9 * p_max
+    over = unconstrained > p_max * (1 + 1e-9)
+    mark(np.any(neg, -1), PlanReason.NEGATIVE_PRESSURE, np.argmax(neg, -1))
+    mark(np.any(over, -1), PlanReason.ABOVE_P_MAX, np.argmax(over, -1))
+    mark(np.ones(n, bool), PlanReason.OUTSIDE)
+    bad = state != MuscleState.OK
+    todo = np.any(bad, -1) & (reason == PlanReason.OK)
+    mark(todo.copy(), PlanReason.MUSCLE_STATE, np.argmax(bad, -1))
+    return reason, which
