@@ -33,12 +33,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .cli import _emit_json, _leg, _table, command
-from .output import OutputError, check_output_dir, render_artifact, write_atomic
-from .plan import PlanError, StiffnessPlan, load_schedule_csv, plan_takeoff_stiffness
-from .planning import PressurePlan, plan_takeoff_pressures
+from ..output import OutputError, check_output_dir, render_artifact, write_atomic
+from ..plan import PlanError, StiffnessPlan, load_schedule_csv, plan_takeoff_stiffness
+from ..planning import PressurePlan, plan_takeoff_pressures
+from ._common import CommandTable, emit_json, leg_from_args, text_table
 
-__all__: list[str] = []
+__all__ = ["COMMANDS"]
+
+#: The subcommands of this module.
+COMMANDS = CommandTable()
+command = COMMANDS.command
 
 #: At most this many runs of infeasible samples are listed on stderr.
 MAX_LISTED_RUNS = 12
@@ -147,7 +151,7 @@ def _muscle_plan_csv(plan: PressurePlan) -> bytes:
 
 
 def _write_muscle_out(out: Path, plan: PressurePlan) -> list[Path]:
-    from .report.muscleset import muscle_plan_figures
+    from ..report.muscleset import muscle_plan_figures
 
     files: dict[str, bytes] = {"plan.csv": _muscle_plan_csv(plan)}
     for art in muscle_plan_figures(plan):
@@ -182,7 +186,7 @@ def _print_muscle_table(plan: PressurePlan) -> None:
         row += [plan.pressures[i, m] / 1e6 for m in range(len(plan.names))]
         row += [plan.error[i], "yes" if plan.feasible[i] else "no", plan.reason_labels[i]]
         rows.append(row)
-    print(_table(rows, ["t (s)", "knee (deg)", "hip (deg)", "K11 (N m/rad)", "K12", "K22",
+    print(text_table(rows, ["t (s)", "knee (deg)", "hip (deg)", "K11 (N m/rad)", "K12", "K22",
                         *[f"p_{n} (MPa)" for n in plan.names], "rel. error", "exact",
                         "reason"]))
     s = plan.summary()
@@ -205,7 +209,7 @@ def _legacy_contract(plan: StiffnessPlan) -> dict:
 
 
 def _write_out(out: Path, plan: StiffnessPlan) -> list[Path]:
-    from .plan_report import plan_figures
+    from ..plan_report import plan_figures
 
     files: dict[str, bytes] = {"plan.csv": _plan_csv(plan)}
     for art in plan_figures(plan):  # render everything first, then write
@@ -235,7 +239,7 @@ def _print_table(plan: StiffnessPlan) -> None:
              plan.p_hip[i] / 1e6, "yes" if plan.feasible[i] else "no",
              plan.realised.a[i], plan.realised.b[i], math.degrees(plan.realised.theta_e[i]),
              plan.error[i], math.degrees(plan.axis_error[i])] for i in idx]
-    print(_table(rows, ["t (s)", "knee (deg)", "hip (deg)", "k_knee (N m/rad)",
+    print(text_table(rows, ["t (s)", "knee (deg)", "hip (deg)", "k_knee (N m/rad)",
                         "k_hip (N m/rad)", "K12 (N m/rad)", "p_knee (MPa)", "p_hip (MPa)",
                         "feasible", "real a (m)", "real b (m)", "real th_e (deg)",
                         "rel. error", "axis err (deg)"]))
@@ -290,7 +294,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             out = check_output_dir(args.out)
         except OutputError as exc:
             raise PlanError(f"--out: {exc}") from None
-    leg = _leg(args)
+    leg = leg_from_args(args)
     schedule = load_schedule_csv(args.schedule) if args.schedule is not None else None
     if not all(given) and schedule is None and leg.plan is None:
         raise PlanError("no foot stiffness ellipse: give --a, --b and --theta-e-deg, or "
@@ -309,7 +313,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             loaded=args.loaded, with_torque=args.with_torque,
             torque_weight=1.0 if torque_weight is None else torque_weight)
         if args.json:
-            _emit_json(mplan.to_dict())
+            emit_json(mplan.to_dict())
         else:
             _print_muscle_table(mplan)
         if out is not None:
@@ -323,7 +327,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         leg, a, b, None if th is None else math.radians(th), schedule=schedule,
         loaded=args.loaded, diagonal=diagonal)
     if args.json:
-        _emit_json({**plan.to_dict(), **_legacy_contract(plan)})
+        emit_json({**plan.to_dict(), **_legacy_contract(plan)})
     else:
         _print_table(plan)
     if out is not None:

@@ -5,9 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .cli import _emit_json, _leg, command
+from ._common import CommandTable, emit_json, leg_from_args
 
-__all__: list[str] = []
+__all__ = ["COMMANDS"]
+
+#: The subcommands of this module.
+COMMANDS = CommandTable()
+command = COMMANDS.command
 
 
 def _cfg(p: argparse.ArgumentParser) -> None:
@@ -17,16 +21,16 @@ def _cfg(p: argparse.ArgumentParser) -> None:
 
 @command("reproduce", "reproduce the paper: figures, Table 1, claims and report.html", _cfg)
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from .report.writer import check_output_dir, reproduce
+    from ..report.writer import check_output_dir, reproduce
 
     out = check_output_dir(args.out)  # before any work: exit 2 if it cannot be written
-    leg = _leg(args)
+    leg = leg_from_args(args)
     result = reproduce(leg, out, progress=True)
     verdicts = [c.agrees for c in result.claims]
     counts = {"agree": verdicts.count(True), "disagree": verdicts.count(False),
               "cannot_check": verdicts.count(None)}
     if args.json:
-        _emit_json({"out": str(result.out), "files": [p.name for p in result.files],
+        emit_json({"out": str(result.out), "files": [p.name for p in result.files],
                     "claims": counts})
         return 0
     print(f"wrote {len(result.files)} files to {result.out}/ (open report.html)")

@@ -8,8 +8,14 @@ import sys
 
 import numpy as np
 
-from .cli import _emit_json, _leg, _table, command
-from .takeoff import plan_takeoff, stiffness_range
+from ..takeoff import plan_takeoff, stiffness_range
+from ._common import CommandTable, emit_json, leg_from_args, text_table
+
+__all__ = ["COMMANDS"]
+
+#: The subcommands of this module.
+COMMANDS = CommandTable()
+command = COMMANDS.command
 
 
 def _cfg_takeoff(p: argparse.ArgumentParser) -> None:
@@ -20,17 +26,17 @@ def _cfg_takeoff(p: argparse.ArgumentParser) -> None:
 
 @command("takeoff", "centroid trajectory of Eq. (1) and its joint angles", _cfg_takeoff)
 def _cmd_takeoff(args: argparse.Namespace) -> int:
-    plan = plan_takeoff(_leg(args), allow_violations=args.ignore_limits)
+    plan = plan_takeoff(leg_from_args(args), allow_violations=args.ignore_limits)
     for v in plan.violations:
         sys.stderr.write(f"pamleg: warning: {v}\n")
     if args.json:
-        _emit_json(plan.to_dict())
+        emit_json(plan.to_dict())
         return 0
     idx = np.unique(np.linspace(0, plan.t.size - 1, 21).round().astype(int))
     rows = [[plan.t[i], plan.centroid[i, 0], plan.centroid[i, 1], plan.velocity[i, 0],
              plan.velocity[i, 1], plan.acceleration[i, 0], plan.acceleration[i, 1],
              math.degrees(plan.knee[i]), math.degrees(plan.hip[i])] for i in idx]
-    print(_table(rows, ["t (s)", "x (m)", "y (m)", "vx (m/s)", "vy (m/s)", "ax (m/s2)",
+    print(text_table(rows, ["t (s)", "x (m)", "y (m)", "vx (m/s)", "vy (m/s)", "ax (m/s2)",
                         "ay (m/s2)", "knee (deg)", "hip (deg)"]))
     print(f"{plan.t.size} samples; knee moves {math.degrees(np.ptp(plan.knee)):.1f} deg, "
           f"hip {math.degrees(np.ptp(plan.hip)):.1f} deg")
@@ -39,10 +45,10 @@ def _cmd_takeoff(args: argparse.Namespace) -> int:
 
 @command("stiffness-range", "joint stiffness range over take-off and 0..p_max (Fig. 6)")
 def _cmd_range(args: argparse.Namespace) -> int:
-    rng = stiffness_range(_leg(args))
+    rng = stiffness_range(leg_from_args(args))
     out = rng.to_dict()
     if args.json:
-        _emit_json(out)
+        emit_json(out)
         return 0
     rows = []
     for joint in ("knee", "hip"):
@@ -51,7 +57,7 @@ def _cmd_range(args: argparse.Namespace) -> int:
             at = out[joint][f"{form}_at"]
             rows.append([joint, form, lo, hi,
                          f"t={at[1]['t']:.3g} s, p={at[1]['pressure'] / 1e6:.3g} MPa"])
-    print(_table(rows, ["joint", "form", "min (N m/rad)", "max (N m/rad)", "max at"]))
+    print(text_table(rows, ["joint", "form", "min (N m/rad)", "max (N m/rad)", "max at"]))
     p0, p1 = out["pressure"]
     print(f"pressure {p0 / 1e6:g}..{p1 / 1e6:g} MPa over {rng.plan.t.size} take-off samples; "
           f"points with a muscle not ok: knee {out['knee']['not_ok']}, hip {out['hip']['not_ok']}")

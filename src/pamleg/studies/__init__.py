@@ -48,7 +48,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .ellipse import (
+from ..ellipse import (
     Ellipse,
     axis_error,
     ellipse_from_axes,
@@ -56,8 +56,8 @@ from .ellipse import (
     joint_to_ellipse,
     stiffness_error,
 )
-from .leg import Leg, Study
-from .takeoff import StiffnessRange, TakeoffPlan, plan_takeoff, stiffness_range
+from ..leg import Leg, Study
+from ..takeoff import StiffnessRange, TakeoffPlan, plan_takeoff, stiffness_range
 
 __all__ = [
     "CRITERIA",

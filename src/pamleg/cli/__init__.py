@@ -1,0 +1,80 @@
+"""Command line: a thin layer over the API.
+
+``main(argv) -> int``.  Every subcommand takes ``--leg FILE`` (default: the
+reference leg) and, where it prints results, ``--json`` for exactly one JSON
+object on stdout (SI units, angles in radians; non-finite numbers are
+``null``).  Bad input: one line on stderr, exit status 2.
+
+The subcommands come from an explicit table of command modules
+(:data:`MODULES`), one per family; shared helpers live in
+:mod:`pamleg.cli._common`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from ..errors import PamlegError
+from . import core, plan, realisable, reproduce, takeoff
+from ._common import to_jsonable
+
+__all__ = ["MODULES", "build_parser", "main", "to_jsonable"]
+
+#: The command modules, in the order their subcommands are listed.
+MODULES = (core, takeoff, plan, realisable, reproduce)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argparse parser of ``pamleg`` with every subcommand of :data:`MODULES`.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
+    parser = argparse.ArgumentParser(
+        prog="pamleg", description="Joint and foot stiffness of PAM-driven robot legs.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for module in MODULES:
+        for name, cmd in module.COMMANDS.commands.items():
+            p = sub.add_parser(name, help=cmd.help, description=cmd.help)
+            if cmd.leg_flag:
+                p.add_argument("--leg", metavar="FILE", help="leg file (default: reference leg)")
+            if cmd.json_flag:
+                p.add_argument("--json", action="store_true", help="print one JSON object")
+            if cmd.configure is not None:
+                cmd.configure(p)
+            p.set_defaults(func=cmd.func)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``pamleg`` command line.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments without the program name (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        Exit status: 0 success, 2 bad input, 3 a ``--strict`` check failed.
+    """
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    try:
+        return args.func(args)
+    except PamlegError as exc:
+        sys.stderr.write(f"pamleg: error: {exc}\n")
+        return 2
+    except BrokenPipeError:  # pragma: no cover - e.g. `pamleg takeoff | head`
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

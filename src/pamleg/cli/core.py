@@ -1,0 +1,190 @@
+"""Core subcommands: ``stiffness``, ``ellipse-to-joint``, ``joint-to-ellipse``, ``leg``."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from typing import Any
+
+import numpy as np
+
+from ..errors import PamlegError
+from ..leg import SHIPPED_LEGS, Leg, shipped_leg_text
+from ._common import (
+    CommandTable,
+    emit_json,
+    finite_float,
+    leg_from_args,
+    matrix_text,
+    positive_float,
+    posture_args,
+    text_table,
+)
+
+__all__ = ["COMMANDS"]
+
+#: The subcommands of this module.
+COMMANDS = CommandTable()
+command = COMMANDS.command
+
+
+def _pressure_pair(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"expected NAME=MPA, got {text!r}")
+    return name, finite_float(value) * 1e6
+
+
+def _cfg_stiffness(p: argparse.ArgumentParser) -> None:
+    posture_args(p)
+    p.add_argument("--pressure", type=_pressure_pair, action="append", default=[],
+                   metavar="NAME=MPA", help="pressure of muscle NAME, MPa (repeat per muscle; "
+                   "a muscle not named gets 0)")
+    p.add_argument("--p-knee-mpa", type=finite_float, help="knee PAM pressure, MPa (the paper's "
+                   "[knee]/[hip] layout: the muscle 'knee')")
+    p.add_argument("--p-hip-mpa", type=finite_float,
+                   help="hip PAM pressure, MPa (the muscle 'hip')")
+
+
+def _named_pressures(leg: Leg, args: argparse.Namespace) -> np.ndarray:
+    """Pressures (Pa) in ``leg.muscle_names`` order from --pressure and the legacy flags."""
+    given: dict[str, float] = {}
+    pairs = list(args.pressure)
+    for flag, name, mpa in (("--p-knee-mpa", "knee", args.p_knee_mpa),
+                            ("--p-hip-mpa", "hip", args.p_hip_mpa)):
+        if mpa is not None:
+            if not leg.legacy:
+                raise PamlegError(f"{leg.source}: {flag} is for the [knee]/[hip] layout; "
+                                  f"this leg's muscles are {', '.join(leg.muscle_names)}: "
+                                  "use --pressure NAME=MPA")
+            pairs.append((name, mpa * 1e6))
+    for name, pa in pairs:
+        if name not in leg.muscle_names:
+            raise PamlegError(f"{leg.source}: --pressure {name}: no such muscle; the leg has "
+                              f"{', '.join(leg.muscle_names)}")
+        if name in given:
+            raise PamlegError(f"--pressure: muscle {name!r} is given twice")
+        given[name] = pa
+    return np.array([given.get(name, 0.0) for name in leg.muscle_names])
+
+
+@command("stiffness", "joint torque and full stiffness K_q of the leg's muscles at a posture "
+         "and pressures (Eqs. 2-9, ERRATA 4)", _cfg_stiffness)
+def _cmd_stiffness(args: argparse.Namespace) -> int:
+    from ..joint import evaluate_joint
+    from ..stiffness import evaluate_muscles
+
+    leg = leg_from_args(args)
+    pressures = _named_pressures(leg, args)
+    knee, hip = math.radians(args.knee_deg), math.radians(args.hip_deg)
+    r = evaluate_muscles(leg, knee, hip, pressures)
+    out: dict[str, Any] = {}
+    if leg.legacy:  # the paper's per-joint view, with its constant-arm form
+        for name, joint, angle in (("knee", leg.knee, knee), ("hip", leg.hip, hip)):
+            j = evaluate_joint(joint, leg.pam, angle, pressures[leg.muscle_names.index(name)])
+            out[name] = {
+                "angle": j.angle, "pressure": j.pressure, "length": j.length,
+                "contraction": j.contraction, "force": j.force, "moment_arm": j.moment_arm,
+                "torque": j.torque, "stiffness": j.stiffness,
+                "stiffness_paper": j.stiffness_paper, "state": str(j.state_name),
+            }
+    out["K_q"] = r.K_q
+    out["torque"] = r.torque
+    out["muscles"] = {}
+    for name in leg.muscle_names:
+        m = r.muscle(name)
+        out["muscles"][name] = {"pressure": m["pressure"], "length": m["length"],
+                                "contraction": m["contraction"], "force": m["force"],
+                                "moment_arm": m["moment_arm"], "state": str(m["state"])}
+    if args.json:
+        emit_json(out)
+        return 0
+    rows = [[name, v["pressure"] / 1e6, v["length"], v["contraction"], v["force"],
+             v["moment_arm"][0], v["moment_arm"][1], v["state"]]
+            for name, v in out["muscles"].items()]
+    print(text_table(rows, ["muscle", "p (MPa)", "length (m)", "contraction", "force (N)",
+                        "arm knee (m/rad)", "arm hip (m/rad)", "state"]))
+    print(f"\nK_q (N m/rad, knee/hip)  {matrix_text(r.K_q)}")
+    print(f"torque (N m)            knee {r.torque[0]:.6g}, hip {r.torque[1]:.6g}")
+    if leg.legacy:
+        print("paper's constant-arm form (Eqs. 5, 8): knee "
+              f"{float(out['knee']['stiffness_paper']):.6g}, hip "
+              f"{float(out['hip']['stiffness_paper']):.6g} N m/rad")
+    return 0
+
+
+def _cfg_e2j(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--a", type=positive_float, required=True, help="semi-axis a of Eq. (20), m")
+    p.add_argument("--b", type=positive_float, required=True, help="semi-axis b of Eq. (20), m")
+    p.add_argument("--theta-e-deg", type=finite_float, required=True, help="ellipse angle, deg")
+    posture_args(p)
+
+
+@command("ellipse-to-joint", "full joint stiffness J^T K_F J of a foot ellipse (Eqs. 20-21)",
+         _cfg_e2j)
+def _cmd_e2j(args: argparse.Namespace) -> int:
+    from ..ellipse import ellipse_to_joint_result
+
+    leg = leg_from_args(args)
+    r = ellipse_to_joint_result(leg, args.a, args.b, math.radians(args.theta_e_deg),
+                                math.radians(args.knee_deg), math.radians(args.hip_deg))
+    out = {"J": r.J, "K_F": r.K_F, "K_q": r.K_q, "k_knee": r.k_knee, "k_hip": r.k_hip,
+           "coupling": r.coupling}
+    if args.json:
+        emit_json(out)
+        return 0
+    print(f"J   (m/rad)    {matrix_text(r.J)}")
+    print(f"K_F (N/m)      {matrix_text(r.K_F)}")
+    print(f"K_q (N m/rad)  {matrix_text(r.K_q)}")
+    print(f"k_knee = {r.k_knee:.6g} N m/rad, k_hip = {r.k_hip:.6g} N m/rad, "
+          f"coupling K_q[0,1] = {r.coupling:.6g} N m/rad "
+          f"({float(r.coupling_ratio):.3g} of sqrt(k_knee k_hip); Eq. 21 drops it, ERRATA 6)")
+    return 0
+
+
+def _cfg_j2e(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--k-knee", type=positive_float, required=True, help="knee stiffness, N m/rad")
+    p.add_argument("--k-hip", type=positive_float, required=True, help="hip stiffness, N m/rad")
+    posture_args(p)
+
+
+@command("joint-to-ellipse", "foot stiffness ellipse of diagonal joint stiffness (Eq. 16)",
+         _cfg_j2e)
+def _cmd_j2e(args: argparse.Namespace) -> int:
+    from ..ellipse import joint_to_ellipse
+
+    leg = leg_from_args(args)
+    e = joint_to_ellipse(leg, args.k_knee, args.k_hip, math.radians(args.knee_deg),
+                         math.radians(args.hip_deg))
+    out = {"K_F": e.K_F, "a": e.a, "b": e.b, "theta_e": e.theta_e,
+           "principal_stiffness": e.principal_stiffness,
+           "principal_directions": e.principal_directions}
+    if args.json:
+        emit_json(out)
+        return 0
+    print(f"K_F (N/m)  {matrix_text(e.K_F)}")
+    print(f"Eq. (20) ellipse: a = {e.a:.6g} m, b = {e.b:.6g} m, "
+          f"theta_e = {math.degrees(e.theta_e):.6g} deg (a-axis at -theta_e, ERRATA 5)")
+    for i, name in enumerate(("stiffest", "softest")):
+        d = e.principal_directions[i]
+        print(f"principal stiffness ({name}): {e.principal_stiffness[i]:.6g} N/m along "
+              f"({d[0]:.6g}, {d[1]:.6g}), {math.degrees(math.atan2(d[1], d[0])):.6g} deg")
+    return 0
+
+
+
+def _cfg_leg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("name", nargs="?", default="reference",
+                   help="shipped leg to print (default: reference)")
+    p.add_argument("--list", action="store_true", help="print the shipped legs' names")
+
+
+@command("leg", "print a shipped leg file (copy it and edit); --list names them",
+         _cfg_leg, json_flag=False, leg_flag=False)
+def _cmd_leg(args: argparse.Namespace) -> int:
+    if args.list:
+        sys.stdout.write("".join(f"{name}\n" for name in SHIPPED_LEGS))
+        return 0
+    sys.stdout.write(shipped_leg_text(args.name))
+    return 0

@@ -1,0 +1,116 @@
+"""``pamleg realisable``: which joint stiffness matrices and foot ellipses a leg can produce."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+import numpy as np
+
+from ..errors import PamlegError
+from ..output import OutputError, check_output_dir, render_artifact, write_atomic
+from ..studies.realisable import ENTRY_NAMES, realisable_set
+from ._common import CommandTable, emit_json, leg_from_args, posture_args
+
+__all__ = ["COMMANDS"]
+
+#: The subcommands of this module.
+COMMANDS = CommandTable()
+command = COMMANDS.command
+
+
+def _positive(flag: str, text: str | None) -> float | None:
+    if text is None:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise PamlegError(f"{flag}: not a number: {text!r}") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise PamlegError(f"{flag} must be positive and finite, got {text}")
+    return value
+
+
+def _cfg(p: argparse.ArgumentParser) -> None:
+    posture_args(p)
+    p.add_argument("--scale", metavar="M", help="sqrt(a b) held over the ellipse grid, m "
+                   "(default: the [study] held ellipse's)")
+    p.add_argument("--max-ratio", metavar="R", default="5",
+                   help="largest a/b of the grid (default 5; the grid runs from 1)")
+    p.add_argument("--out", metavar="DIR", help="write the region figure (PNG, SVG, CSV) to DIR")
+
+
+@command("realisable", "the joint stiffness set the muscles produce over 0..p_max (a zonotope "
+         "in K11, K12, K22) and the foot ellipses it realises exactly at a posture", _cfg)
+def _cmd_realisable(args: argparse.Namespace) -> int:
+    scale = _positive("--scale", args.scale)
+    max_ratio = _positive("--max-ratio", args.max_ratio)
+    if max_ratio < 1.0:
+        raise PamlegError(f"--max-ratio must be at least 1, got {args.max_ratio}")
+    out = None
+    if args.out is not None:
+        try:
+            out = check_output_dir(args.out)
+        except OutputError as exc:
+            raise PamlegError(f"--out: {exc}") from None
+    leg = leg_from_args(args)
+    if scale is None:
+        if leg.study is None:
+            raise PamlegError(f"{leg.source}: no [study] table with a held ellipse: give "
+                              "--scale M")
+        scale = math.sqrt(leg.study.a * leg.study.b)
+    knee, hip = math.radians(args.knee_deg), math.radians(args.hip_deg)
+    for name, q, (lo, hi) in (("knee", knee, leg.limits.knee), ("hip", hip, leg.limits.hip)):
+        if not lo <= q <= hi:
+            raise PamlegError(f"--{name}-deg {math.degrees(q):g} is outside the leg's [limits] "
+                              f"[{math.degrees(lo):g}, {math.degrees(hi):g}] deg")
+    ratio = np.linspace(1.0, max_ratio, 41)
+    r = realisable_set(leg, knee, hip, scale=scale, ratio=ratio)
+    if out is not None:
+        from ..report.realisable import realisable_figure
+
+        files = render_artifact(realisable_figure(r, leg.muscle_names))
+        written = write_atomic(out, files)
+        sys.stderr.write(f"pamleg: wrote {len(written)} files to {out}\n")
+    z = r.zonotope
+    result = {
+        "posture": {"knee": knee, "hip": hip},
+        "entries": list(ENTRY_NAMES),
+        "muscles": {n: {"used": bool(u), "generator": g}
+                    for n, u, g in zip(r.names, r.used, r.generators, strict=True)},
+        "K0": [r.K0[0, 0], r.K0[0, 1], r.K0[1, 1]],
+        "dimension": z.dimension, "vertices": z.vertices,
+        "facets": {"normals": z.normals, "offsets": z.offsets},
+        "grid": {"scale": r.scale, "theta_e": r.theta_e, "ratio": r.ratio,
+                 "realisable": r.realisable, "distance": r.distance},
+        "fraction_realisable": r.fraction,
+    }
+    if leg.study is not None:
+        from ..ellipse import ellipse_to_joint
+
+        s = leg.study
+        K = ellipse_to_joint(leg, s.a, s.b, s.theta_e, knee, hip)
+        result["held"] = {"a": s.a, "b": s.b, "theta_e": s.theta_e, "K_q": K,
+                          "realisable": bool(r.contains(K))}
+    if args.json:
+        emit_json(result)
+        return 0
+    used = [n for n, u in zip(r.names, r.used, strict=True) if u]
+    print(f"posture knee {args.knee_deg:g} deg, hip {args.hip_deg:g} deg; muscles in the set: "
+          f"{', '.join(used) or 'none'}" + (f" (not ok here: "
+                                            f"{', '.join(set(r.names) - set(used))})"
+                                            if len(used) < len(r.names) else ""))
+    print(f"realisable K_q over 0..p_max: a {z.dimension}-dimensional zonotope in "
+          f"(K11, K12, K22) with {len(z.vertices)} vertices, K12 from "
+          f"{z.vertices[:, 1].min():.4g} to {z.vertices[:, 1].max():.4g} N m/rad")
+    for v in z.vertices:
+        print(f"  vertex  K11 {v[0]:10.4g}  K12 {v[1]:10.4g}  K22 {v[2]:10.4g}")
+    print(f"foot ellipses with sqrt(a b) = {r.scale:.4g} m: {r.fraction:.1%} of the grid "
+          f"(theta_e 0..180 deg x a/b 1..{max_ratio:g}) realisable exactly")
+    if "held" in result:
+        h = result["held"]
+        print(f"held ellipse a {h['a']:g} m, b {h['b']:g} m, theta_e "
+              f"{math.degrees(h['theta_e']):g} deg: "
+              f"{'realisable' if h['realisable'] else 'not realisable'} here")
+    return 0
