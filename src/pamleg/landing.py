@@ -25,11 +25,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .ellipse import Ellipse, joint_to_ellipse
+from .ellipse import Ellipse, ellipse_from_stiffness, foot_stiffness_from_joint, joint_to_ellipse
 from .errors import LegError, PamlegError
 from .joint import JointResult, evaluate_joint
-from .kinematics import IKResult, centroid, inverse_kinematics, knee_branch
+from .kinematics import IKResult, centroid, inverse_kinematics, jacobian, knee_branch
 from .leg import Landing, Leg
+from .stiffness import MuscleSetState, evaluate_muscles
 
 __all__ = [
     "LandingStates",
@@ -83,11 +84,13 @@ class LandingStates:
     centroid : ndarray, m, ``(n, 2)``
         Centroid (hip) in the foot frame; ``centroid[:, 0]`` is 0 for a
         vertical centroid-foot line.
-    knee_joint, hip_joint : JointResult
-        PAM model of each joint at the state's angle and pressure.
+    muscles : MuscleSetState
+        Every muscle at the state's posture and pressures.
+    knee_joint, hip_joint : JointResult or None
+        The paper's per-joint PAM model (the ``[knee]``/``[hip]`` layout only).
     K_q : ndarray, N m/rad, ``(n, 2, 2)``
-        Diagonal joint stiffness (exact form, ERRATA 4): one mono-articular
-        PAM per joint has no coupling.
+        Full joint stiffness (exact form, ERRATA 4); diagonal for one
+        mono-articular PAM per joint.
     ellipse : Ellipse
         Foot stiffness ``J^-T K_q J^-1`` (Eq. 16) in Eq. (20)'s convention,
         with principal stiffnesses and directions (ERRATA 5).
@@ -97,8 +100,9 @@ class LandingStates:
     knee: NDArray
     hip: NDArray
     centroid: NDArray
-    knee_joint: JointResult
-    hip_joint: JointResult
+    muscles: MuscleSetState
+    knee_joint: JointResult | None
+    hip_joint: JointResult | None
     K_q: NDArray
     ellipse: Ellipse
     leg: Leg
@@ -120,8 +124,8 @@ class LandingStates:
 
     @property
     def ok(self) -> NDArray[np.bool_]:
-        """True where both muscles are in state ``ok``."""
-        return self.knee_joint.ok & self.hip_joint.ok
+        """True where every muscle is in state ``ok``."""
+        return self.muscles.ok
 
     @property
     def stiff_angle(self) -> NDArray:
@@ -143,18 +147,27 @@ class LandingStates:
         e = self.ellipse
         d = e.principal_directions  # (n, 2, 2): rows stiffest, softest
         ang = np.degrees(np.arctan2(d[..., 1], d[..., 0]) % np.pi)  # (n, 2)
+        names = self.muscles.names
+        legacy = self.knee_joint is not None
+        pressures = (("p_knee (Pa)", "p_hip (Pa)") if legacy
+                     else tuple(f"p_{name} (Pa)" for name in names))
+        stiffness = ("K_knee (N m/rad)", "K_hip (N m/rad)") + (
+            () if legacy else ("K12 (N m/rad)",))
         columns = (
-            "state", "knee (deg)", "hip (deg)", "p_knee (Pa)", "p_hip (Pa)",
-            "K_knee (N m/rad)", "K_hip (N m/rad)",
+            "state", "knee (deg)", "hip (deg)", *pressures, *stiffness,
             "a, Eq. (20) semi-axis (m)", "b, Eq. (20) semi-axis (m)",
             "theta_e, Eq. (20), a-axis at -theta_e (deg)",
             "stiffest principal stiffness 1/b^2 (N/m)", "stiffest direction (deg)",
             "softest principal stiffness 1/a^2 (N/m)", "softest direction (deg)",
             "centroid x (m)", "centroid y (m)",
         )
+        p = self.muscles.pressure
+        if legacy:
+            p = p[:, [names.index("knee"), names.index("hip")]]
+        k = [self.k_knee, self.k_hip] + ([] if legacy else [self.K_q[:, 0, 1]])
         rows = np.column_stack([
             np.arange(1, self.n + 1), np.degrees(self.knee), np.degrees(self.hip),
-            self.knee_joint.pressure, self.hip_joint.pressure, self.k_knee, self.k_hip,
+            *p.T, *k,
             e.a, e.b, np.degrees(e.theta_e), e.principal_stiffness[:, 0], ang[:, 0],
             e.principal_stiffness[:, 1], ang[:, 1], self.centroid[:, 0], self.centroid[:, 1],
         ])
@@ -170,11 +183,14 @@ def _check(leg: Leg, spec: Landing) -> None:
                 raise LegError(leg.source, "landing", key,
                                f"state {i}: {math.degrees(angle):.4g} deg is outside the "
                                f"joint limits [{math.degrees(lo):g}, {math.degrees(hi):g}] deg")
-    for key, values in (("p_knee", spec.p_knee), ("p_hip", spec.p_hip)):
+    for name, values in spec.pressures.items():
+        muscle = leg.muscle(name)
+        key = f"p_{name}" if leg.legacy else f"pressure.{name}"
+        where = "[pam] p_max" if leg.legacy else f"muscle {name}'s p_max"
         for i, p in enumerate(values, start=1):
-            if p > leg.pam.p_max:
+            if p > muscle.p_max:
                 raise LegError(leg.source, "landing", key,
-                               f"state {i}: {p:g} Pa is above [pam] p_max = {leg.pam.p_max:g} Pa")
+                               f"state {i}: {p:g} Pa is above {where} = {muscle.p_max:g} Pa")
 
 
 def landing_states(leg: Leg) -> LandingStates:
@@ -200,10 +216,18 @@ def landing_states(leg: Leg) -> LandingStates:
     spec: Landing = leg.require("landing")
     _check(leg, spec)
     knee, hip = np.asarray(spec.knee, float), np.asarray(spec.hip, float)
-    rk = evaluate_joint(leg.knee, leg.pam, knee, np.asarray(spec.p_knee, float))
-    rh = evaluate_joint(leg.hip, leg.pam, hip, np.asarray(spec.p_hip, float))
-    K_q = np.zeros(knee.shape + (2, 2))  # (n, 2, 2), diagonal: no bi-articular muscle
-    K_q[:, 0, 0], K_q[:, 1, 1] = rk.stiffness, rh.stiffness
-    ellipse = joint_to_ellipse(leg, rk.stiffness, rh.stiffness, knee, hip)  # Eq. (16)
+    muscles = evaluate_muscles(leg, knee, hip, spec.pressure_array(leg.muscle_names))
+    rk = rh = None
+    if leg.legacy:  # the paper's per-joint view, numbers exactly as before
+        rk = evaluate_joint(leg.knee, leg.pam, knee, np.asarray(spec.p_knee, float))
+        rh = evaluate_joint(leg.hip, leg.pam, hip, np.asarray(spec.p_hip, float))
+        K_q = np.zeros(knee.shape + (2, 2))  # (n, 2, 2), diagonal: no bi-articular muscle
+        K_q[:, 0, 0], K_q[:, 1, 1] = rk.stiffness, rh.stiffness
+        ellipse = joint_to_ellipse(leg, rk.stiffness, rh.stiffness, knee, hip)  # Eq. (16)
+    else:
+        K_q = muscles.K_q
+        ellipse = ellipse_from_stiffness(  # Eq. (16) with the full K_q
+            foot_stiffness_from_joint(jacobian(leg.segments, knee, hip), K_q))
     return LandingStates(knee=knee, hip=hip, centroid=centroid(leg.segments, knee, hip),
-                         knee_joint=rk, hip_joint=rh, K_q=K_q, ellipse=ellipse, leg=leg)
+                         muscles=muscles, knee_joint=rk, hip_joint=rh, K_q=K_q,
+                         ellipse=ellipse, leg=leg)

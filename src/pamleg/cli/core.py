@@ -64,7 +64,7 @@ def _named_pressures(leg: Leg, args: argparse.Namespace) -> np.ndarray:
             raise PamlegError(f"{leg.source}: --pressure {name}: no such muscle; the leg has "
                               f"{', '.join(leg.muscle_names)}")
         if name in given:
-            raise PamlegError(f"--pressure: muscle {name!r} is given twice")
+            raise PamlegError(f"{leg.source}: --pressure: muscle {name!r} is given twice")
         given[name] = pa
     return np.array([given.get(name, 0.0) for name in leg.muscle_names])
 

@@ -69,7 +69,9 @@ class ChouLaw(ForceLaw):
 
     def force_pressure_slope(self, length: ArrayLike, pressure: ArrayLike,
                              muscles: Sequence[Muscle]) -> NDArray:
-        """``dF/dp``, N/Pa: the tension at unit pressure where ``p > 0``, else 0.
+        """``dF/dp``, N/Pa: the tension at unit pressure where ``p >= 0``, else 0.
+
+        At ``p = 0`` this is the right-hand slope, the one planning needs.
 
         Parameters
         ----------

@@ -221,8 +221,16 @@ class _PathMeasures:
         p, q = pts[..., 0, :], pts[..., 1, :]
         centres = {"hip": np.zeros_like(p),
                    "knee": self.l2 * np.stack([-np.sin(hip), -np.cos(hip)], -1)}
-        gap = np.min([_segment_distance(centres[j], p, q) for j in self.spans], axis=0)
-        return np.linalg.norm(q - p, axis=-1), gap
+        gaps = np.stack([_segment_distance(centres[j], p, q) for j in self.spans])
+        return np.linalg.norm(q - p, axis=-1), gaps.min(axis=0)
+
+    def closest_axis(self, knee: float, hip: float) -> str:
+        """The spanned joint whose axis the path passes closest to at one posture."""
+        pts = attachment_points(self.geometry, knee, hip)[:, 0, :]
+        centres = {"hip": np.zeros(2),
+                   "knee": self.l2 * np.array([-np.sin(hip), -np.cos(hip)])}
+        return min(self.spans, key=lambda j: float(_segment_distance(centres[j], pts[0],
+                                                                      pts[1])))
 
 
 def _extreme(measure: _PathMeasures, which: int, sign: float, grid: list[np.ndarray],
@@ -292,6 +300,6 @@ def check_muscle_paths(source: str, muscles: Sequence[Muscle], l2: float,
         if closest < AXIS_CLEARANCE:
             raise LegError(source, table, "origin",
                            f"the path passes {closest * 1e3:.2g} mm from the "
-                           f"{' or '.join(spans)} axis at knee {math.degrees(kq):.1f} deg, hip "
-                           f"{math.degrees(hq):.1f} deg (it must clear every joint it spans by "
-                           f"{AXIS_CLEARANCE * 1e3:g} mm)")
+                           f"{measure.closest_axis(kq, hq)} axis at knee "
+                           f"{math.degrees(kq):.1f} deg, hip {math.degrees(hq):.1f} deg (it must "
+                           f"clear every joint it spans by {AXIS_CLEARANCE * 1e3:g} mm)")

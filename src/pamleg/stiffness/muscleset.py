@@ -169,7 +169,14 @@ class MuscleSetState:
         dict
             ``length``, ``contraction``, ``force``, ``moment_arm`` (``S + (2,)``),
             ``pressure``, ``torque`` (``S + (2,)``), ``state`` (labels).
+
+        Raises
+        ------
+        KeyError
+            If there is no muscle of that name.
         """
+        if name not in self.names:
+            raise KeyError(f"no muscle {name!r}; the muscles are {', '.join(self.names)}")
         i = self.names.index(name)
         return {"length": self.length[..., i], "contraction": self.contraction[..., i],
                 "force": self.force[..., i], "moment_arm": self.moment_arm[..., i, :],

@@ -1,0 +1,167 @@
+"""Contract tests of every force law registered in :data:`pamleg.forcelaw.LAWS`.
+
+Each law is called on arrays ``(..., M)`` for ``M`` muscles of different
+parameters; these tests use only the :class:`~pamleg.forcelaw.ForceLaw`
+interface and :class:`~pamleg.muscle.MuscleState`, nothing law-specific.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pamleg.forcelaw import LAWS, ForceLaw, get_law
+from pamleg.model import Attachment, Muscle
+from pamleg.muscle import STRETCH_TOLERANCE, MuscleState
+
+LAW_NAMES = sorted(LAWS)
+
+
+@pytest.fixture(params=LAW_NAMES)
+def law(request) -> ForceLaw:
+    return LAWS[request.param]
+
+
+def _muscles(law: ForceLaw) -> list[Muscle]:
+    """Four muscles with different rest lengths, diameters, braid angles and limits."""
+    ends = (Attachment("thigh", 0.1, 0.0), Attachment("shank", 0.05, 0.0))
+    params = [(0.20, 0.010, 30.0, 6e5, 0.25), (0.15, 0.012, 25.0, 5e5, 0.20),
+              (0.30, 0.008, 35.0, 7e5, 0.30), (0.25, 0.015, 20.0, 4e5, 0.15)]
+    return [Muscle(f"m{i}", *ends, l0, d0, math.radians(a), p_max, c, law=law.name)
+            for i, (l0, d0, a, p_max, c) in enumerate(params)]
+
+
+def _param(muscles, name):
+    return np.array([getattr(m, name) for m in muscles])
+
+
+def _sample(muscles, rng, shape):
+    """Lengths 0.5-1.1 l0 and pressures 0-1.2 p_max, shape + (M,)."""
+    M = len(muscles)
+    length = rng.uniform(0.5, 1.1, shape + (M,)) * _param(muscles, "l0")
+    pressure = rng.uniform(0.0, 1.2, shape + (M,)) * _param(muscles, "p_max")
+    return length, pressure
+
+
+def test_registry():
+    assert LAW_NAMES, "no force law registered"
+    for name in LAW_NAMES:
+        law = get_law(name)
+        assert isinstance(law, ForceLaw) and law.name == name
+        assert isinstance(law.pressure_affine, bool)
+    with pytest.raises(KeyError):
+        get_law("no-such-law")
+
+
+def test_force_is_never_negative(law):
+    muscles = _muscles(law)
+    rng = np.random.default_rng(1)
+    length, pressure = _sample(muscles, rng, (500,))
+    pressure[:50] *= -1.0  # vacuum: still no push
+    F = law.force(length, pressure, muscles)
+    assert F.shape == length.shape
+    assert np.all(np.isfinite(F)) and np.all(F >= 0.0)
+    assert np.any(F > 0.0)
+
+
+def test_length_slope_is_finite_difference(law):
+    """dF/dl = central difference (step 1e-7 m, rtol 1e-6) where taut and p > 0."""
+    muscles = _muscles(law)
+    length, pressure = _sample(muscles, np.random.default_rng(2), (400,))
+    pressure = np.maximum(pressure, 1e3)
+    h = 1e-7
+    lo, hi = law.force(length - h, pressure, muscles), law.force(length + h, pressure, muscles)
+    taut = (lo > 0.0) & (hi > 0.0)
+    assert taut.sum() > 200
+    fd = (hi - lo) / (2 * h)
+    slope = law.force_length_slope(length, pressure, muscles)
+    np.testing.assert_allclose(slope[taut], fd[taut], rtol=1e-6, atol=1e-6)
+    assert np.all(slope[taut] > 0.0)  # a taut PAM stiffens when stretched
+
+
+def test_pressure_slope_is_finite_difference(law):
+    """dF/dp = central difference (step 1e-3 Pa, rtol 1e-6) where taut and p > 0."""
+    muscles = _muscles(law)
+    length, pressure = _sample(muscles, np.random.default_rng(3), (400,))
+    pressure = np.maximum(pressure, 1e3)
+    h = 1e-3
+    lo, hi = law.force(length, pressure - h, muscles), law.force(length, pressure + h, muscles)
+    taut = (lo > 0.0) & (hi > 0.0)
+    assert taut.sum() > 200
+    fd = (hi - lo) / (2 * h)
+    slope = law.force_pressure_slope(length, pressure, muscles)
+    np.testing.assert_allclose(slope[taut], fd[taut], rtol=1e-6, atol=1e-12)
+
+
+def test_affine_coefficients(law):
+    """Pressure-affine laws: F = F0 + p f and dF/dl = dF0 + p df on 0 <= p <= p_max."""
+    muscles = _muscles(law)
+    length, pressure = _sample(muscles, np.random.default_rng(4), (300,))
+    pressure = np.minimum(pressure, _param(muscles, "p_max"))
+    pressure[:20] = 0.0
+    if not law.pressure_affine:
+        with pytest.raises(TypeError):
+            law.affine_coefficients(length, muscles)
+        return
+    F0, f, dF0, df = law.affine_coefficients(length, muscles)
+    for part in (F0, f, dF0, df):
+        assert part.shape == length.shape
+    F = law.force(length, pressure, muscles)
+    np.testing.assert_allclose(F0 + pressure * f, F, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(dF0 + pressure * df,
+                               law.force_length_slope(length, pressure, muscles),
+                               rtol=1e-12, atol=1e-9)
+    # f is the pressure slope wherever the pressure is positive
+    pos = pressure > 0.0
+    np.testing.assert_allclose(f[pos], law.force_pressure_slope(length, pressure,
+                                                                muscles)[pos], rtol=1e-12)
+    assert np.any(f > 0.0)
+
+
+def test_state_codes(law):
+    muscles = _muscles(law)
+    rng = np.random.default_rng(5)
+    length, pressure = _sample(muscles, rng, (600,))
+    pressure[:30] = -1e4
+    state = law.state(length, pressure, muscles)
+    assert state.dtype == np.int8 and state.shape == length.shape
+    assert set(np.unique(state)) <= {int(s) for s in MuscleState}
+    p_max, l0 = _param(muscles, "p_max"), _param(muscles, "l0")
+    bad_p = (pressure < 0.0) | (pressure > p_max * (1 + 1e-9))
+    assert np.all(state[bad_p] == MuscleState.OVER_PRESSURE)
+    stretched = ~bad_p & (length > l0 * (1 + STRETCH_TOLERANCE) * (1 + 1e-9))
+    assert stretched.any()
+    assert np.all(state[stretched] == MuscleState.OVER_STRETCHED)
+    F = law.force(length, pressure, muscles)
+    ok = state == MuscleState.OK
+    assert ok.any()
+    assert np.all(F[ok & (pressure > 0.0)] > 0.0)  # an ok, pressurised PAM pulls
+    assert np.all(F[state == MuscleState.SLACK] == 0.0)
+    # p == p_max exactly is admissible
+    at_max = law.state(l0, p_max, muscles)
+    assert np.all(at_max == MuscleState.OK)
+
+
+@pytest.mark.parametrize("method", ["force", "force_length_slope", "force_pressure_slope",
+                                    "state"])
+def test_broadcasting_with_per_muscle_parameters(law, method):
+    """(..., M) arrays: each column is that muscle's own law, whatever the leading shape."""
+    muscles = _muscles(law)
+    M = len(muscles)
+    rng = np.random.default_rng(6)
+    length = rng.uniform(0.6, 1.05, (3, 4, M)) * _param(muscles, "l0")
+    pressure = rng.uniform(0.1, 1.0, (4, M)) * _param(muscles, "p_max")
+    out = getattr(law, method)(length, pressure, muscles)
+    assert out.shape == (3, 4, M)
+    full_p = np.broadcast_to(pressure, length.shape)
+    for i, m in enumerate(muscles):
+        alone = getattr(law, method)(length[..., i:i + 1], full_p[..., i:i + 1], [m])
+        np.testing.assert_array_equal(out[..., i], alone[..., 0])
+    # a single posture broadcast along the muscle axis only
+    one = getattr(law, method)(length[0, 0], pressure[0], muscles)
+    np.testing.assert_array_equal(one, out[0, 0])
+    if method == "force":  # the parameters matter: the same length and pressure, other muscle
+        same = getattr(law, method)(np.full(M, 0.2), np.full(M, 3e5), muscles)
+        assert len(set(np.round(same, 9))) == M
