@@ -35,7 +35,7 @@ from .._linalg2 import inv2
 from ..ellipse import Ellipse, axis_error, ellipse_from_stiffness, foot_stiffness_from_joint
 from ..ellipse import stiffness_error as _stiffness_error
 from ..muscle import MuscleState, state_names
-from ..stiffness import affine_terms, evaluate_muscles
+from ..stiffness import affine_terms, muscle_states
 from .bvls import bounded_lstsq
 
 __all__ = ["EXACT_RTOL", "PlanReason", "PressurePlan", "solve_pressures"]
@@ -86,9 +86,16 @@ _LABELS = np.array([r.label for r in PlanReason])
 
 
 def _rows(Jinv: NDArray, S: NDArray) -> NDArray:
-    """``(E11, sqrt2 E12, E22)`` of ``E = J^-T S J^-1``: the foot-norm rows, ``(..., 3)``."""
-    E = np.einsum("...ki,...kl,...lj->...ij", Jinv, S, Jinv)
-    return np.stack([E[..., 0, 0], _SQRT2 * E[..., 0, 1], E[..., 1, 1]], -1)
+    """``(E11, sqrt2 E12, E22)`` of ``E = J^-T S J^-1``: the foot-norm rows, ``(..., 3)``.
+
+    ``E_ij = sum_kl G_ki S_kl G_lj`` with ``G = J^-1`` and ``S`` symmetric, written out.
+    """
+    g00, g01, g10, g11 = (Jinv[..., i, j] for i, j in ((0, 0), (0, 1), (1, 0), (1, 1)))
+    s00, s01, s11 = S[..., 0, 0], S[..., 0, 1], S[..., 1, 1]
+    e00 = g00 * g00 * s00 + 2.0 * g00 * g10 * s01 + g10 * g10 * s11
+    e01 = g00 * g01 * s00 + (g00 * g11 + g10 * g01) * s01 + g10 * g11 * s11
+    e11 = g01 * g01 * s00 + 2.0 * g01 * g11 * s01 + g11 * g11 * s11
+    return np.stack([e00, _SQRT2 * e01, e11], -1)
 
 
 @dataclass(frozen=True)
@@ -344,11 +351,15 @@ def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa:
     upper = terms.p_max
     sol = bounded_lstsq(A, b, lower, upper)
     p = sol.x
-    unconstrained = _unconstrained(A, b)
+    unconstrained = p.copy()  # where the bounds are not active, p is the free solution
+    rest = np.flatnonzero(np.any(sol.active != 0, axis=-1) | ~sol.exact)
+    if rest.size:
+        unconstrained[rest] = _unconstrained(A[rest], b[rest])
 
-    state_eval = evaluate_muscles(leg, knee, hip, p)
-    K_real = state_eval.K_q
-    tau_real = state_eval.torque
+    # within the bounds the affine terms are exact (a pressure-affine law)
+    K_real = terms.K0 + (p[..., None, None] * terms.C).sum(axis=-3)
+    tau_real = terms.tau0 + (p[..., None] * terms.T).sum(axis=-2)
+    state = muscle_states(leg.muscles, terms.length, p)
     G = None if load_term is None else np.asarray(load_term, float).reshape(K_t.shape)
     K_F_target = foot_stiffness_from_joint(J, K_t if G is None else K_t - G)
     realised = ellipse_from_stiffness(foot_stiffness_from_joint(J, K_real if G is None
@@ -361,7 +372,7 @@ def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa:
         exact &= np.linalg.norm(tau_real - tau_t, axis=-1) <= EXACT_RTOL * np.maximum(
             scale, 1e-300)
 
-    reason, which = _diagnose(A, b, terms, K_t, unconstrained, exact, state_eval.state,
+    reason, which = _diagnose(A, b, terms, K_t, unconstrained, exact, state,
                               tau_t is not None)
     with np.errstate(invalid="ignore"):
         angle = axis_error(realised, requested)
@@ -370,7 +381,7 @@ def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa:
         active=sol.active, K_q_target=K_t, K_q_realised=K_real, K_F_target=K_F_target,
         realised=realised, error=error, axis_error=angle, residual=sol.residual,
         torque_needed=tau_t, torque_realised=tau_real, with_torque=tau_t is not None,
-        exact=exact, state=state_eval.state, reason=reason, reason_muscle=which,
+        exact=exact, state=state, reason=reason, reason_muscle=which,
         p_max=terms.p_max,
         t=None if t is None else np.asarray(t, float),
         options={"with_torque": tau_t is not None, "torque_weight": torque_weight,

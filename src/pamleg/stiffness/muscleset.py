@@ -17,6 +17,7 @@ in pressure both are affine in the pressures:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -27,9 +28,10 @@ from ..forcelaw import get_law
 from ..geometry.paths import MusclePaths, muscle_paths
 from ..model import JOINTS, Muscle, Spring
 from ..muscle import state_names
+from . import _kernels
 
 __all__ = ["AffineTerms", "MuscleSetState", "affine_terms", "evaluate_muscles",
-           "leg_stiffness", "leg_torque", "spring_stiffness", "spring_torque"]
+           "leg_stiffness", "leg_torque", "muscle_states", "spring_stiffness", "spring_torque"]
 
 
 def _law_groups(muscles: Sequence[Muscle]) -> list[tuple[object, list[int]]]:
@@ -49,6 +51,24 @@ def _per_law(muscles: Sequence[Muscle], method: str, length: NDArray, pressure: 
         sub = [muscles[i] for i in idx]
         out[..., idx] = getattr(law, method)(length[..., idx], pressure[..., idx], sub)
     return out
+
+
+def muscle_states(muscles: Sequence[Muscle], length: ArrayLike, pressure: ArrayLike
+                  ) -> NDArray[np.int8]:
+    """:class:`pamleg.muscle.MuscleState` of every muscle, each by its own force law.
+
+    Parameters
+    ----------
+    muscles : sequence of Muscle, length ``M``
+    length : array_like, m, ``(..., M)``
+    pressure : array_like, Pa, ``(..., M)``
+
+    Returns
+    -------
+    ndarray of int8, ``(..., M)``
+    """
+    return _per_law(muscles, "state", np.asarray(length, float), np.asarray(pressure, float),
+                    np.int8)
 
 
 def spring_stiffness(springs: Sequence[Spring]) -> NDArray:
@@ -218,7 +238,7 @@ def evaluate_muscles(leg, knee: ArrayLike, hip: ArrayLike,  # noqa: ANN001 - Leg
     p = np.broadcast_to(p, shape + (len(muscles),))
     force = _per_law(muscles, "force", paths.length, p)
     slope = _per_law(muscles, "force_length_slope", paths.length, p)
-    state = _per_law(muscles, "state", paths.length, p, np.int8)
+    state = muscle_states(muscles, paths.length, p)
     g, H = paths.moment_arm, paths.hessian
     muscle_torque = -force[..., None] * g                                # (..., M, 2)
     springs = spring_torque(leg.springs, knee, hip)
@@ -248,7 +268,16 @@ def leg_stiffness(leg, knee: ArrayLike, hip: ArrayLike,  # noqa: ANN001 - Leg
     -------
     ndarray, N m/rad, ``broadcast(knee, hip, pressures[..., 0]).shape + (2, 2)``
     """
-    return evaluate_muscles(leg, knee, hip, pressures).K_q
+    p = _pressures(pressures, len(leg.muscles))
+    shape = np.broadcast_shapes(np.shape(knee), np.shape(hip), p.shape[:-1])
+    if math.prod(shape) >= _kernels.MIN_BATCH:  # the compiled twin, when it applies
+        K = _kernels.joint_stiffness(
+            leg, np.broadcast_to(np.asarray(knee, float), shape),
+            np.broadcast_to(np.asarray(hip, float), shape),
+            np.broadcast_to(p, shape + p.shape[-1:]), spring_stiffness(leg.springs))
+        if K is not None:
+            return K
+    return evaluate_muscles(leg, knee, hip, p).K_q
 
 
 def leg_torque(leg, knee: ArrayLike, hip: ArrayLike,  # noqa: ANN001 - Leg
@@ -287,7 +316,8 @@ class AffineTerms:
     T : ndarray, N m/Pa, ``S + (M, 2)``
         Torque per unit pressure of each muscle (``-f g``).
     p_max : ndarray, Pa, ``(M,)``
-    paths : MusclePaths
+    length : ndarray, m, ``S + (M,)``
+        Muscle lengths (for the muscle states).
     """
 
     names: tuple[str, ...]
@@ -296,7 +326,7 @@ class AffineTerms:
     tau0: NDArray
     T: NDArray
     p_max: NDArray
-    paths: MusclePaths
+    length: NDArray
 
 
 def affine_terms(leg, knee: ArrayLike, hip: ArrayLike) -> AffineTerms:  # noqa: ANN001
@@ -319,6 +349,16 @@ def affine_terms(leg, knee: ArrayLike, hip: ArrayLike) -> AffineTerms:  # noqa: 
     """
     muscles = leg.muscles
     knee, hip = np.broadcast_arrays(np.asarray(knee, float), np.asarray(hip, float))
+    p_max = np.array([m.p_max for m in muscles])
+    K_springs = np.broadcast_to(np.diag(spring_stiffness(leg.springs)), knee.shape + (2, 2))
+    tau_springs = spring_torque(leg.springs, knee, hip)
+    fast = _kernels.affine_coefficients(leg, knee, hip)
+    if fast is not None:  # Chou's law: F0 = 0, so K0 and tau0 are the springs'
+        l, C3, T = fast
+        C = np.empty(C3.shape[:-1] + (2, 2))
+        C[..., 0, 0], C[..., 0, 1], C[..., 1, 0], C[..., 1, 1] = (
+            C3[..., 0], C3[..., 1], C3[..., 1], C3[..., 2])
+        return AffineTerms(leg.muscle_names, K_springs.copy(), C, tau_springs, T, p_max, l)
     paths = muscle_paths(leg, knee, hip)
     l = paths.length
     F0, f, dF0, df = (np.empty(l.shape) for _ in range(4))
@@ -329,8 +369,6 @@ def affine_terms(leg, knee: ArrayLike, hip: ArrayLike) -> AffineTerms:  # noqa: 
     g, H = paths.moment_arm, paths.hessian
     gg = g[..., :, None] * g[..., None, :]                               # (..., M, 2, 2)
     C = df[..., None, None] * gg + f[..., None, None] * H
-    K0 = (dF0[..., None, None] * gg + F0[..., None, None] * H).sum(axis=-3) + np.diag(
-        spring_stiffness(leg.springs))
-    tau0 = -(F0[..., None] * g).sum(axis=-2) + spring_torque(leg.springs, knee, hip)
-    return AffineTerms(leg.muscle_names, K0, C, tau0, -f[..., None] * g,
-                       np.array([m.p_max for m in muscles]), paths)
+    K0 = (dF0[..., None, None] * gg + F0[..., None, None] * H).sum(axis=-3) + K_springs
+    tau0 = -(F0[..., None] * g).sum(axis=-2) + tau_springs
+    return AffineTerms(leg.muscle_names, K0, C, tau0, -f[..., None] * g, p_max, l)
