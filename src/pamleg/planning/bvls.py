@@ -17,57 +17,70 @@ How it works
 ------------
 *Scaling.*  Columns are scaled to unit Euclidean norm (a zero column keeps
 scale 1) and every linear solve uses the scaled Gram matrix
-``Ĝ = S⁻¹AᵀAS⁻¹`` (unit diagonal), so the tolerances below are independent
-of the units of the variables.
+``Ĝ = S⁻¹AᵀAS⁻¹`` (unit diagonal), so the tolerances below do not depend on
+the units of the variables.
 
-*Linear solves.*  Each solve is a Newton step on the current free set,
-``Ĝ_FF δ̂_F = Âᵀ_F (b - A x)``, from the current feasible ``x``: the right-hand
-side is the residual computed from ``A`` itself, so repeating the step is
-iterative refinement, which removes the squaring of the condition number that
-the normal equations alone would suffer (the forward error is that of a QR
-solve as long as ``cond(A_F)² · eps < 1``).  ``Ĝ_FF`` is factored as ``LDLᵀ``
-by a vectorised left-looking loop; a bound variable's row and column are
-replaced by the identity (its step is exactly zero).
+*Linear solves.*  Each solve is a Newton step on the current free set ``F``
+from the current feasible ``x``, ``Ĝ_FF δ̂_F = Âᵀ_F (b - A x)``, with ``Ĝ_FF``
+factored as ``LDLᵀ`` by a vectorised left-looking loop; a bound variable's
+row and column are replaced by the identity (its step is exactly zero).  The
+normal equations alone would square the condition number: the step is
+therefore followed by one step of iterative refinement with the same factors,
+its right-hand side being the residual recomputed from ``A`` itself.  That
+gives the forward error of a QR solve, ``~cond(A_F) eps``, rather than
+``cond(A_F)² eps`` (Björck's corrected semi-normal equations), at the price of
+one more residual and two triangular solves, and keeps the cost of the
+factorisation at ``M³/6`` per sample whatever ``m``.
 
 *Rank deficiency.*  A free variable whose ``LDLᵀ`` pivot is at most
 :data:`PIVOT_TOL` (its unit column lies within ``sqrt(PIVOT_TOL) ≈ 3e-7`` of the
 span of the free columns before it) is treated like a bound variable for that
-solve: it keeps its current value.  The columns before it already span its
-column, so the step still minimises the residual over the free set; the
-result is a *basic* minimiser rather than the minimum-norm one.  The unconstrained
-solve starts every variable from ``clip(0, lower, upper)``, so a variable that
-does not affect the residual at all (a zero column, or an under-determined
-system) stays at the feasible value nearest zero.  This was preferred to a
-Tikhonov term, which shifts every well-posed solution by ``λ/σ_min²``, and to a
-per-sample pseudo-inverse, whose batched SVD costs ten times the whole solve.
+solve: it keeps its current value.  The columns before it span its column, so
+the step still minimises the residual over the free set, and the result is a
+deterministic *basic* minimiser rather than the minimum-norm one.  The
+unconstrained solve starts every variable from ``clip(0, lower, upper)``, so
+a variable that does not affect the residual (a zero column, or one beyond
+the rank of an under-determined system) stays at the feasible value nearest
+zero.  Like a truncated pseudo-inverse, this gives up on free columns closer
+than that to dependence (a unit-column condition number above about 3e6): the
+direction they alone add is not used.  A Tikhonov term was rejected because
+it shifts every well-posed solution by ``~λ/σ_min²``, a batched SVD because it
+costs about ten times the whole solve.
 
-*Fast path.*  The unconstrained problem is solved for all samples first (one
-Newton step from ``clip(0, lower, upper)`` plus one refinement step); a sample
-whose solution lies inside its bounds is done after 0 iterations.  For a
+*Fast path.*  The unconstrained problem is solved for all samples first (a
+Newton step from ``clip(0, lower, upper)`` and its refinement step); a sample
+whose solution lies inside its bounds is done, with 0 iterations.  For a
 square full-rank system this is the exact solve.
 
-*Active set.*  The remaining samples start from the clipped unconstrained
+*Active set.*  The other samples start from the clipped unconstrained
 solution (variables clipped to a bound are bound, the others free) and
-iterate, one Newton step per iteration:
+iterate; one iteration is one Newton step for every sample still iterating:
 
 1. solve for the step on the free set;
-2. if a variable just released from a bound would move back out of the
-   feasible box, the release is rejected (the variable is bound again and
-   not released again until ``x`` moves: Stark and Parker's guard against
-   cycling from rounding errors);
+2. if a variable released from a bound in the previous iteration would move
+   back out of the box, the release is undone: the variable is bound again
+   and not released again until ``x`` moves (Stark and Parker's guard against
+   a multiplier whose sign is decided by rounding errors);
 3. if the full step leaves the box, step to the first bound met (the
-   interpolation step) and bind every variable that reached its bound;
-4. otherwise take the full step.  If the free-set gradient is not yet below
-   the tolerance, the next iteration is another (refinement) step; if it is,
-   check the Karush-Kuhn-Tucker conditions at the bound variables and release
-   the one with the largest violation, or stop.
+   interpolation step), bind the variable(s) that reached a bound, and
+   iterate;
+4. otherwise take the full step and its refinement step, and check the
+   Karush-Kuhn-Tucker conditions at the bound variables: release the one
+   whose multiplier has the wrong sign by most, beyond the tolerance, and
+   iterate, or stop.
 
-Only the samples still iterating are carried into the next iteration (arrays
-are compressed with boolean masks), so the cost is dominated by the first,
-full pass.  Samples are processed in blocks of :data:`BLOCK` so that the
-temporaries stay in cache.  The computation for each sample is elementwise
-across samples, so a sample's result does not depend on the other samples in
-the call, and repeating a call gives bit-identical results.
+Implementation.  Samples are processed in blocks of :data:`BLOCK` (4096 was
+fastest on the development machine: large enough that NumPy's per-call cost
+is small, small enough that the temporaries stay in cache); the samples that
+the fast path leaves over are pooled across blocks, so the iterations also
+act on about a block at a time.  A sample that has finished stays in the
+arrays with a zero step until fewer than three quarters of them are still
+iterating, and is then written out and dropped, so the cost of an iteration
+falls with the number of samples still iterating and the first, full pass
+dominates.  All arithmetic is elementwise across samples (sums run over the
+matrix dimensions in a fixed order), so a sample's result does not depend on
+the other samples in the call, nor on the blocking, and repeating a call gives
+bit-identical results.
 
 References
 ----------
@@ -114,7 +127,8 @@ class BoundedLstsqResult:
         ``-1`` where ``x`` equals the lower bound, ``+1`` where it equals the
         upper bound, ``0`` where it lies strictly inside.  A fixed variable
         (``lower == upper``) is reported at the bound whose multiplier holds it:
-        ``-1`` where the objective's gradient is ``>= 0`` there, else ``+1``.
+        ``-1`` where the gradient of ``||A x - b||²`` is ``>= 0`` there (or
+        zero: a sample done by the unconstrained solve), else ``+1``.
     exact : ndarray of bool, shape ``(N,)``
         ``residual <= rtol * (||b|| + sum_j ||A_j|| |x_j|)``: the system is met
         exactly, to rounding, within the bounds (``A_j`` is column ``j``).
@@ -122,9 +136,12 @@ class BoundedLstsqResult:
         Active-set iterations (linear solves after the unconstrained one); 0
         where the unconstrained solution is inside the bounds.
     converged : ndarray of bool, shape ``(N,)``
-        The optimality (Karush-Kuhn-Tucker) conditions hold to ``rtol``;
-        ``False`` only where ``max_iter`` iterations were not enough (``x`` is
-        then the last, feasible, iterate).
+        The optimality (Karush-Kuhn-Tucker) conditions hold: the gradient is
+        zero on the free variables (to rounding: each step solves for that)
+        and points out of the box, to ``rtol``, at the bound ones.  ``False``
+        only where ``max_iter`` iterations were not enough (``x`` is then the
+        last iterate, which is feasible and no worse than the clipped
+        unconstrained solution).
     """
 
     x: NDArray
@@ -145,8 +162,10 @@ def _as_real(value: ArrayLike, name: str) -> NDArray:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name} must be a real numeric array: {exc}") from exc
-    # a sum is finite if every entry is (and twice as fast to take as isfinite)
-    if not (np.isfinite(arr.sum()) or np.isfinite(arr).all()):
+    # a sum is finite if every entry is, and is twice as fast to take as isfinite
+    with np.errstate(over="ignore", invalid="ignore"):
+        total = arr.sum()
+    if not (np.isfinite(total) or np.isfinite(arr).all()):
         raise ValueError(f"{name} contains non-finite entries (nan or inf)")
     return arr
 
@@ -181,8 +200,8 @@ def _validate(A: ArrayLike, b: ArrayLike, lower: ArrayLike, upper: ArrayLike,
         rtol = float(rtol)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"rtol must be a real number: {exc}") from exc
-    if not (np.isfinite(rtol) and rtol >= 0.0):
-        raise ValueError(f"rtol must be finite and >= 0, got {rtol!r}")
+    if not (np.isfinite(rtol) and rtol > 0.0):
+        raise ValueError(f"rtol must be finite and > 0, got {rtol!r}")
     if max_iter is None:
         max_iter = 10 * M + 10
     elif isinstance(max_iter, bool) or not isinstance(max_iter, int | np.integer):
@@ -315,11 +334,11 @@ def bounded_lstsq(A: ArrayLike, b: ArrayLike, lower: ArrayLike, upper: ArrayLike
         The bounds, finite, with ``lower <= upper``; ``lower == upper`` fixes
         a variable.
     rtol : float, optional
-        Relative tolerance, ``>= 0``.  A bound's multiplier counts as violated,
-        and the free-set gradient as not yet zero, when the gradient with
-        unit-norm columns, ``|A_jᵀ(b - A x)| / ||A_j||``, exceeds
-        ``rtol * (||b|| + sum_j ||A_j|| |x_j|)``; the same threshold on the
-        residual decides ``exact``.
+        Relative tolerance, ``> 0``.  The multiplier of a bound variable
+        counts as having the wrong sign when the gradient with unit-norm
+        columns, ``A_jᵀ(b - A x) / ||A_j||``, points into the box by more than
+        ``rtol * (||b|| + sum_j ||A_j|| |x_j|)`` (``A_j`` is column ``j``); the
+        same threshold on the residual decides ``exact``.
     max_iter : int or None, optional
         Most active-set iterations (linear solves after the unconstrained one)
         per sample, ``>= 0``; default ``10 M + 10``.  With 0 only the
@@ -344,7 +363,16 @@ def bounded_lstsq(A: ArrayLike, b: ArrayLike, lower: ArrayLike, upper: ArrayLike
     Where the minimiser is not unique (``A`` without full column rank on the
     free set) the result is a deterministic *basic* minimiser: a variable
     whose column depends on earlier free columns keeps the value it has
-    (initially ``clip(0, lower, upper)``).
+    (initially ``clip(0, lower, upper)``).  Columns count as dependent when
+    their unit-norm versions are within about 3e-7 of the span of the others
+    (see :data:`PIVOT_TOL`).
+
+    The Gram matrix squares the entries of ``A``: their magnitudes must lie
+    within about 1e-150..1e150 (a column of smaller entries counts as zero).
+
+    Cost: one unconstrained solve per sample (for ``M = m = 3`` about 0.2 us
+    per sample on one core), plus, for the samples whose solution leaves the
+    bounds, a few iterations of about the same cost each.
 
     References
     ----------
@@ -430,6 +458,9 @@ def _fast_block(A: NDArray, b: NDArray, lo: NDArray, hi: NDArray, i0: int, i1: i
     residual[i0:i1] = rn
     exact[i0:i1] = rn <= rtol * _scale(bnorm, s, x)
     act = (x == hit).view(np.int8) - (x == lot).view(np.int8)
+    fixed = lot == hit
+    if fixed.any():  # the gradient is zero (to rounding) at the unconstrained minimiser
+        act[fixed] = -1
     active[i0:i1] = act.T
     start = ((x < lot) | (x > hit)).any(axis=0)
     pos = np.arange(i0, i1)
@@ -466,15 +497,14 @@ def _active_set_block(hard: _Hard, rtol: float, max_iter: int, out: tuple[NDArra
     start = hard.start
     live = start & (max_iter > 0)
     conv = np.zeros(n, dtype=bool)
-    r = _residual(At, bt, x)
-    w = _scaled_gradient(At, r, inv_s)
+    w = _scaled_gradient(At, _residual(At, bt, x), inv_s)
 
     def write(sel: NDArray) -> None:
         x_out, residual, active, exact, iterations, converged = out
         where = pos[sel]
         xd, lod, hid, wd = x.take(sel, 1), lot.take(sel, 1), hit.take(sel, 1), w.take(sel, 1)
         x_out[where] = np.ascontiguousarray(xd.T)  # 20x faster than scattering xd.T
-        rn = _norm(r.take(sel, 1))
+        rn = _norm(_residual(At.take(sel, 2), bt.take(sel, 1), xd))
         residual[where] = rn
         exact[where] = rn <= rtol * _scale(bnorm[sel], s.take(sel, 1), xd)
         iterations[where] = it[sel]
@@ -494,7 +524,7 @@ def _active_set_block(hard: _Hard, rtol: float, max_iter: int, out: tuple[NDArra
             G, s, inv_s, bnorm = G.take(k, 1), s.take(k, 1), inv_s.take(k, 1), bnorm[k]
             fixed, state, blocked = fixed.take(k, 1), state.take(k, 1), blocked.take(k, 1)
             released, side, it, pos = released[k], side[k], it[k], pos[k]
-            x, r, w, conv = x.take(k, 1), r.take(k, 1), w.take(k, 1), conv[k]
+            x, w, conv = x.take(k, 1), w.take(k, 1), conv[k]
             live, start = live[k], start[k]
             n = n_live
         ar = np.arange(n)
@@ -540,23 +570,23 @@ def _active_set_block(hard: _Hard, rtol: float, max_iter: int, out: tuple[NDArra
             z.reshape(-1)[cols] = xs.ravel()
             state.reshape(-1)[cols] = sts.ravel()
         x = z
-        r = _residual(At, bt, x)
-        w = _scaled_gradient(At, r, inv_s)
-        # where the step was full (or rejected): refine while the free-set gradient is
-        # not yet zero, else check the multipliers and release the most violated one
-        cc = np.flatnonzero(live & ~infeasible)
+        w = _scaled_gradient(At, _residual(At, bt, x), inv_s)
+        # where the step was full, one refinement step with the same factors (x moves
+        # by rounding errors only; w is kept: it serves the multipliers); then, there
+        # and where a release was rejected, check the multipliers and release the most
+        # violated one
+        check = live & ~infeasible
+        x += _ldl_solve(L, inv, w * (check & ~wrong)) * inv_s
+        np.clip(x, lot, hit, out=x)
+        cc = np.flatnonzero(check)
         if cc.size:
-            wc, stc, xc = w.take(cc, 1), state.take(cc, 1), x.take(cc, 1)
-            tol = rtol * _scale(bnorm[cc], s.take(cc, 1), xc)
-            free = stc == 0
-            g = np.abs(wc)
-            g *= free & (inv.take(cc, 1) != 0.0)
-            kkt = g.max(axis=0, initial=0.0) <= tol
+            wc, stc = w.take(cc, 1), state.take(cc, 1)
+            tol = rtol * _scale(bnorm[cc], s.take(cc, 1), x.take(cc, 1))
             viol = np.where(stc == -1, wc, -wc)
-            np.copyto(viol, -np.inf, where=free | fixed.take(cc, 1) | blocked.take(cc, 1))
+            np.copyto(viol, -np.inf, where=(stc == 0) | fixed.take(cc, 1) | blocked.take(cc, 1))
             if M:
                 jb = viol.argmax(axis=0)
-                release = kkt & (viol[jb, np.arange(cc.size)] > tol)
+                release = viol[jb, np.arange(cc.size)] > tol
             else:
                 jb, release = np.zeros(cc.size, dtype=np.intp), np.zeros(cc.size, dtype=bool)
             sr, jr = cc[release], jb[release]
@@ -564,7 +594,7 @@ def _active_set_block(hard: _Hard, rtol: float, max_iter: int, out: tuple[NDArra
             side[sr] = state.reshape(-1)[fr]
             state.reshape(-1)[fr] = 0
             released[sr] = jr
-            conv[cc[kkt & ~release]] = True
+            conv[cc[~release]] = True
         live &= ~(conv | (it >= max_iter))
         n_live = int(live.sum())
     write(np.flatnonzero(start))
