@@ -302,7 +302,8 @@ class PressurePlan:
 def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa: ANN001
                     K_q_target: ArrayLike, *, torque_needed: ArrayLike | None = None,
                     torque_weight: float = 1.0, load_term: ArrayLike | None = None,
-                    t: ArrayLike | None = None) -> PressurePlan:
+                    t: ArrayLike | None = None, requested: Ellipse | None = None
+                    ) -> PressurePlan:
     """Pressures in ``[0, p_max]^M`` that realise `K_q_target` (and `torque_needed`).
 
     Parameters
@@ -324,6 +325,9 @@ def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa:
         foot stiffness is ``J^-T (K_q - G) J^-1``.
     t : array_like, s, ``(n,)``, optional
         Sample times, kept for reports.
+    requested : Ellipse, optional
+        The requested foot ellipse, if the caller has it (saves its eigensolve);
+        by default that of ``J^-T (K_q_target - G) J^-1``.
 
     Returns
     -------
@@ -364,7 +368,8 @@ def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa:
     K_F_target = foot_stiffness_from_joint(J, K_t if G is None else K_t - G)
     realised = ellipse_from_stiffness(foot_stiffness_from_joint(J, K_real if G is None
                                                                 else K_real - G))
-    requested = ellipse_from_stiffness(K_F_target)
+    if requested is None:
+        requested = ellipse_from_stiffness(K_F_target)
     error = _stiffness_error(realised.K_F, K_F_target)
     exact = error <= EXACT_RTOL
     if tau_t is not None:
@@ -372,8 +377,7 @@ def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa:
         exact &= np.linalg.norm(tau_real - tau_t, axis=-1) <= EXACT_RTOL * np.maximum(
             scale, 1e-300)
 
-    reason, which = _diagnose(A, b, terms, K_t, unconstrained, exact, state,
-                              tau_t is not None)
+    reason, which = _diagnose(A, b, terms, K_t, unconstrained, exact, state)
     with np.errstate(invalid="ignore"):
         angle = axis_error(realised, requested)
     return PressurePlan(
@@ -407,41 +411,49 @@ def _unconstrained(A: NDArray, b: NDArray) -> NDArray:
 
 
 def _diagnose(A: NDArray, b: NDArray, terms: Any, K_t: NDArray, unconstrained: NDArray,
-              exact: NDArray, state: NDArray, with_torque: bool) -> tuple[NDArray, NDArray]:
-    """:class:`PlanReason` and the muscle it names, per sample (first that applies)."""
-    n, m_rows, M = A.shape
+              exact: NDArray, state: NDArray) -> tuple[NDArray, NDArray]:
+    """:class:`PlanReason` and the muscle it names, per sample (first that applies).
+
+    Only the samples not realised exactly are examined (the others are OK or,
+    where a muscle is not ``ok``, MUSCLE_STATE).
+    """
+    n = A.shape[0]
     reason = np.full(n, PlanReason.OK, dtype=np.int8)
     which = np.full(n, -1, dtype=np.int64)
-    todo = ~exact
+    idx = np.flatnonzero(~exact)
+    if idx.size:
+        A, b, x = A[idx], b[idx], unconstrained[idx]
+        r = np.full(idx.size, PlanReason.OUTSIDE, dtype=np.int8)
+        w = np.full(idx.size, -1, dtype=np.int64)
+        todo = np.ones(idx.size, bool)
 
-    def mark(mask: NDArray, code: PlanReason, muscle: NDArray | None = None) -> None:
-        nonlocal todo
-        mask = mask & todo
-        reason[mask] = code
-        if muscle is not None:
-            which[mask] = muscle[mask]
-        todo = todo & ~mask
+        def mark(mask: NDArray, code: PlanReason, muscle: NDArray | None = None) -> None:
+            nonlocal todo
+            mask = mask & todo
+            r[mask] = code
+            if muscle is not None:
+                w[mask] = muscle[mask]
+            todo = todo & ~mask
 
-    # rank of the system: can the muscles meet every condition at all (unbounded)?
-    resid_free = np.linalg.norm(np.einsum("...km,...m->...k", A, unconstrained) - b, axis=-1)
-    scale = np.linalg.norm(b, axis=-1) + 1e-300
-    unreachable = resid_free > 1e-9 * scale
-    # the coupling: what K12 the muscles can add to K0's, against what is asked
-    need12 = K_t[:, 0, 1] - terms.K0[:, 0, 1]
-    c12 = terms.C[:, :, 0, 1] * terms.p_max                                # (n, M)
-    can_up, can_down = np.any(c12 > 0, axis=-1), np.any(c12 < 0, axis=-1)
-    tiny = 1e-12 * (np.abs(K_t).max(axis=(-1, -2)) + 1e-300)
-    wrong_sign = ((need12 > tiny) & ~can_up) | ((need12 < -tiny) & ~can_down)
-    mark(wrong_sign & ~can_up & ~can_down, PlanReason.NO_COUPLING)
-    mark(wrong_sign, PlanReason.COUPLING_SIGN)
-    mark(unreachable, PlanReason.TOO_FEW_MUSCLES)
-    p_max = terms.p_max
-    neg = unconstrained < -1e-9 * p_max
-    over = unconstrained > p_max * (1 + 1e-9)
-    mark(np.any(neg, -1), PlanReason.NEGATIVE_PRESSURE, np.argmax(neg, -1))
-    mark(np.any(over, -1), PlanReason.ABOVE_P_MAX, np.argmax(over, -1))
-    mark(np.ones(n, bool), PlanReason.OUTSIDE)
+        # the coupling: what K12 the muscles can add to K0's, against what is asked
+        need12 = K_t[idx, 0, 1] - terms.K0[idx, 0, 1]
+        c12 = terms.C[idx, :, 0, 1] * terms.p_max                          # (k, M)
+        can_up, can_down = np.any(c12 > 0, axis=-1), np.any(c12 < 0, axis=-1)
+        tiny = 1e-12 * (np.abs(K_t[idx]).max(axis=(-1, -2)) + 1e-300)
+        wrong_sign = ((need12 > tiny) & ~can_up) | ((need12 < -tiny) & ~can_down)
+        mark(wrong_sign & ~can_up & ~can_down, PlanReason.NO_COUPLING)
+        mark(wrong_sign, PlanReason.COUPLING_SIGN)
+        # can the muscles meet every condition at all, without bounds?
+        resid_free = np.linalg.norm(np.einsum("...km,...m->...k", A, x) - b, axis=-1)
+        mark(resid_free > 1e-9 * (np.linalg.norm(b, axis=-1) + 1e-300),
+             PlanReason.TOO_FEW_MUSCLES)
+        p_max = terms.p_max
+        neg, over = x < -1e-9 * p_max, x > p_max * (1 + 1e-9)
+        mark(np.any(neg, -1), PlanReason.NEGATIVE_PRESSURE, np.argmax(neg, -1))
+        mark(np.any(over, -1), PlanReason.ABOVE_P_MAX, np.argmax(over, -1))
+        reason[idx], which[idx] = r, w
     bad = state != MuscleState.OK
-    todo = np.any(bad, -1) & (reason == PlanReason.OK)
-    mark(todo.copy(), PlanReason.MUSCLE_STATE, np.argmax(bad, -1))
+    off = np.any(bad, -1) & (reason == PlanReason.OK)
+    reason[off] = PlanReason.MUSCLE_STATE
+    which[off] = np.argmax(bad[off], -1)
     return reason, which

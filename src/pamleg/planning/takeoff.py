@@ -87,12 +87,14 @@ def plan_takeoff_pressures(leg: Leg, a: float | None = None, b: float | None = N
     body = leg.require("body") if (loaded or with_torque) else leg.body
     f = None if body is None else ground_reaction(tk, body)
     J = jacobian(leg.segments, tk.knee, tk.hip)                      # Eq. (11)
-    K_q = joint_stiffness_from_foot(J, ellipse_from_axes(*ellipse).K_F)  # ERRATA 6
+    requested = ellipse_from_axes(*ellipse)                          # Eq. (20)
+    K_q = joint_stiffness_from_foot(J, requested.K_F)                # ERRATA 6
     G = geometric_stiffness(leg.segments, tk.knee, tk.hip, f) if loaded else None
     if G is not None:
         K_q = K_q + G                                                # ERRATA 7
     tau = joint_torque_from_force(J, -f) if with_torque else None
     plan = solve_pressures(leg, tk.knee, tk.hip, J, K_q, torque_needed=tau,
-                           torque_weight=torque_weight, load_term=G, t=tk.t)
+                           torque_weight=torque_weight, load_term=G, t=tk.t,
+                           requested=requested)
     plan.options.update({"a": ellipse[0], "b": ellipse[1], "theta_e": ellipse[2]})
     return plan
