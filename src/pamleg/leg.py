@@ -822,7 +822,12 @@ def shipped_leg_text(name: str = "reference") -> str:
     if name not in SHIPPED_LEGS:
         raise LegError(name, None, None, f"no shipped leg of that name; pamleg ships "
                        f"{', '.join(SHIPPED_LEGS)}")
-    return resources.files("pamleg").joinpath(f"data/{SHIPPED_LEGS[name]}").read_text("utf-8")
+    try:
+        return resources.files("pamleg").joinpath(f"data/{SHIPPED_LEGS[name]}").read_text(
+            "utf-8")
+    except FileNotFoundError:  # an installation without its data files
+        raise LegError(name, None, None, "the shipped leg file is missing from this "
+                       "installation of pamleg") from None
 
 
 @cache

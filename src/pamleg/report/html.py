@@ -117,6 +117,25 @@ def _realised_table(c: Computation) -> str:
                    "θe (°)", "K_F error (%)"), rows, num=[True] * 11)
 
 
+def _beyond_table(beyond: Sequence) -> str:
+    rows = []
+    for b in beyond:
+        s = b.summary()
+        gap = s["torque_gap_rms"]
+        rows.append([b.name, ", ".join(b.muscle_names),
+                     f"{100 * s['exact_stiffness']:.0f}", f"{s['error_mean']:.2g}",
+                     "—" if s["exact_with_torque"] is None
+                     else f"{100 * s['exact_with_torque']:.0f}",
+                     "—" if gap is None else f"{gap[0]:.2f} / {gap[1]:.2f}",
+                     " ".join(f"{100 * f:.0f}" for f in s["landing_fraction"]) or "—",
+                     " ".join("yes" if h else "no" for h in s["held_realisable"]) or "—"])
+    return _table(("leg", "muscles", "K_q exact (% of take-off)", "mean K_F error",
+                   "K_q and torque exact (%)", "torque gap RMS knee / hip (N·m)",
+                   "realisable ellipses at landing states 1-5 (%)",
+                   "held ellipse realisable at landing states"), rows,
+                  num=[False, False, True, True, True, True, False, False])
+
+
 def findings(c: Computation) -> list[str]:
     """The findings beyond the paper, in words, computed from `c`.
 
@@ -175,7 +194,8 @@ def _img(png: bytes) -> str:
 
 def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[FigureArtifact],
                 pngs: dict[str, bytes], extra_note: str | None = None,
-                plan_names: Sequence[str] = ()) -> str:
+                plan_names: Sequence[str] = (), beyond: Sequence = (),
+                beyond_names: Sequence[str] = ()) -> str:
     """The report page.
 
     Parameters
@@ -189,6 +209,10 @@ def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[Fig
         Why the stiffness-planning section is missing, if it is.
     plan_names : sequence of str
         Names of the artifacts that come from the stiffness planner.
+    beyond : sequence of MuscleSetComparison
+        The legs of the section "Beyond one muscle per joint".
+    beyond_names : sequence of str
+        Names of that section's artifacts.
 
     Returns
     -------
@@ -207,7 +231,18 @@ def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[Fig
             f'<a href="{escape(art.name)}.svg">{escape(art.name)}.svg</a>, '
             f'<a href="{escape(art.name)}.csv">{escape(art.name)}.csv</a></span>'
             "</figcaption></figure>")
-    paper_figs = [f for a, f in zip(artifacts, figs, strict=True) if a.name not in plan_names]
+    paper_figs = [f for a, f in zip(artifacts, figs, strict=True)
+                  if a.name not in plan_names and a.name not in beyond_names]
+    beyond_figs = [f for a, f in zip(artifacts, figs, strict=True) if a.name in beyond_names]
+    beyond_html = ""
+    if beyond:
+        beyond_html = ("<h2>Beyond one muscle per joint</h2><p>With one PAM per joint the "
+                       "joint stiffness is diagonal and one pressure sets both stiffness and "
+                       "torque.  A bi-articular PAM gives the coupling K12 that Eq. (21) "
+                       "drops; antagonistic pairs set stiffness and torque apart.  Each leg "
+                       "below is planned for its [study] held ellipse over its take-off with "
+                       "one bounded solve per sample for the full K_q (and, second, the "
+                       "torque too).</p>" + _beyond_table(beyond) + "".join(beyond_figs))
     plan_figs = [f for a, f in zip(artifacts, figs, strict=True) if a.name in plan_names]
     plan = ""
     if plan_figs or extra_note:
@@ -235,6 +270,6 @@ def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[Fig
         "<h2>Findings beyond the paper</h2>"
         f"<ul>{items}</ul>"
         "<h3>Requested vs realised ellipse at the landing states (ERRATA 6)</h3>"
-        + _realised_table(c) + plan +
+        + _realised_table(c) + plan + beyond_html +
         "<p class=\"small\">pamleg reproduce; figures as PNG (inlined), SVG and CSV beside this "
         "file.</p></body></html>\n")

@@ -13,7 +13,7 @@ from .. import style
 from ..artifacts import FigureArtifact
 from ..planning import PressurePlan
 
-__all__ = ["muscle_plan_figures"]
+__all__ = ["beyond_figures", "muscle_plan_figures"]
 
 _ENTRIES = (((0, 0), "K11 (knee)"), ((0, 1), "K12 (coupling)"), ((1, 1), "K22 (hip)"))
 _ENTRY_COLORS = ("knee", "coupling", "hip")
@@ -113,4 +113,103 @@ def muscle_plan_figures(plan: PressurePlan, label: str = "") -> list[FigureArtif
                   "realised hip (N m)"),
             np.column_stack([t, plan.torque_needed[:, 0], plan.torque_realised[:, 0],
                              plan.torque_needed[:, 1], plan.torque_realised[:, 1]])))
+    return out
+
+
+def beyond_figures(comparisons) -> list[FigureArtifact]:  # noqa: ANN001
+    """The figures of the report's section "Beyond one muscle per joint".
+
+    Parameters
+    ----------
+    comparisons : list of MuscleSetComparison
+        From :func:`pamleg.studies.muscle_sets.compare_muscle_sets`.
+
+    Returns
+    -------
+    list of FigureArtifact
+        ``beyond_realised_error``, ``beyond_torque_gap`` (legs with a
+        ``[body]``), ``beyond_landing_realisable`` (legs with ``[landing]``).
+    """
+    style.apply()
+    out = []
+    fig = _figure(6.4, 3.8)
+    ax = fig.subplots()
+    cols, data = ["t (s)"], [comparisons[0].stiffness_plan.t]
+    for c in comparisons:
+        p = c.stiffness_plan
+        ax.semilogy(p.t, np.maximum(p.error, 1e-16), lw=1.8,
+                    label=f"{c.name} ({len(c.muscle_names)} muscles)")
+        cols.append(f"error {c.name}")
+        data.append(p.error)
+    ax.axhline(1e-9, color=style.COLORS["limit"], ls=":", lw=1, label="exact (1e-9)")
+    ax.set(xlabel="time t (s)", ylabel="relative foot-stiffness error",
+           title="Realised vs requested foot stiffness over take-off")
+    ax.legend(loc="best", fontsize=8)
+    out.append(FigureArtifact(
+        "beyond_realised_error", "Requested vs realised ellipse over take-off, per leg",
+        "Relative Frobenius error |K_F,real − K_F,req| / |K_F,req| of the foot stiffness the "
+        "planned pressures give, for the held ellipse of each leg's [study], with one bounded "
+        "solve for the full K_q per sample (pamleg.planning): "
+        + "; ".join(f"{c.name}: exact at {c.stiffness_plan.feasible_fraction:.0%} of samples, "
+                    f"mean error {float(np.mean(c.stiffness_plan.error)):.2g}"
+                    for c in comparisons) + ".",
+        fig, tuple(cols), np.column_stack(data)))
+
+    with_torque = [c for c in comparisons if c.torque_plan is not None]
+    if with_torque:
+        fig = _figure(6.4, 4.2)
+        axes = fig.subplots(2, 1, sharex=True)
+        cols, data = ["t (s)"], [with_torque[0].torque_plan.t]
+        for c in with_torque:
+            p = c.torque_plan
+            gap = p.torque_needed - p.torque_realised
+            for j, joint in enumerate(("knee", "hip")):
+                axes[j].plot(p.t, gap[:, j], lw=1.6, label=c.name)
+                cols.append(f"gap {joint} {c.name} (N m)")
+                data.append(gap[:, j])
+        for j, joint in enumerate(("knee", "hip")):
+            axes[j].set(ylabel=f"{joint} gap (N m)")
+            axes[j].axhline(0.0, color=style.COLORS["limit"], lw=0.8)
+        axes[0].legend(loc="best", fontsize=8)
+        axes[1].set(xlabel="time t (s)")
+        axes[0].set_title("Torque needed minus realised, planning stiffness and torque")
+        out.append(FigureArtifact(
+            "beyond_torque_gap", "The torque gap on each leg",
+            "The torque the take-off needs, Jᵀ(−f), minus the torque the muscles and springs "
+            "give at pressures planned for K_q and the torque together (one bounded solve per "
+            "sample): " + "; ".join(
+                f"{c.name}: both exact at {c.torque_plan.feasible_fraction:.0%} of samples"
+                for c in with_torque) + ".",
+            fig, tuple(cols), np.column_stack(data)))
+
+    with_landing = [c for c in comparisons if c.landing]
+    if with_landing:
+        n_states = max(len(c.landing) for c in with_landing)
+        fig = _figure(2.2 * n_states, 2.0 * len(with_landing) + 0.6)
+        axes = np.atleast_2d(fig.subplots(len(with_landing), n_states, sharex=True,
+                                          sharey=True, squeeze=False))
+        rows = []
+        for i, c in enumerate(with_landing):
+            for j, r in enumerate(c.landing):
+                ax = axes[i, j]
+                th = np.degrees(r.theta_e)
+                if np.any(r.realisable):
+                    ax.contourf(th, r.ratio, r.realisable.T.astype(float), levels=[0.5, 1.5],
+                                colors=[style.COLORS["realised"]], alpha=0.7)
+                ax.set(xlim=(0.0, 180.0), ylim=(float(r.ratio[0]), float(r.ratio[-1])))
+                ax.set_title(f"{c.name}, state {j + 1}: {r.fraction:.0%}", fontsize=7)
+                T, R = np.meshgrid(th, r.ratio, indexing="ij")
+                rows.append(np.column_stack([np.full(T.size, i), np.full(T.size, j + 1),
+                                             T.ravel(), R.ravel(), r.realisable.ravel()]))
+            axes[i, 0].set_ylabel("a / b")
+        for ax in axes[-1]:
+            ax.set_xlabel("θe (deg)")
+        out.append(FigureArtifact(
+            "beyond_landing_realisable", "Realisable foot ellipses at the landing states",
+            "Shaded: the ellipses of Eq. (20) at the held ellipse's √(ab) whose Jᵀ K_F J the "
+            "muscles produce exactly over 0..p_max at each landing posture (a zonotope in "
+            "K11, K12, K22); rows: " + ", ".join(f"{i}: {c.name}"
+                                                 for i, c in enumerate(with_landing)) + ".",
+            fig, ("leg", "state", "theta_e (deg)", "a/b", "realisable"),
+            np.concatenate(rows)))
     return out

@@ -13,8 +13,9 @@ from typing import TextIO
 
 from ..artifacts import Claim, FigureArtifact
 from ..errors import LegError
-from ..leg import Leg
+from ..leg import SHIPPED_LEGS, Leg, shipped_leg
 from ..output import OutputError, check_output_dir, csv_bytes, render_artifact, write_atomic
+from ..studies.muscle_sets import MuscleSetComparison, compare_muscle_sets
 from . import figures as _figures
 from .claims import claims as compute_claims
 from .compute import Computation, compute
@@ -76,6 +77,24 @@ def _plan_parts(leg: Leg) -> tuple[list[FigureArtifact], list[Claim], str | None
     return figs, cls, None
 
 
+def _beyond_parts(leg: Leg) -> tuple[list[FigureArtifact], list[MuscleSetComparison]]:
+    """The section "Beyond one muscle per joint": the shipped legs (and `leg` if it is not one)."""
+    from .muscleset import beyond_figures
+
+    legs: dict[str, Leg] = {}
+    shipped = {}
+    for name in SHIPPED_LEGS:
+        try:
+            shipped[name] = shipped_leg(name)
+        except LegError:
+            continue
+    if all(leg is not other for other in shipped.values()):
+        legs["this leg"] = leg
+    legs.update(shipped)
+    comparisons = compare_muscle_sets(legs)
+    return beyond_figures(comparisons), comparisons
+
+
 @dataclass(frozen=True)
 class ReproduceResult:
     """What ``pamleg reproduce`` wrote.
@@ -135,6 +154,8 @@ def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = Fal
         bar.step("computing the studies")
         arts = _figures.figures(c, step=lambda name: bar.step(name.lstrip("_")))
         plan_figs, plan_claims, note = _plan_parts(leg)
+        beyond_figs, beyond = _beyond_parts(leg)
+        plan_figs = plan_figs + beyond_figs
         bar.step("stiffness planning")
         names = [a.name for a in arts + plan_figs]
         if len(set(names)) != len(names):
@@ -156,7 +177,8 @@ def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = Fal
         pngs = {n[:-4]: b for n, b in files.items() if n.endswith(".png")}
         files["report.html"] = render_html(
             c, cls, arts + plan_figs, pngs, note,
-            plan_names=[a.name for a in plan_figs]).encode("utf-8")
+            plan_names=[a.name for a in plan_figs if a not in beyond_figs],
+            beyond=beyond, beyond_names=[a.name for a in beyond_figs]).encode("utf-8")
         written = write_atomic(out, files)
         bar.step("writing")
     finally:
