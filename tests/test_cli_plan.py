@@ -11,7 +11,7 @@ import pytest
 
 import pamleg
 from pamleg.plan import plan_takeoff_stiffness
-from pamleg.plan_report import claims, figures, plan_figures, report_plan
+from pamleg.report.planner import claims, figures, plan_figures, report_plan
 from pamleg.style import COLORS
 
 CONTRACT = {"t", "p_knee", "p_hip", "feasible", "k_knee", "k_hip", "realised", "error"}

@@ -342,7 +342,7 @@ def test_compiled_kernel_equals_numpy_path(leg, shape):
     knee = rng.uniform(-2.5, -0.2, shape)
     hip = rng.uniform(-1.0, 1.0, shape)
     a, b, th = 0.15, 0.09, math.radians(94.5)
-    fast = _kernels.ellipse_to_joint(leg.segments, a, b, th, knee, hip)
+    fast = _kernels.ellipse_to_joint(leg.segments, foot_stiffness(a, b, th), knee, hip)
     assert fast is not None, "the compiled path must be taken for this batch"
     got = ellipse_to_joint(leg, a, b, th, knee, hip)
     want = _numpy_path(leg, a, b, th, knee, hip)
@@ -370,8 +370,10 @@ def test_compiled_kernel_handles_non_contiguous_input(leg):
 def test_kernel_declines_what_it_does_not_cover(leg):
     seg = leg.segments
     knee = np.full(_kernels.MIN_BATCH, -1.0)
-    assert _kernels.ellipse_to_joint(seg, np.array([0.1, 0.2]), 0.1, 0.0, knee, knee) is None
-    assert _kernels.ellipse_to_joint(seg, 0.1, 0.1, 0.0, knee[:10], knee[:10]) is None
+    assert _kernels.ellipse_to_joint(seg, foot_stiffness(np.array([0.1, 0.2]), 0.1, 0.0), knee,
+                                     knee) is None
+    assert _kernels.ellipse_to_joint(seg, foot_stiffness(0.1, 0.1, 0.0), knee[:10],
+                                     knee[:10]) is None
 
 
 @pytest.mark.parametrize(("knee_shape", "hip_shape"), [

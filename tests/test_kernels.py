@@ -23,7 +23,7 @@ import pytest
 
 import pamleg
 from pamleg import _kernels
-from pamleg.ellipse import _ellipse_to_joint_numpy
+from pamleg.ellipse import _ellipse_to_joint_numpy, foot_stiffness
 
 needs_numba = pytest.mark.skipif(not _kernels.available(), reason="numba not installed")
 
@@ -137,7 +137,7 @@ def _layouts():
                          if isinstance(v, str) else "")
 def test_kernel_equals_numpy_path(leg, name, knee, hip):
     want = _ellipse_to_joint_numpy(leg, *ELLIPSE, knee, hip)
-    fast = _kernels.ellipse_to_joint(leg.segments, *ELLIPSE, knee, hip)
+    fast = _kernels.ellipse_to_joint(leg.segments, foot_stiffness(*ELLIPSE), knee, hip)
     assert fast is not None, f"{name}: the kernel must take a batch of {want.size // 4}"
     assert fast.shape == want.shape == np.broadcast_shapes(np.shape(knee), np.shape(hip)) + (2, 2)
     assert fast.flags.c_contiguous and fast.flags.writeable
@@ -150,8 +150,8 @@ def test_public_function_takes_the_kernel_for_large_batches(leg):
     knee, hip = _postures(np.random.default_rng(4), (_kernels.MIN_BATCH,))
     got = pamleg.ellipse_to_joint(leg, *ELLIPSE, knee, hip)
     # Bit-for-bit the kernel's result; the NumPy path rounds differently.
-    np.testing.assert_array_equal(got, _kernels.ellipse_to_joint(leg.segments, *ELLIPSE,
-                                                                 knee, hip))
+    np.testing.assert_array_equal(
+        got, _kernels.ellipse_to_joint(leg.segments, foot_stiffness(*ELLIPSE), knee, hip))
     want = _ellipse_to_joint_numpy(leg, *ELLIPSE, knee, hip)
     assert not np.array_equal(got, want), "same bits as NumPy: was the kernel used?"
     assert _per_posture_error(got, want) <= RTOL
@@ -169,7 +169,7 @@ def test_out_of_range_and_non_finite_angles_take_the_libm_fallback(leg):
     hip[2 * _kernels._BLOCK + 2] = np.inf
     knee = np.concatenate([knee, knee[:2 * _kernels.MIN_BATCH]])  # in-range blocks too
     hip = np.concatenate([hip, hip[:2 * _kernels.MIN_BATCH]])
-    fast = _kernels.ellipse_to_joint(leg.segments, *ELLIPSE, knee, hip)
+    fast = _kernels.ellipse_to_joint(leg.segments, foot_stiffness(*ELLIPSE), knee, hip)
     with np.errstate(invalid="ignore"):
         want = _ellipse_to_joint_numpy(leg, *ELLIPSE, knee, hip)
     bad = ~(np.isfinite(knee) & np.isfinite(hip))

@@ -10,7 +10,6 @@ import io
 import math
 import re
 import sys
-import types
 
 import numpy as np
 import pytest
@@ -23,6 +22,7 @@ from pamleg.report import OutputError, check_output_dir, reproduce
 from pamleg.report import claims as claims_mod
 from pamleg.report import compute as compute_mod
 from pamleg.report import figures as figures_mod
+from pamleg.report import writer as writer_mod
 from pamleg.report.writer import csv_bytes, render_artifact
 from pamleg.style import COLORS
 
@@ -236,7 +236,8 @@ def quick(monkeypatch):
                         ("_fig03_joint_angles_only", "_fig11_landing_postures"))
     monkeypatch.setattr(figures_mod, "_fig03_joint_angles_only",
                         lambda c: figures_mod._fig02_03_takeoff(c)[1:], raising=False)
-    monkeypatch.setitem(sys.modules, "pamleg.plan_report", _fake_plan_module(lambda leg: []))
+    _fake_planner(monkeypatch, lambda leg: [])
+    monkeypatch.setattr(writer_mod, "_beyond_parts", lambda leg: ([], []))
 
 
 def test_failure_half_way_leaves_nothing(tmp_path, monkeypatch):
@@ -290,12 +291,10 @@ def test_progress_bar_on_a_stream(tmp_path, quick):
 # --------------------------------------------------------------------------- plan report
 
 
-def _fake_plan_module(figures, claims=None):
-    mod = types.ModuleType("pamleg.plan_report")
-    mod.figures = figures
-    if claims is not None:
-        mod.claims = claims
-    return mod
+def _fake_planner(monkeypatch, figures, claims=None):
+    """The writer's collaborator report.planner replaced (the writer is under test)."""
+    monkeypatch.setattr(writer_mod.planner, "figures", figures)
+    monkeypatch.setattr(writer_mod.planner, "claims", claims or (lambda leg: []))
 
 
 def test_plan_report_artifacts_are_included(tmp_path, monkeypatch):
@@ -313,7 +312,8 @@ def test_plan_report_artifacts_are_included(tmp_path, monkeypatch):
         return [Claim("Issue 5", "plans are feasible", "computed", True, "test")]
 
     monkeypatch.setattr(figures_mod, "BUILDERS", ("_fig11_landing_postures",))
-    monkeypatch.setitem(sys.modules, "pamleg.plan_report", _fake_plan_module(figs, cls))
+    _fake_planner(monkeypatch, figs, cls)
+    monkeypatch.setattr(writer_mod, "_beyond_parts", lambda leg: ([], []))
     res = reproduce(pamleg.reference_leg(), tmp_path, **TINY)
     assert (tmp_path / "plan_test.png").stat().st_size > 0
     html = (tmp_path / "report.html").read_text("utf-8")
@@ -326,7 +326,8 @@ def test_plan_report_skipped_when_the_leg_lacks_a_table(tmp_path, monkeypatch):
         raise LegError(leg.source, "body", None, "table is missing (needed here)")
 
     monkeypatch.setattr(figures_mod, "BUILDERS", ("_fig11_landing_postures",))
-    monkeypatch.setitem(sys.modules, "pamleg.plan_report", _fake_plan_module(figs))
+    _fake_planner(monkeypatch, figs)
+    monkeypatch.setattr(writer_mod, "_beyond_parts", lambda leg: ([], []))
     reproduce(pamleg.reference_leg(), tmp_path, **TINY)
     html = (tmp_path / "report.html").read_text("utf-8")
     assert "stiffness-planning figures were skipped" in html and "[body]" in html
@@ -352,7 +353,6 @@ def test_svg_bytes_do_not_depend_on_the_hash_seed(tmp_path):
     `make reproduce` wrote different fig10 SVGs."""
     import os
     import subprocess
-    import sys
 
     outs = []
     for seed in ("1", "3"):

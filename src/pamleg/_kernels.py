@@ -223,34 +223,32 @@ def available() -> bool:
     return _compile()
 
 
-def ellipse_to_joint(seg, a, b, theta_e, knee, hip):
-    """Compiled ``J^T K_F J`` for one ellipse and many postures, else ``None``.
+def ellipse_to_joint(seg, K, knee, hip):
+    """Compiled ``J^T K_F J`` for one foot stiffness and many postures, else ``None``.
 
     Parameters
     ----------
     seg : Segments
-    a, b, theta_e : scalar
-        One ellipse (m, m, rad), already validated by the caller.
+    K : array_like, N/m, ``(2, 2)``
+        One foot stiffness (Eq. 20, :func:`pamleg.ellipse.foot_stiffness`).
     knee, hip : array_like, rad
         Broadcast against each other.
 
     Returns
     -------
     ndarray, N m/rad, shape ``broadcast(knee, hip).shape + (2, 2)``, or None
-        None when numba is missing, the ellipse is not a scalar, or the batch
+        None when numba is missing, `K` is not one 2x2 matrix, or the batch
         has fewer than :data:`MIN_BATCH` postures.
     """
     # Cheap exits first: the NumPy path serves single postures and small batches.
-    if np.shape(a) or np.shape(b) or np.shape(theta_e):
+    if np.shape(K) != (2, 2):
         return None
     sk, sh = np.shape(knee), np.shape(hip)
     shape = sk if sk == sh or not sh else sh if not sk else np.broadcast_shapes(sk, sh)
     if math.prod(shape) < MIN_BATCH or not available():
         return None
     knee, hip = np.broadcast_arrays(np.asarray(knee, dtype=float), np.asarray(hip, dtype=float))
-    from .ellipse import foot_stiffness  # Eq. (20), one place
-
-    K = foot_stiffness(a, b, theta_e)
+    K = np.asarray(K, dtype=float)
     out = np.empty(knee.shape + (2, 2))
     # ravel is a view for contiguous input, a copy otherwise (strided, broadcast).
     _ellipse_to_joint_kernel(float(seg.l1), float(seg.l2),

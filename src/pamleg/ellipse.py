@@ -293,9 +293,10 @@ def ellipse_to_joint(leg: Leg, a: ArrayLike, b: ArrayLike, theta_e: ArrayLike,
         ``K_q[..., 0, 1]`` is the coupling the paper drops.
     """
     _check_axes(a, b, theta_e)
-    fast = _kernels.ellipse_to_joint(leg.segments, a, b, theta_e, knee, hip)
-    if fast is not None:
-        return fast
+    if not (np.shape(a) or np.shape(b) or np.shape(theta_e)):  # one ellipse: the kernel
+        fast = _kernels.ellipse_to_joint(leg.segments, foot_stiffness(a, b, theta_e), knee, hip)
+        if fast is not None:
+            return fast
     return _ellipse_to_joint_numpy(leg, a, b, theta_e, knee, hip)
 
 

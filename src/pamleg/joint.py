@@ -28,7 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from .muscle import chou_force, chou_force_slope, muscle_state, state_names
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .leg import PAM, JointGeometry
+    from .model.legacy import PAM, JointGeometry
 
 __all__ = [
     "JointPosture",

@@ -17,7 +17,7 @@ Exit status: 0 (also when some samples are infeasible: they are listed on
 stderr as runs of samples), 2 for bad input (one line on stderr), 3 with
 ``--strict`` when any sample is infeasible.  ``--json`` prints
 :meth:`pamleg.plan.StiffnessPlan.to_dict`.  ``--out DIR`` writes
-``plan.csv`` and the figures of :func:`pamleg.plan_report.plan_figures`
+``plan.csv`` and the figures of :func:`pamleg.report.planner.plan_figures`
 (PNG, SVG and CSV each), every file through a temporary name and
 ``os.replace`` so that none is ever half-written.
 """
@@ -209,7 +209,7 @@ def _legacy_contract(plan: StiffnessPlan) -> dict:
 
 
 def _write_out(out: Path, plan: StiffnessPlan) -> list[Path]:
-    from ..plan_report import plan_figures
+    from ..report.planner import plan_figures
 
     files: dict[str, bytes] = {"plan.csv": _plan_csv(plan)}
     for art in plan_figures(plan):  # render everything first, then write

@@ -17,9 +17,11 @@ from ..leg import SHIPPED_LEGS, Leg, shipped_leg
 from ..output import OutputError, check_output_dir, csv_bytes, render_artifact, write_atomic
 from ..studies.muscle_sets import MuscleSetComparison, compare_muscle_sets
 from . import figures as _figures
+from . import planner
 from .claims import claims as compute_claims
 from .compute import Computation, compute
 from .html import render_html
+from .muscleset import beyond_figures
 
 __all__ = [
     "OutputError",
@@ -60,18 +62,10 @@ class _Progress:
 
 
 def _plan_parts(leg: Leg) -> tuple[list[FigureArtifact], list[Claim], str | None]:
-    """Figures and claims of the stiffness planner (issue 5), if it is installed."""
-    import importlib
-
+    """Figures and claims of the stiffness planner (issue 5)."""
     try:
-        plan_report = importlib.import_module("pamleg.plan_report")
-    except ModuleNotFoundError as exc:
-        if exc.name != "pamleg.plan_report":
-            raise
-        return [], [], None
-    try:
-        figs = list(plan_report.figures(leg))
-        cls = list(plan_report.claims(leg)) if hasattr(plan_report, "claims") else []
+        figs = list(planner.figures(leg))
+        cls = list(planner.claims(leg))
     except LegError as exc:  # the leg lacks a table the planner needs
         return [], [], f"The stiffness-planning figures were skipped: {exc}"
     return figs, cls, None
@@ -79,8 +73,6 @@ def _plan_parts(leg: Leg) -> tuple[list[FigureArtifact], list[Claim], str | None
 
 def _beyond_parts(leg: Leg) -> tuple[list[FigureArtifact], list[MuscleSetComparison]]:
     """The section "Beyond one muscle per joint": the shipped legs (and `leg` if it is not one)."""
-    from .muscleset import beyond_figures
-
     legs: dict[str, Leg] = {}
     shipped = {}
     for name in SHIPPED_LEGS:

@@ -1,4 +1,4 @@
-"""Figures and claims of the stiffness planner (issue 5) for the report.
+"""Figures and claims of the stiffness planner (issue 5) for the report (``report.planner``).
 
 :func:`figures` and :func:`claims` are what ``pamleg reproduce`` calls;
 :func:`plan_figures` draws any :class:`~pamleg.plan.StiffnessPlan` (``pamleg
@@ -20,11 +20,12 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from . import style
-from .artifacts import Claim, FigureArtifact
-from .errors import LegError
-from .leg import Leg
-from .plan import StiffnessPlan, plan_takeoff_stiffness
+from .. import style
+from ..artifacts import Claim, FigureArtifact
+from ..errors import LegError
+from ..leg import Leg
+from ..plan import StiffnessPlan, plan_takeoff_stiffness
+from .figures import ellipse_outline  # Eq. (17)'s geometry, drawn in one place
 
 __all__ = ["ELLIPSE_SAMPLES", "claims", "figures", "plan_figures", "report_plan"]
 
@@ -110,7 +111,6 @@ def _fig_pressures(plan: StiffnessPlan) -> FigureArtifact:
 
 
 def _fig_ellipses(plan: StiffnessPlan) -> FigureArtifact:
-    from .report import ellipse_outline  # Eq. (17)'s geometry, drawn in one place
 
     n = plan.t.size  # type: ignore[union-attr]
     idx = sorted({min(n - 1, round(f * (n - 1))) for f in ELLIPSE_SAMPLES})
