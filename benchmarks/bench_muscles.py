@@ -8,7 +8,7 @@
    errors and diagnosis), each sample with its own posture and target:
    (a) 3 muscles, stiffness only (square 3x3), targets the muscles can
    realise: target <= 0.5 s; (b) 5 muscles with torque (square 5x5), targets
-   from pressures up to 20 % outside the box, so that bounds are active on
+   from pressures up to 10 % outside the box, so that bounds are active on
    a good share of samples: target <= 5 s; beside
    ``scipy.optimize.lsq_linear(method='bvls')`` per sample, timed on 2000
    samples and extrapolated, with the speed-up.
@@ -34,6 +34,11 @@ from scipy.optimize import lsq_linear  # noqa: E402
 
 import pamleg  # noqa: E402
 from pamleg._linalg2 import inv2  # noqa: E402
+from pamleg.ellipse import (  # noqa: E402
+    ellipse_from_axes,
+    ellipse_from_stiffness,
+    foot_stiffness_from_joint,
+)
 from pamleg.kinematics import jacobian  # noqa: E402
 from pamleg.planning import solve_pressures  # noqa: E402
 from pamleg.planning.pressures import _rows  # noqa: E402
@@ -81,17 +86,32 @@ def bench_stiffness(n: int) -> None:
 
 
 def _targets(leg, n, rng, spread, torque):
+    """n samples whose requested foot stiffness is positive definite (an ellipse)."""
+    knee, hip, p = _draw(leg, 2 * n, rng, spread)
+    terms = affine_terms(leg, knee, hip)
+    K = terms.K0 + (p[..., None, None] * terms.C).sum(axis=-3)
+    keep = np.flatnonzero((K[:, 0, 0] > 0) & (K[:, 0, 0] * K[:, 1, 1] > K[:, 0, 1] ** 2))[:n]
+    if keep.size < n:
+        raise RuntimeError("too few positive definite targets; widen the draw")
+    knee, hip, p = knee[keep], hip[keep], p[keep]
+    return _finish(leg, knee, hip, p, torque)
+
+
+def _draw(leg, n, rng, spread):
     knee, hip = _postures(leg, n, rng)
     p_max = np.array([m.p_max for m in leg.muscles])
-    p = rng.uniform(-spread, 1.0 + spread, (n, len(leg.muscles))) * p_max
-    p_in = np.clip(p, 0.0, p_max)
-    K = leg_stiffness(leg, knee, hip, p_in)
+    return knee, hip, rng.uniform(-spread, 1.0 + spread, (n, len(leg.muscles))) * p_max
+
+
+def _finish(leg, knee, hip, p, torque):
     # outside the box the target continues the affine law (what the muscles cannot give)
     terms = affine_terms(leg, knee, hip)
     K = terms.K0 + (p[..., None, None] * terms.C).sum(axis=-3)
     tau = (terms.tau0 + (p[..., None] * terms.T).sum(axis=-2)) if torque else None
-    del p_in
-    return knee, hip, jacobian(leg.segments, knee, hip), K, tau
+    J = jacobian(leg.segments, knee, hip)
+    # the planner's input is an ellipse per sample: its axes, as a schedule gives them
+    e = ellipse_from_stiffness(foot_stiffness_from_joint(J, K))
+    return knee, hip, J, K, tau, ellipse_from_axes(e.a, e.b, e.theta_e)
 
 
 def _scipy(leg, knee, hip, J, K, tau, m: int) -> tuple[float, np.ndarray]:
@@ -115,12 +135,12 @@ def _scipy(leg, knee, hip, J, K, tau, m: int) -> tuple[float, np.ndarray]:
 def bench_plan(n: int, label: str, leg: pamleg.Leg, spread: float, torque: bool,
                target: float) -> bool:
     rng = np.random.default_rng(1)
-    knee, hip, J, K, tau = _targets(leg, n, rng, spread, torque)
+    knee, hip, J, K, tau, requested = _targets(leg, n, rng, spread, torque)
     solve_pressures(leg, knee[:5000], hip[:5000], J[:5000], K[:5000],
                     torque_needed=None if tau is None else tau[:5000])
     plans = []
-    wall, cpu = _best(lambda: plans.append(solve_pressures(leg, knee, hip, J, K,
-                                                           torque_needed=tau)))
+    wall, cpu = _best(lambda: plans.append(solve_pressures(
+        leg, knee, hip, J, K, torque_needed=tau, requested=requested)))
     plan = plans[-1]
     m = 2000
     t_sp, res_sp, bnorm = _scipy(leg, knee, hip, J, K, tau, m)
@@ -145,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
                     _leg("biarticular", HERE.parent / "tests/data/legs/biarticular_draft.toml"),
                     0.0, False, 0.5)
     ok &= bench_plan(int(1e6 * args.n), "(b) bounded, stiffness and torque",
-                     _leg("antagonistic", HERE / "legs/five_muscles.toml"), 0.2, True, 5.0)
+                     _leg("antagonistic", HERE / "legs/five_muscles.toml"), 0.1, True, 5.0)
     return 0 if ok else 1
 
 

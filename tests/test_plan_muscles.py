@@ -28,8 +28,12 @@ from scipy.optimize import lsq_linear
 import pamleg
 from conftest import FIXTURE_LEG
 from pamleg.cli._common import to_jsonable
-from pamleg.ellipse import ellipse_from_axes, ellipse_from_stiffness, foot_stiffness_from_joint
-from pamleg.ellipse import joint_stiffness_from_foot
+from pamleg.ellipse import (
+    ellipse_from_axes,
+    ellipse_from_stiffness,
+    foot_stiffness_from_joint,
+    joint_stiffness_from_foot,
+)
 from pamleg.kinematics import jacobian
 from pamleg.leg import StiffnessSchedule
 from pamleg.muscle import MuscleState
@@ -204,6 +208,62 @@ def test_round_trip_hypothesis_five_muscles_stiffness_only(u, v, p):
     assert np.abs(K_back - K_t).max() <= 1e-9 * np.abs(K_t).max()
 
 
+@pytest.mark.parametrize(("leg", "torque"), [(LEG3, False), (LEG5, True)], ids=["3", "5"])
+def test_large_batch_equals_small_batches(leg, torque, monkeypatch):
+    """A batch big enough for the compiled square solve gives what small (NumPy) ones give.
+
+    Pressures from -0.2 to 1.2 p_max, so both paths meet samples inside and outside the box.
+    """
+    import pamleg.planning.pressures as pressures
+
+    kernels = getattr(pressures, "_kernels", None)
+    n = max(int(getattr(kernels, "MIN_BATCH", 0)), 1000) + 100
+    fast_used = []
+    if kernels is not None:
+        real = kernels.square_plan
+
+        def spy(*args, **kwargs):
+            out = real(*args, **kwargs)
+            fast_used.append(out is not None)
+            return out
+
+        monkeypatch.setattr(kernels, "square_plan", spy)
+    rng = np.random.default_rng(21)
+    M = len(leg.muscles)
+    knee, hip = rng.uniform(*leg.limits.knee, n), rng.uniform(*leg.limits.hip, n)
+    K, tau = _affine_stiffness(leg, knee, hip, rng.uniform(-0.2, 1.2, (n, M)) * _p_max(leg))
+    J = jacobian(leg.segments, knee, hip)
+    tau = tau if torque else None
+    big = solve_pressures(leg, knee, hip, J, K, torque_needed=tau)
+    half = n // 2
+    parts = [solve_pressures(leg, knee[s], hip[s], J[s], K[s],
+                             torque_needed=None if tau is None else tau[s])
+             for s in (slice(0, half), slice(half, None))]
+    if kernels is not None:
+        assert fast_used[0] and not any(fast_used[1:])
+
+    def joined(name):
+        return np.concatenate([getattr(q, name) for q in parts])
+
+    assert (big.reason == PlanReason.OK).sum() > n // 10  # both kinds of sample are there
+    assert (big.reason != PlanReason.OK).sum() > n // 10
+    for name in ("exact", "reason", "reason_muscle", "active", "state"):
+        np.testing.assert_array_equal(getattr(big, name), joined(name), err_msg=name)
+    p_max = _p_max(leg).max()
+    for name in ("pressures", "unconstrained"):
+        np.testing.assert_allclose(getattr(big, name), joined(name), rtol=0, atol=1e-9 * p_max)
+    kscale = np.abs(K).max()
+    np.testing.assert_allclose(big.K_q_realised, joined("K_q_realised"), rtol=0,
+                               atol=1e-10 * kscale)
+    np.testing.assert_allclose(big.torque_realised, joined("torque_realised"), rtol=0,
+                               atol=1e-10 * np.abs(big.torque_realised).max())
+    np.testing.assert_allclose(big.error, joined("error"), rtol=1e-8, atol=1e-12)
+    fscale = np.linalg.norm(big.K_F_target, axis=(-1, -2)).max()
+    np.testing.assert_allclose(big.residual, joined("residual"), rtol=1e-8, atol=1e-12 * fscale)
+    np.testing.assert_allclose(big.realised.K_F, np.concatenate([q.realised.K_F for q in parts]),
+                               rtol=0, atol=1e-10 * fscale)
+
+
 def test_legacy_leg_is_the_best_feasible_diagonal():
     """On the [knee]/[hip] layout the bounded solve is pamleg.plan's best-feasible diagonal."""
     leg, rng = LEGACY, np.random.default_rng(7)
@@ -346,7 +406,7 @@ def test_too_few_muscles_for_stiffness_and_torque():
     assert (plan.reason == PlanReason.TOO_FEW_MUSCLES).all(), plan.reason_labels
 
 
-def test_muscle_state_when_a_planned_muscle_is_over_contracted(write_leg):
+def test_muscle_state_when_a_needed_muscle_is_over_contracted(write_leg):
     text = FIVE.read_text(encoding="utf-8")
     text = text.replace('l0 = 0.2262\n', 'l0 = 0.2262\nmax_contraction = 0.1\n', 1)
     leg = pamleg.load_leg(write_leg(text, "five_short.toml"))
@@ -361,7 +421,10 @@ def test_muscle_state_when_a_planned_muscle_is_over_contracted(write_leg):
     plan = solve_pressures(leg, knee, hip, jacobian(leg.segments, knee, hip),
                            leg_stiffness(leg, knee, hip, p),
                            torque_needed=leg_torque(leg, knee, hip, p))
-    assert plan.exact.all()
+    # the over-contracted muscle is held at 0 Pa where it is not 'ok' (as in the
+    # realisable set), so the target that used it is not met there, and the plan says why
+    np.testing.assert_array_equal(plan.exact, ~bad)
+    np.testing.assert_array_equal(plan.pressure("knee_flex")[bad], 0.0)
     np.testing.assert_array_equal(plan.reason == PlanReason.MUSCLE_STATE, bad)
     np.testing.assert_array_equal(plan.reason == PlanReason.OK, ~bad)
     np.testing.assert_array_equal(plan.reason_muscle, np.where(bad, 0, -1))

@@ -81,3 +81,41 @@ def test_small_batches_do_not_use_the_kernel():
     knee, hip = np.full(10, -1.0), np.full(10, 0.5)
     assert _kernels.joint_stiffness(leg, knee, hip, np.zeros((10, 3)), np.zeros(2)) is None
     assert _kernels.affine_coefficients(leg, knee, hip) is None
+
+
+# --------------------------------------------------------------------------- planning
+
+
+@needs_kernel
+@pytest.mark.parametrize("torque", [False, True], ids=["stiffness", "stiffness+torque"])
+def test_square_plan_kernel_equals_the_bounded_numpy_path(torque, monkeypatch):
+    from pamleg.kinematics import jacobian
+    from pamleg.planning import _kernels as plan_kernels
+    from pamleg.planning import solve_pressures
+
+    leg = pamleg.load_leg(DRAFT)
+    if torque:  # five muscles for a square system with torque: two more mono-articular
+        leg = pamleg.load_leg(Path(__file__).parents[1] / "benchmarks/legs/five_muscles.toml")
+    rng = np.random.default_rng(5)
+    n = plan_kernels.MIN_BATCH + 123
+    knee, hip = _postures(leg, n, rng)
+    p_max = np.array([m.p_max for m in leg.muscles])
+    p = rng.uniform(-0.1, 1.1, (n, len(leg.muscles))) * p_max  # some outside the box
+    terms = affine_terms(leg, knee, hip)
+    K = terms.K0 + (p[..., None, None] * terms.C).sum(axis=-3)
+    tau = terms.tau0 + (p[..., None] * terms.T).sum(axis=-2) if torque else None
+    J = jacobian(leg.segments, knee, hip)
+    fast = solve_pressures(leg, knee, hip, J, K, torque_needed=tau)
+    assert plan_kernels.square_plan(leg, knee, hip, np.linalg.inv(J), K, tau, 1.0,
+                                    np.zeros(2), np.zeros((n, 2))) is not None
+    monkeypatch.setattr(plan_kernels, "MIN_BATCH", 10**12)  # the NumPy path only
+    slow = solve_pressures(leg, knee, hip, J, K, torque_needed=tau)
+    inside = np.all((p >= 0) & (p <= p_max), axis=-1)
+    assert 0.2 < inside.mean() < 0.9  # both paths are exercised
+    np.testing.assert_allclose(fast.pressures, slow.pressures, rtol=1e-8, atol=1e-6)
+    np.testing.assert_array_equal(fast.exact, slow.exact)
+    np.testing.assert_array_equal(fast.reason, slow.reason)
+    np.testing.assert_array_equal(fast.state, slow.state)
+    np.testing.assert_allclose(fast.K_q_realised, slow.K_q_realised, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(fast.error, slow.error, rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(fast.realised.a, slow.realised.a, rtol=1e-9)

@@ -33,9 +33,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._linalg2 import inv2
 from ..ellipse import Ellipse, axis_error, ellipse_from_stiffness, foot_stiffness_from_joint
-from ..ellipse import stiffness_error as _stiffness_error
-from ..muscle import MuscleState, state_names
-from ..stiffness import affine_terms, muscle_states
+from ..muscle import state_names
+from ..stiffness import affine_terms, muscle_states, spring_stiffness, spring_torque
+from . import _kernels
 from .bvls import bounded_lstsq
 
 __all__ = ["EXACT_RTOL", "PlanReason", "PressurePlan", "solve_pressures"]
@@ -80,22 +80,28 @@ _DESCRIPTIONS = {
     PlanReason.NEGATIVE_PRESSURE: "needs a negative pressure (less than the springs give)",
     PlanReason.ABOVE_P_MAX: "needs a pressure above p_max",
     PlanReason.OUTSIDE: "outside what 0..p_max can produce",
-    PlanReason.MUSCLE_STATE: "a muscle is not 'ok' at the planned pressure",
+    PlanReason.MUSCLE_STATE: "a muscle the request needs is not 'ok' at this posture (held "
+                             "at 0 Pa)",
 }
 _LABELS = np.array([r.label for r in PlanReason])
 
 
-def _rows(Jinv: NDArray, S: NDArray) -> NDArray:
-    """``(E11, sqrt2 E12, E22)`` of ``E = J^-T S J^-1``: the foot-norm rows, ``(..., 3)``.
+def _rows(Jinv: NDArray, S: NDArray, out: NDArray | None = None) -> NDArray:
+    """``(E11, sqrt2 E12, E22)`` of ``E = J^-T S J^-1``: the foot-norm rows.
 
     ``E_ij = sum_kl G_ki S_kl G_lj`` with ``G = J^-1`` and ``S`` symmetric, written out.
+    Returns ``(..., 3)``, or fills ``out[..., 0:3]`` (any trailing layout) if given.
     """
     g00, g01, g10, g11 = (Jinv[..., i, j] for i, j in ((0, 0), (0, 1), (1, 0), (1, 1)))
     s00, s01, s11 = S[..., 0, 0], S[..., 0, 1], S[..., 1, 1]
-    e00 = g00 * g00 * s00 + 2.0 * g00 * g10 * s01 + g10 * g10 * s11
-    e01 = g00 * g01 * s00 + (g00 * g11 + g10 * g01) * s01 + g10 * g11 * s11
-    e11 = g01 * g01 * s00 + 2.0 * g01 * g11 * s01 + g11 * g11 * s11
-    return np.stack([e00, _SQRT2 * e01, e11], -1)
+    rows = (g00 * g00 * s00 + 2.0 * g00 * g10 * s01 + g10 * g10 * s11,
+            _SQRT2 * (g00 * g01 * s00 + (g00 * g11 + g10 * g01) * s01 + g10 * g11 * s11),
+            g01 * g01 * s00 + 2.0 * g01 * g11 * s01 + g11 * g11 * s11)
+    if out is None:
+        return np.stack(rows, -1)
+    for k, row in enumerate(rows):
+        out[k] = row
+    return out
 
 
 @dataclass(frozen=True)
@@ -253,11 +259,12 @@ class PressurePlan:
         """
         out = {"samples": int(self.reason.size), "feasible_fraction": self.feasible_fraction,
                "exact_fraction": float(np.mean(self.exact)) if self.exact.size else None,
-               "error_mean": float(np.mean(self.error)), "error_max": float(np.max(self.error)),
+               "error_mean": float(np.mean(self.error)) if self.error.size else None,
+               "error_max": float(np.max(self.error)) if self.error.size else None,
                "axis_error_mean": float(np.nanmean(self.axis_error))
                if np.any(np.isfinite(self.axis_error)) else None,
                "reasons": {r.label: int(np.sum(self.reason == r)) for r in PlanReason}}
-        if self.torque_needed is not None:
+        if self.torque_needed is not None and self.reason.size:
             gap = self.torque_needed - self.torque_realised
             out["torque_gap_rms"] = np.sqrt(np.mean(gap * gap, axis=0))
             out["torque_gap_max"] = np.max(np.abs(gap), axis=0)
@@ -335,61 +342,147 @@ def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa:
     """
     knee = np.atleast_1d(np.asarray(knee, float))
     hip = np.atleast_1d(np.asarray(hip, float))
+    n = knee.shape[0]
     J = np.asarray(J, float).reshape(knee.shape + (2, 2))
     K_t = np.asarray(K_q_target, float).reshape(knee.shape + (2, 2))
     if not (np.isfinite(torque_weight) and torque_weight > 0.0):
         raise ValueError(f"torque_weight must be positive and finite, got {torque_weight}")
+    tau_t = None if torque_needed is None else np.asarray(torque_needed, float).reshape(
+        knee.shape + (2,))
+    G = None if load_term is None else np.asarray(load_term, float).reshape(K_t.shape)
+    Jinv = inv2(J)
+    if requested is not None and G is None:
+        K_F_target = np.asarray(requested.K_F, float)
+    else:
+        K_F_target = foot_stiffness_from_joint(J, K_t if G is None else K_t - G)
+    if requested is None:
+        requested = ellipse_from_stiffness(K_F_target)
+    names = leg.muscle_names
+    M = len(names)
+    p_max = np.array([m.p_max for m in leg.muscles])
+    norm_t = np.sqrt(np.sum(K_F_target * K_F_target, axis=(-1, -2)))
+
+    # the compiled square solve, where it applies; the rest by the bounded solve
+    out = {"p": np.empty((n, M)), "unconstrained": np.empty((n, M)),
+           "active": np.zeros((n, M), np.int8), "residual": np.empty(n),
+           "K_real": np.empty((n, 2, 2)), "tau_real": np.empty((n, 2)),
+           "state": np.empty((n, M), np.int8), "K_F_real": np.empty((n, 2, 2)),
+           "reason": np.full(n, PlanReason.OK, np.int8), "which": np.full(n, -1, np.int64)}
+    fast = _kernels.square_plan(leg, knee, hip, Jinv, K_t, tau_t, torque_weight,
+                                spring_stiffness(leg.springs),
+                                spring_torque(leg.springs, knee, hip))
+    if fast is None:
+        rest = np.arange(n)
+    else:  # fill every sample from the kernel; those it could not solve are redone below
+        p, ok, K3, tau, r, state = fast
+        e = np.sqrt(r[:, 0] ** 2 + r[:, 1] ** 2 + r[:, 2] ** 2) / np.maximum(norm_t, 1e-300)
+        ok &= e <= EXACT_RTOL
+        if tau_t is not None:
+            ok &= _torque_met(tau_t, tau)
+        out["p"], out["unconstrained"] = p, p.copy()
+        out["residual"] = np.sqrt(np.sum(r * r, axis=-1))
+        out["K_real"] = np.stack([K3[:, 0], K3[:, 1], K3[:, 1], K3[:, 2]], -1).reshape(n, 2, 2)
+        out["tau_real"], out["state"] = tau, state
+        # K_F,real = K_F,target + J^-T (K_real - K_t) J^-1: the residual rows (E11, sqrt2 E12, E22)
+        E = np.stack([r[:, 0], r[:, 1] / _SQRT2, r[:, 1] / _SQRT2, r[:, 2]], -1)
+        out["K_F_real"] = K_F_target + E.reshape(n, 2, 2)
+        rest = np.flatnonzero(~ok)
+    if rest.size:
+        sub = _bounded(leg, knee[rest], hip[rest], J[rest], Jinv[rest], K_t[rest],
+                       None if tau_t is None else tau_t[rest], torque_weight,
+                       None if G is None else G[rest], norm_t[rest])
+        for key, value in sub.items():
+            out[key][rest] = value
+
+    error = np.sqrt(np.sum((out["K_F_real"] - K_F_target) ** 2, axis=(-1, -2))) / np.maximum(
+        norm_t, 1e-300)
+    exact = error <= EXACT_RTOL
+    if tau_t is not None:
+        exact &= _torque_met(tau_t, out["tau_real"])
+    realised = _realised_ellipse(out["K_F_real"], requested, error <= _SAME_ELLIPSE)
+    with np.errstate(invalid="ignore"):
+        angle = axis_error(realised, requested)
+    return PressurePlan(
+        names=names, knee=knee, hip=hip, pressures=out["p"],
+        unconstrained=out["unconstrained"], active=out["active"], K_q_target=K_t,
+        K_q_realised=out["K_real"], K_F_target=K_F_target, realised=realised, error=error,
+        axis_error=angle, residual=out["residual"], torque_needed=tau_t,
+        torque_realised=out["tau_real"], with_torque=tau_t is not None, exact=exact,
+        state=out["state"], reason=out["reason"], reason_muscle=out["which"], p_max=p_max,
+        t=None if t is None else np.asarray(t, float),
+        options={"with_torque": tau_t is not None, "torque_weight": torque_weight,
+                 "loaded": G is not None})
+
+
+def _torque_met(tau_t: NDArray, tau: NDArray) -> NDArray:
+    """Torque realised to :data:`EXACT_RTOL` of the torques' size."""
+    scale = np.linalg.norm(tau_t, axis=-1) + np.linalg.norm(tau, axis=-1)
+    return np.linalg.norm(tau - tau_t, axis=-1) <= EXACT_RTOL * np.maximum(scale, 1e-300)
+
+
+def _bounded(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN001
+             Jinv: NDArray, K_t: NDArray, tau_t: NDArray | None, torque_weight: float,
+             G: NDArray | None, norm_t: NDArray) -> dict[str, NDArray]:
+    """The bounded least squares in NumPy for the samples given, with their diagnosis."""
     terms = affine_terms(leg, knee, hip)
     M = len(terms.names)
-    Jinv = inv2(J)
-    A = np.swapaxes(_rows(Jinv[..., None, :, :], terms.C), -1, -2)         # (n, 3, M)
-    b = _rows(Jinv, K_t - terms.K0)                                        # (n, 3)
-    tau_t = None
-    if torque_needed is not None:
-        tau_t = np.asarray(torque_needed, float).reshape(knee.shape + (2,))
+    m_rows = 3 if tau_t is None else 5
+    # the weighted system A p = b, (n, m, M) and (n, m), filled row by row
+    A = np.empty(knee.shape + (m_rows, M))
+    b = np.empty(knee.shape + (m_rows,))
+    _rows(Jinv[..., None, :, :], terms.C, np.moveaxis(A, -2, 0))           # foot stiffness
+    _rows(Jinv, K_t - terms.K0, np.moveaxis(b, -1, 0))
+    if tau_t is not None:                                                  # foot force
         JinvT = np.swapaxes(Jinv, -1, -2)
-        At = torque_weight * np.einsum("...ij,...mj->...im", JinvT, terms.T)  # (n, 2, M)
-        bt = torque_weight * np.einsum("...ij,...j->...i", JinvT, tau_t - terms.tau0)
-        A, b = np.concatenate([A, At], -2), np.concatenate([b, bt], -1)
-    lower = np.zeros(M)
-    upper = terms.p_max
-    sol = bounded_lstsq(A, b, lower, upper)
+        A[..., 3:, :] = torque_weight * np.einsum("...ij,...mj->...im", JinvT, terms.T)
+        b[..., 3:] = torque_weight * np.einsum("...ij,...j->...i", JinvT, tau_t - terms.tau0)
+    # a muscle that is not 'ok' at a posture (slack, over-contracted, over-stretched:
+    # geometric) cannot be used there: it is held at 0 Pa, as in the realisable set
+    held = muscle_states(leg.muscles, terms.length, np.zeros_like(terms.length)) != 0
+    upper = np.where(held, 0.0, terms.p_max)
+    A = np.where(held[:, None, :], 0.0, A)
+    sol = bounded_lstsq(A, b, np.zeros(M), upper)
     p = sol.x
     unconstrained = p.copy()  # where the bounds are not active, p is the free solution
-    rest = np.flatnonzero(np.any(sol.active != 0, axis=-1) | ~sol.exact)
+    rest = np.flatnonzero(np.any((sol.active != 0) & ~held, axis=-1) | ~sol.exact)
     if rest.size:
         unconstrained[rest] = _unconstrained(A[rest], b[rest])
-
     # within the bounds the affine terms are exact (a pressure-affine law)
     K_real = terms.K0 + (p[..., None, None] * terms.C).sum(axis=-3)
     tau_real = terms.tau0 + (p[..., None] * terms.T).sum(axis=-2)
     state = muscle_states(leg.muscles, terms.length, p)
-    G = None if load_term is None else np.asarray(load_term, float).reshape(K_t.shape)
-    K_F_target = foot_stiffness_from_joint(J, K_t if G is None else K_t - G)
-    realised = ellipse_from_stiffness(foot_stiffness_from_joint(J, K_real if G is None
-                                                                else K_real - G))
-    if requested is None:
-        requested = ellipse_from_stiffness(K_F_target)
-    error = _stiffness_error(realised.K_F, K_F_target)
-    exact = error <= EXACT_RTOL
+    K_F_real = foot_stiffness_from_joint(J, K_real if G is None else K_real - G)
+    K_F_t = foot_stiffness_from_joint(J, K_t if G is None else K_t - G)
+    exact = np.sqrt(np.sum((K_F_real - K_F_t) ** 2, axis=(-1, -2))) <= EXACT_RTOL * norm_t
     if tau_t is not None:
-        scale = np.linalg.norm(tau_t, axis=-1) + np.linalg.norm(tau_real, axis=-1)
-        exact &= np.linalg.norm(tau_real - tau_t, axis=-1) <= EXACT_RTOL * np.maximum(
-            scale, 1e-300)
+        exact &= _torque_met(tau_t, tau_real)
+    reason, which = _diagnose(A, b, terms, K_t, unconstrained, exact, held)
+    return {"p": p, "unconstrained": unconstrained, "active": sol.active,
+            "residual": sol.residual, "K_real": K_real, "tau_real": tau_real, "state": state,
+            "K_F_real": K_F_real, "reason": reason, "which": which}
 
-    reason, which = _diagnose(A, b, terms, K_t, unconstrained, exact, state)
-    with np.errstate(invalid="ignore"):
-        angle = axis_error(realised, requested)
-    return PressurePlan(
-        names=terms.names, knee=knee, hip=hip, pressures=p, unconstrained=unconstrained,
-        active=sol.active, K_q_target=K_t, K_q_realised=K_real, K_F_target=K_F_target,
-        realised=realised, error=error, axis_error=angle, residual=sol.residual,
-        torque_needed=tau_t, torque_realised=tau_real, with_torque=tau_t is not None,
-        exact=exact, state=state, reason=reason, reason_muscle=which,
-        p_max=terms.p_max,
-        t=None if t is None else np.asarray(t, float),
-        options={"with_torque": tau_t is not None, "torque_weight": torque_weight,
-                 "loaded": G is not None})
+
+#: Where the realised foot stiffness is within this relative error of the
+#: request, its ellipse is the requested one to rounding and is not solved again.
+_SAME_ELLIPSE = 1e-12
+
+
+def _realised_ellipse(K_F: NDArray, requested: Ellipse, same: NDArray) -> Ellipse:
+    """The ellipse of `K_F`; samples flagged `same` take `requested`'s (it is the same one)."""
+    if not np.any(same):
+        return ellipse_from_stiffness(K_F)
+    out = {k: np.array(getattr(requested, k), copy=True) for k in _ELLIPSE_FIELDS}
+    out["K_F"] = K_F.copy()
+    idx = np.flatnonzero(~same)
+    if idx.size:
+        e = ellipse_from_stiffness(K_F[idx])
+        for k in _ELLIPSE_FIELDS:
+            if k != "K_F":
+                out[k][idx] = getattr(e, k)
+    return Ellipse(**out)
+
+
+_ELLIPSE_FIELDS = ("K_F", "a", "b", "theta_e", "principal_stiffness", "principal_directions")
 
 
 def _unconstrained(A: NDArray, b: NDArray) -> NDArray:
@@ -411,11 +504,14 @@ def _unconstrained(A: NDArray, b: NDArray) -> NDArray:
 
 
 def _diagnose(A: NDArray, b: NDArray, terms: Any, K_t: NDArray, unconstrained: NDArray,
-              exact: NDArray, state: NDArray) -> tuple[NDArray, NDArray]:
+              exact: NDArray, held: NDArray) -> tuple[NDArray, NDArray]:
     """:class:`PlanReason` and the muscle it names, per sample (first that applies).
 
-    Only the samples not realised exactly are examined (the others are OK or,
-    where a muscle is not ``ok``, MUSCLE_STATE).
+    Only the samples not realised exactly are examined.  `held` marks the
+    muscles held at 0 Pa because they are not ``ok`` at the posture (their
+    columns of `A` are zero).  With more muscles than conditions the
+    unbounded solutions form a family, so no single muscle is named as
+    needing a negative or too high pressure: such samples are OUTSIDE.
     """
     n = A.shape[0]
     reason = np.full(n, PlanReason.OK, dtype=np.int8)
@@ -438,22 +534,25 @@ def _diagnose(A: NDArray, b: NDArray, terms: Any, K_t: NDArray, unconstrained: N
         # the coupling: what K12 the muscles can add to K0's, against what is asked
         need12 = K_t[idx, 0, 1] - terms.K0[idx, 0, 1]
         c12 = terms.C[idx, :, 0, 1] * terms.p_max                          # (k, M)
-        can_up, can_down = np.any(c12 > 0, axis=-1), np.any(c12 < 0, axis=-1)
+        # a mono-articular muscle's K12 is rounding noise: not a coupling
+        noise = 1e-9 * np.abs(terms.C[idx] * terms.p_max[:, None, None]).max(axis=(-3, -2, -1))
+        can_up = np.any(c12 > noise[:, None], axis=-1)
+        can_down = np.any(c12 < -noise[:, None], axis=-1)
         tiny = 1e-12 * (np.abs(K_t[idx]).max(axis=(-1, -2)) + 1e-300)
         wrong_sign = ((need12 > tiny) & ~can_up) | ((need12 < -tiny) & ~can_down)
         mark(wrong_sign & ~can_up & ~can_down, PlanReason.NO_COUPLING)
         mark(wrong_sign, PlanReason.COUPLING_SIGN)
+        h = held[idx]
+        # else a muscle the posture takes away (not 'ok' there) is why, if there is one
+        mark(np.any(h, -1), PlanReason.MUSCLE_STATE, np.argmax(h, -1))
         # can the muscles meet every condition at all, without bounds?
         resid_free = np.linalg.norm(np.einsum("...km,...m->...k", A, x) - b, axis=-1)
         mark(resid_free > 1e-9 * (np.linalg.norm(b, axis=-1) + 1e-300),
              PlanReason.TOO_FEW_MUSCLES)
-        p_max = terms.p_max
-        neg, over = x < -1e-9 * p_max, x > p_max * (1 + 1e-9)
-        mark(np.any(neg, -1), PlanReason.NEGATIVE_PRESSURE, np.argmax(neg, -1))
-        mark(np.any(over, -1), PlanReason.ABOVE_P_MAX, np.argmax(over, -1))
+        if A.shape[-2] >= A.shape[-1]:  # the unbounded solution is unique
+            p_max = terms.p_max
+            neg, over = x < -1e-9 * p_max, x > p_max * (1 + 1e-9)
+            mark(np.any(neg, -1), PlanReason.NEGATIVE_PRESSURE, np.argmax(neg, -1))
+            mark(np.any(over, -1), PlanReason.ABOVE_P_MAX, np.argmax(over, -1))
         reason[idx], which[idx] = r, w
-    bad = state != MuscleState.OK
-    off = np.any(bad, -1) & (reason == PlanReason.OK)
-    reason[off] = PlanReason.MUSCLE_STATE
-    which[off] = np.argmax(bad[off], -1)
     return reason, which
