@@ -15,7 +15,6 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from scipy.optimize import minimize
 
 from ..errors import LegError
 from ..forcelaw import LAWS
@@ -239,6 +238,8 @@ def _extreme(measure: _PathMeasures, which: int, sign: float, grid: list[np.ndar
 
     The grid's extreme, refined by a bounded local search started there.
     """
+    from scipy.optimize import minimize  # only [[muscle]] legs pay for importing it
+
     values = measure(*grid)[which]
     j = np.unravel_index(np.argmax(sign * values), values.shape)
     x0 = np.array([grid[0][j], grid[1][j]])
