@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["LegError", "PamlegError", "SingularPostureError"]
+__all__ = ["LegError", "PamlegError", "PlanError", "SingularPostureError"]
 
 
 class PamlegError(ValueError):
@@ -35,3 +35,7 @@ class LegError(PamlegError):
 
 class SingularPostureError(PamlegError):
     """An operation needs the inverse Jacobian at a singular posture."""
+
+
+class PlanError(PamlegError):
+    """A stiffness plan that cannot be made from the input (ellipse, schedule)."""

@@ -7,9 +7,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..ellipse import ellipse_from_axes, joint_stiffness_from_foot
+from ..errors import PlanError
 from ..kinematics import geometric_stiffness, jacobian, require_regular
-from ..plan import PlanError, ground_reaction, joint_torque_from_force, schedule_on_samples
+from .loads import ground_reaction, joint_torque_from_force
 from .pressures import PressurePlan, solve_pressures
+from .schedule import schedule_on_samples
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..leg import Leg, StiffnessSchedule

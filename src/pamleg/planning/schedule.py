@@ -1,0 +1,126 @@
+"""Foot stiffness schedules over take-off: from a CSV or a ``[plan]`` table onto the samples."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import PlanError
+from ..leg import StiffnessSchedule
+
+__all__ = ["SCHEDULE_COLUMNS", "load_schedule_csv", "schedule_on_samples"]
+
+#: Columns of a schedule CSV, in any order (:func:`load_schedule_csv`).
+SCHEDULE_COLUMNS = ("t", "a", "b", "theta_e_deg")
+
+
+def schedule_on_samples(schedule: StiffnessSchedule, t: ArrayLike, duration: float
+                        ) -> tuple[NDArray, NDArray, NDArray]:
+    """Interpolate a stiffness schedule linearly onto sample times.
+
+    Parameters
+    ----------
+    schedule : StiffnessSchedule
+    t : array_like, s
+        Sample times.
+    duration : float, s
+        Take-off duration; every schedule time must lie in ``[0, duration]``.
+
+    Returns
+    -------
+    a, b, theta_e : ndarray
+        m, m, rad at `t`; the end values are held outside the schedule's span.
+        ``theta_e`` is interpolated modulo pi (the shorter way between axis angles).
+
+    Raises
+    ------
+    PlanError
+        If a schedule time lies outside ``[0, duration]``.
+    """
+    ts = np.asarray(schedule.t, dtype=float)
+    word = "entry" if schedule.source.endswith("[plan]") else "row"
+    for i, ti in enumerate(ts):
+        if not 0.0 <= ti <= duration:
+            raise PlanError(f"{schedule.source}: column t, {word} {i + 1}: t = {ti:g} s is "
+                            f"outside the take-off [0, {duration:g}] s")
+    t = np.asarray(t, dtype=float)
+    # theta_e is an axis angle (Eq. 20 has period pi): interpolate along the
+    # shorter way round, so 170 deg -> 10 deg passes through 0, not 90 deg.
+    theta = np.unwrap(np.asarray(schedule.theta_e, dtype=float), period=np.pi)
+    return tuple(np.interp(t, ts, np.asarray(v, dtype=float))  # type: ignore[return-value]
+                 for v in (schedule.a, schedule.b, theta))
+
+
+def load_schedule_csv(path: str | Path) -> StiffnessSchedule:
+    """Read a stiffness schedule from a CSV file.
+
+    The header names the columns ``t`` (s), ``a``, ``b`` (m) and
+    ``theta_e_deg`` (deg), in any order; every column must be there and no
+    other.  One row per time, times strictly increasing and not negative,
+    semi-axes positive, all values finite.  Blank lines are skipped.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    StiffnessSchedule
+
+    Raises
+    ------
+    PlanError
+        Naming the file and the column or row at fault.
+    """
+    path = Path(path)
+    src = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise PlanError(f"{src}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise PlanError(f"{src}: cannot read: {exc}") from None
+    rows = [r for r in csv.reader(text.splitlines()) if any(c.strip() for c in r)]
+    if not rows:
+        raise PlanError(f"{src}: empty file (need a header {', '.join(SCHEDULE_COLUMNS)})")
+    header = [h.strip() for h in rows[0]]
+    for col in SCHEDULE_COLUMNS:
+        if col not in header:
+            raise PlanError(f"{src}: missing column {col!r} (need {', '.join(SCHEDULE_COLUMNS)})")
+    extra = [h for h in header if h not in SCHEDULE_COLUMNS]
+    if extra or len(header) != len(set(header)):
+        what = f"unknown column {extra[0]!r}" if extra else "a column is repeated"
+        raise PlanError(f"{src}: {what} (need exactly {', '.join(SCHEDULE_COLUMNS)})")
+    if len(rows) < 2:
+        raise PlanError(f"{src}: no data rows")
+    cols: dict[str, list[float]] = {c: [] for c in SCHEDULE_COLUMNS}
+    for i, row in enumerate(rows[1:], start=1):
+        if len(row) != len(header):
+            raise PlanError(f"{src}: row {i}: has {len(row)} fields, the header {len(header)}")
+        for name, cell in zip(header, row, strict=True):
+            try:
+                value = float(cell)
+            except ValueError:
+                raise PlanError(f"{src}: row {i}, column {name}: not a number: "
+                                f"{cell.strip()!r}") from None
+            if not math.isfinite(value):
+                raise PlanError(f"{src}: row {i}, column {name}: must be finite, got {value}")
+            if name in ("a", "b") and value <= 0.0:
+                raise PlanError(f"{src}: row {i}, column {name}: semi-axis must be positive, "
+                                f"got {value:g}")
+            if name == "t" and value < 0.0:
+                raise PlanError(f"{src}: row {i}, column t: t = {value:g} s is before the "
+                                "take-off starts (t = 0)")
+            cols[name].append(value)
+    t = cols["t"]
+    for i in range(1, len(t)):
+        if t[i] <= t[i - 1]:
+            raise PlanError(f"{src}: row {i + 1}, column t: times must increase strictly "
+                            f"({t[i - 1]:g} then {t[i]:g})")
+    return StiffnessSchedule(t=tuple(t), a=tuple(cols["a"]), b=tuple(cols["b"]),
+                             theta_e=tuple(math.radians(v) for v in cols["theta_e_deg"]),
+                             source=src)
