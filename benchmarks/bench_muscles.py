@@ -6,8 +6,9 @@
 2. Planning 10^6 samples (``pamleg.planning.solve_pressures``: the affine
    terms, the weighted system, the bounded solve, the realised K_q, ellipse,
    errors and diagnosis), each sample with its own posture and target:
-   (a) 3 muscles, stiffness only (square 3x3), targets the muscles can
-   realise: target <= 0.5 s; (b) 5 muscles with torque (square 5x5), targets
+   postures drawn along each leg's take-off; (a) 3 muscles, stiffness only
+   (square 3x3), targets the muscles can realise: target <= 0.5 s; (b) 5
+   muscles with torque (square 5x5), targets
    from pressures up to 10 % outside the box, so that bounds are active on
    a good share of samples: target <= 5 s; beside
    ``scipy.optimize.lsq_linear(method='bvls')`` per sample, timed on 2000
@@ -42,7 +43,8 @@ from pamleg.ellipse import (  # noqa: E402
 from pamleg.kinematics import jacobian  # noqa: E402
 from pamleg.planning import solve_pressures  # noqa: E402
 from pamleg.planning.pressures import _rows  # noqa: E402
-from pamleg.stiffness import affine_terms, leg_stiffness  # noqa: E402
+from pamleg.stiffness import affine_terms, leg_stiffness, muscle_states  # noqa: E402
+from pamleg.takeoff import plan_takeoff  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 REPEATS = 3
@@ -87,18 +89,27 @@ def bench_stiffness(n: int) -> None:
 
 def _targets(leg, n, rng, spread, torque):
     """n samples whose requested foot stiffness is positive definite (an ellipse)."""
-    knee, hip, p = _draw(leg, 2 * n, rng, spread)
-    terms = affine_terms(leg, knee, hip)
-    K = terms.K0 + (p[..., None, None] * terms.C).sum(axis=-3)
-    keep = np.flatnonzero((K[:, 0, 0] > 0) & (K[:, 0, 0] * K[:, 1, 1] > K[:, 0, 1] ** 2))[:n]
-    if keep.size < n:
-        raise RuntimeError("too few positive definite targets; widen the draw")
-    knee, hip, p = knee[keep], hip[keep], p[keep]
+    parts, have = [], 0
+    for _ in range(50):
+        knee, hip, p = _draw(leg, 2 * n, rng, spread)
+        terms = affine_terms(leg, knee, hip)
+        K = terms.K0 + (p[..., None, None] * terms.C).sum(axis=-3)
+        keep = (K[:, 0, 0] > 0) & (K[:, 0, 0] * K[:, 1, 1] > K[:, 0, 1] ** 2)
+        parts.append((knee[keep], hip[keep], p[keep]))
+        have += int(keep.sum())
+        if have >= n:
+            break
+    else:
+        raise RuntimeError("too few positive definite targets")
+    knee, hip, p = (np.concatenate(v)[:n] for v in zip(*parts, strict=True))
     return _finish(leg, knee, hip, p, torque)
 
 
 def _draw(leg, n, rng, spread):
-    knee, hip = _postures(leg, n, rng)
+    # postures along the leg's take-off (where its muscles are designed to work)
+    tk = plan_takeoff(leg if leg.takeoff is not None else pamleg.reference_leg())
+    t = rng.uniform(0.0, float(tk.t[-1]), n)
+    knee, hip = np.interp(t, tk.t, tk.knee), np.interp(t, tk.t, tk.hip)
     p_max = np.array([m.p_max for m in leg.muscles])
     return knee, hip, rng.uniform(-spread, 1.0 + spread, (n, len(leg.muscles))) * p_max
 
@@ -124,10 +135,13 @@ def _scipy(leg, knee, hip, J, K, tau, m: int) -> tuple[float, np.ndarray]:
         JinvT = np.swapaxes(Jinv, -1, -2)
         A = np.concatenate([A, np.einsum("...ij,...mj->...im", JinvT, terms.T)], -2)
         b = np.concatenate([b, np.einsum("...ij,...j->...i", JinvT, tau[:m] - terms.tau0)], -1)
+    # the planner holds a muscle that is not 'ok' at a posture at 0 Pa: the same bounds
+    held = muscle_states(leg.muscles, terms.length, np.zeros_like(terms.length)) != 0
+    upper = np.where(held, 0.0, terms.p_max)
     res = np.empty(m)
     t0 = time.perf_counter()
     for i in range(m):
-        r = lsq_linear(A[i], b[i], bounds=(0.0, terms.p_max), method="bvls")
+        r = lsq_linear(A[i], b[i], bounds=(0.0, upper[i] + 1e-300 * held[i]), method="bvls")
         res[i] = np.linalg.norm(A[i] @ r.x - b[i])
     return time.perf_counter() - t0, res, np.linalg.norm(b, axis=-1)
 

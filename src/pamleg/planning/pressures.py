@@ -118,7 +118,8 @@ class PressurePlan:
     pressures : ndarray, Pa, ``(n, M)``
         The solution, inside ``[0, p_max]``.
     unconstrained : ndarray, Pa, ``(n, M)``
-        The least-squares pressures without bounds (what the request asks for).
+        The pressures the request asks for without bounds (the solution of
+        the square system); NaN where it has no unique solution.
     active : ndarray of int8, ``(n, M)``
         -1 at 0 Pa, +1 at p_max, 0 inside.
     K_q_target, K_q_realised : ndarray, N m/rad, ``(n, 2, 2)``
@@ -486,21 +487,34 @@ _ELLIPSE_FIELDS = ("K_F", "a", "b", "theta_e", "principal_stiffness", "principal
 
 
 def _unconstrained(A: NDArray, b: NDArray) -> NDArray:
-    """What the request asks for without bounds: the solution of a regular square system,
-    else the minimum-norm least-squares solution (pseudo-inverse)."""
+    """What the request asks for without bounds: the solution of a regular square system.
+
+    NaN where the system is not square or is singular (more or fewer
+    conditions than usable muscles: no unique unbounded solution).
+    """
     n, m_rows, M = A.shape
-    x = np.empty((n, M))
-    done = np.zeros(n, bool)
+    x = np.full((n, M), np.nan)
     if m_rows == M and n:
-        det_ok = np.abs(np.linalg.det(A)) > 1e-12 * np.prod(
-            np.linalg.norm(A, axis=-2), axis=-1)
-        if np.any(det_ok):
-            x[det_ok] = np.linalg.solve(A[det_ok], b[det_ok][..., None])[..., 0]
-            done = det_ok
-    if not np.all(done):
-        rest = ~done
-        x[rest] = np.einsum("...mk,...k->...m", np.linalg.pinv(A[rest]), b[rest])
+        regular = np.abs(np.linalg.det(A)) > 1e-12 * np.prod(np.linalg.norm(A, axis=-2),
+                                                               axis=-1)
+        if np.any(regular):
+            x[regular] = np.linalg.solve(A[regular], b[regular][..., None])[..., 0]
     return x
+
+
+def _outside_span(A: NDArray, b: NDArray) -> NDArray:
+    """True where ``b`` is not in the column space of ``A`` (``(k, m, M)``, ``(k, m)``).
+
+    The residual of the least-squares projection, from a QR of the columns
+    scaled to unit norm (rank by a relative 1e-10 threshold on ``R``'s diagonal).
+    """
+    norms = np.linalg.norm(A, axis=-2)
+    As = A * np.where(norms > 0.0, 1.0 / np.where(norms > 0.0, norms, 1.0), 0.0)[..., None, :]
+    Q, R = np.linalg.qr(As)                                                # reduced
+    keep = np.abs(np.diagonal(R, axis1=-2, axis2=-1)) > 1e-10
+    proj = np.einsum("...ki,...k->...i", Q, b) * keep                      # (k, min(m, M))
+    resid2 = np.einsum("...k,...k->...", b, b) - np.einsum("...i,...i->...", proj, proj)
+    return resid2 > (1e-9 * np.linalg.norm(b, axis=-1)) ** 2
 
 
 def _diagnose(A: NDArray, b: NDArray, terms: Any, K_t: NDArray, unconstrained: NDArray,
@@ -509,9 +523,12 @@ def _diagnose(A: NDArray, b: NDArray, terms: Any, K_t: NDArray, unconstrained: N
 
     Only the samples not realised exactly are examined.  `held` marks the
     muscles held at 0 Pa because they are not ``ok`` at the posture (their
-    columns of `A` are zero).  With more muscles than conditions the
-    unbounded solutions form a family, so no single muscle is named as
-    needing a negative or too high pressure: such samples are OUTSIDE.
+    columns of `A` are zero).  Where the system is square and regular its
+    unbounded solution (`unconstrained`) names the muscle that would need a
+    pressure below 0 or above p_max; elsewhere the unbounded solutions are
+    none or a family: the muscles cannot meet every condition when ``b``
+    leaves the span of ``A`` (TOO_FEW_MUSCLES), else no single muscle is
+    named (OUTSIDE).
     """
     n = A.shape[0]
     reason = np.full(n, PlanReason.OK, dtype=np.int8)
@@ -545,14 +562,18 @@ def _diagnose(A: NDArray, b: NDArray, terms: Any, K_t: NDArray, unconstrained: N
         h = held[idx]
         # else a muscle the posture takes away (not 'ok' there) is why, if there is one
         mark(np.any(h, -1), PlanReason.MUSCLE_STATE, np.argmax(h, -1))
-        # can the muscles meet every condition at all, without bounds?
-        resid_free = np.linalg.norm(np.einsum("...km,...m->...k", A, x) - b, axis=-1)
-        mark(resid_free > 1e-9 * (np.linalg.norm(b, axis=-1) + 1e-300),
-             PlanReason.TOO_FEW_MUSCLES)
-        if A.shape[-2] >= A.shape[-1]:  # the unbounded solution is unique
-            p_max = terms.p_max
+        # can the muscles meet every condition at all, without bounds?  Not if
+        # b leaves the column space of A (fewer independent columns than rows)
+        unique = np.all(np.isfinite(x), axis=-1)
+        few = np.zeros(idx.size, bool)
+        ask = ~unique & todo
+        if np.any(ask):
+            few[ask] = _outside_span(A[ask], b[ask])
+        mark(few, PlanReason.TOO_FEW_MUSCLES)
+        p_max = terms.p_max
+        with np.errstate(invalid="ignore"):
             neg, over = x < -1e-9 * p_max, x > p_max * (1 + 1e-9)
-            mark(np.any(neg, -1), PlanReason.NEGATIVE_PRESSURE, np.argmax(neg, -1))
-            mark(np.any(over, -1), PlanReason.ABOVE_P_MAX, np.argmax(over, -1))
+        mark(np.any(neg, -1), PlanReason.NEGATIVE_PRESSURE, np.argmax(neg, -1))
+        mark(np.any(over, -1), PlanReason.ABOVE_P_MAX, np.argmax(over, -1))
         reason[idx], which[idx] = r, w
     return reason, which
