@@ -434,7 +434,8 @@ def check(layout: Layout, leg: Leg, out=print) -> list[str]:
         g, eps = sol.moment_arm[:, m], sol.contraction[:, m]
         prange = f"{p.min():6.1f}-{p.max():6.1f} kPa" if p.size else "   (none)"
         out(f"  {muscle.name:10s} p {prange}  contraction {100 * eps.min():5.1f}-"
-            f"{100 * eps.max():5.1f} %  g_knee {1e3 * g[:, 0].min():+6.1f}..{1e3 * g[:, 0].max():+6.1f}"
+            f"{100 * eps.max():5.1f} %  g_knee {1e3 * g[:, 0].min():+6.1f}.."
+            f"{1e3 * g[:, 0].max():+6.1f}"
             f" mm  g_hip {1e3 * g[:, 1].min():+6.1f}..{1e3 * g[:, 1].max():+6.1f} mm  "
             f"l0 {muscle.l0:.4f} m (longest over the limits {longest[m]:.4f} m, d0 "
             f"{1e3 * muscle.d0:g} mm)")
