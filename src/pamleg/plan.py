@@ -79,7 +79,12 @@ from .kinematics import geometric_stiffness, jacobian, require_regular
 from .leg import Leg, StiffnessSchedule
 from .muscle import MuscleState
 from .planning.loads import ground_reaction, joint_torque_from_force
-from .planning.schedule import SCHEDULE_COLUMNS, load_schedule_csv, schedule_on_samples
+from .planning.schedule import (
+    SCHEDULE_COLUMNS,
+    load_schedule_csv,
+    schedule_on_samples,
+    takeoff_ellipse,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     from .takeoff import TakeoffPlan
@@ -878,21 +883,8 @@ def plan_takeoff_stiffness(leg: Leg, a: float | None = None, b: float | None = N
     """
     from .takeoff import plan_takeoff
 
-    constants = (a, b, theta_e)
-    given = sum(v is not None for v in constants)
-    if given not in (0, 3):
-        raise PlanError("give all of a, b and theta_e for a constant ellipse")
-    if given == 3 and schedule is not None:
-        raise PlanError("give either a constant ellipse (a, b, theta_e) or a schedule, not both")
     tk = plan_takeoff(leg) if takeoff is None else takeoff
-    if given == 3:
-        ellipse = constants
-    else:
-        schedule = schedule if schedule is not None else leg.plan
-        if schedule is None:
-            raise PlanError("no foot stiffness ellipse: give a, b and theta_e, a schedule, "
-                            f"or a [plan] table in {leg.source}")
-        ellipse = schedule_on_samples(schedule, tk.t, float(tk.t[-1]))
+    ellipse = takeoff_ellipse(leg, tk.t, a, b, theta_e, schedule)
     body = leg.require("body") if loaded else leg.body
     force = None if body is None else ground_reaction(tk, body)
 

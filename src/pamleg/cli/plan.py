@@ -150,13 +150,18 @@ def _muscle_plan_csv(plan: PressurePlan) -> bytes:
     return _csv(cols)
 
 
+def _write_files(out: Path, table: bytes, figures: list) -> list[Path]:
+    """plan.csv and the figures, all rendered first, then written atomically."""
+    files: dict[str, bytes] = {"plan.csv": table}
+    for art in figures:
+        files.update(render_artifact(art))
+    return write_atomic(out, files)
+
+
 def _write_muscle_out(out: Path, plan: PressurePlan) -> list[Path]:
     from ..report.muscleset import muscle_plan_figures
 
-    files: dict[str, bytes] = {"plan.csv": _muscle_plan_csv(plan)}
-    for art in muscle_plan_figures(plan):
-        files.update(render_artifact(art))
-    return write_atomic(out, files)
+    return _write_files(out, _muscle_plan_csv(plan), muscle_plan_figures(plan))
 
 
 def _report_muscle_runs(plan: PressurePlan) -> None:
@@ -211,10 +216,7 @@ def _legacy_contract(plan: StiffnessPlan) -> dict:
 def _write_out(out: Path, plan: StiffnessPlan) -> list[Path]:
     from ..report.planner import plan_figures
 
-    files: dict[str, bytes] = {"plan.csv": _plan_csv(plan)}
-    for art in plan_figures(plan):  # render everything first, then write
-        files.update(render_artifact(art))
-    return write_atomic(out, files)
+    return _write_files(out, _plan_csv(plan), plan_figures(plan))
 
 
 def _report_infeasible(plan: StiffnessPlan) -> None:

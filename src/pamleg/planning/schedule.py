@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import PlanError
 from ..leg import StiffnessSchedule
 
-__all__ = ["SCHEDULE_COLUMNS", "load_schedule_csv", "schedule_on_samples"]
+__all__ = ["SCHEDULE_COLUMNS", "load_schedule_csv", "schedule_on_samples", "takeoff_ellipse"]
 
 #: Columns of a schedule CSV, in any order (:func:`load_schedule_csv`).
 SCHEDULE_COLUMNS = ("t", "a", "b", "theta_e_deg")
@@ -124,3 +124,49 @@ def load_schedule_csv(path: str | Path) -> StiffnessSchedule:
     return StiffnessSchedule(t=tuple(t), a=tuple(cols["a"]), b=tuple(cols["b"]),
                              theta_e=tuple(math.radians(v) for v in cols["theta_e_deg"]),
                              source=src)
+
+
+def takeoff_ellipse(leg, t: ArrayLike, a: float | None = None,  # noqa: ANN001 - Leg
+                    b: float | None = None, theta_e: float | None = None,
+                    schedule: StiffnessSchedule | None = None
+                    ) -> tuple[NDArray, NDArray, NDArray]:
+    """The foot ellipse a plan asks for at the take-off's sample times.
+
+    In this order: the constants `a`, `b`, `theta_e` if given (all three);
+    else `schedule`; else the leg's ``[plan]`` table.
+
+    Parameters
+    ----------
+    leg : Leg
+    t : array_like, s
+        Sample times of the take-off (from 0 to its duration).
+    a, b : float, optional, m
+    theta_e : float, optional, rad
+    schedule : StiffnessSchedule, optional
+
+    Returns
+    -------
+    a, b, theta_e : ndarray, shape of `t`
+        m, m, rad.
+
+    Raises
+    ------
+    PlanError
+        If only some of `a`, `b`, `theta_e` are given, both constants and a
+        schedule, or no ellipse at all; or a schedule time is outside the take-off.
+    """
+    t = np.asarray(t, dtype=float)
+    constants = (a, b, theta_e)
+    given = sum(v is not None for v in constants)
+    if given not in (0, 3):
+        raise PlanError("give all of a, b and theta_e for a constant ellipse")
+    if given == 3 and schedule is not None:
+        raise PlanError("give either a constant ellipse (a, b, theta_e) or a schedule, not both")
+    if given == 3:
+        return tuple(np.broadcast_to(np.asarray(v, float), t.shape)  # type: ignore[return-value]
+                     for v in constants)
+    schedule = schedule if schedule is not None else leg.plan
+    if schedule is None:
+        raise PlanError("no foot stiffness ellipse: give a, b and theta_e, a schedule, "
+                        f"or a [plan] table in {leg.source}")
+    return schedule_on_samples(schedule, t, float(t[-1]))

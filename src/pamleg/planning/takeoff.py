@@ -11,7 +11,7 @@ from ..errors import PlanError
 from ..kinematics import geometric_stiffness, jacobian, require_regular
 from .loads import ground_reaction, joint_torque_from_force
 from .pressures import PressurePlan, solve_pressures
-from .schedule import schedule_on_samples
+from .schedule import takeoff_ellipse
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..leg import Leg, StiffnessSchedule
@@ -65,21 +65,8 @@ def plan_takeoff_pressures(leg: Leg, a: float | None = None, b: float | None = N
     """
     from ..takeoff import plan_takeoff
 
-    constants = (a, b, theta_e)
-    given = sum(v is not None for v in constants)
-    if given not in (0, 3):
-        raise PlanError("give all of a, b and theta_e for a constant ellipse")
-    if given == 3 and schedule is not None:
-        raise PlanError("give either a constant ellipse (a, b, theta_e) or a schedule, not both")
     tk = plan_takeoff(leg) if takeoff is None else takeoff
-    if given == 3:
-        ellipse = tuple(np.broadcast_to(np.asarray(v, float), tk.t.shape) for v in constants)
-    else:
-        schedule = schedule if schedule is not None else leg.plan
-        if schedule is None:
-            raise PlanError("no foot stiffness ellipse: give a, b and theta_e, a schedule, "
-                            f"or a [plan] table in {leg.source}")
-        ellipse = schedule_on_samples(schedule, tk.t, float(tk.t[-1]))
+    ellipse = takeoff_ellipse(leg, tk.t, a, b, theta_e, schedule)
     for name, v in zip(("a", "b"), ellipse[:2], strict=True):
         if not np.all(np.isfinite(v) & (v > 0.0)):
             raise PlanError(f"ellipse semi-axis {name} must be positive and finite")
