@@ -17,6 +17,7 @@ import numpy as np
 
 from ..ellipse import ellipse_to_joint
 from ..planning import PressurePlan, plan_takeoff_pressures
+from ..takeoff import plan_takeoff
 from .realisable import RealisableSet, realisable_set
 
 __all__ = ["MuscleSetComparison", "compare_muscle_sets"]
@@ -92,9 +93,10 @@ def compare_muscle_sets(legs: Mapping[str, object], ratio_max: float = 5.0
     out = []
     for name, leg in legs.items():
         st = leg.require("study")
-        plan = plan_takeoff_pressures(leg, st.a, st.b, st.theta_e)
-        torque = (plan_takeoff_pressures(leg, st.a, st.b, st.theta_e, with_torque=True)
-                  if leg.body is not None else None)
+        tk = plan_takeoff(leg)  # once per leg, for both plans
+        plan = plan_takeoff_pressures(leg, st.a, st.b, st.theta_e, takeoff=tk)
+        torque = (plan_takeoff_pressures(leg, st.a, st.b, st.theta_e, with_torque=True,
+                                         takeoff=tk) if leg.body is not None else None)
         landing: list[RealisableSet] = []
         held = []
         if leg.landing is not None:
