@@ -391,7 +391,7 @@ def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa:
     if rest.size:
         sub = _bounded(leg, knee[rest], hip[rest], J[rest], Jinv[rest], K_t[rest],
                        None if tau_t is None else tau_t[rest], torque_weight,
-                       None if G is None else G[rest], norm_t[rest])
+                       None if G is None else G[rest], K_F_target[rest], norm_t[rest])
         for key, value in sub.items():
             out[key][rest] = value
 
@@ -423,7 +423,7 @@ def _torque_met(tau_t: NDArray, tau: NDArray) -> NDArray:
 
 def _bounded(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN001
              Jinv: NDArray, K_t: NDArray, tau_t: NDArray | None, torque_weight: float,
-             G: NDArray | None, norm_t: NDArray) -> dict[str, NDArray]:
+             G: NDArray | None, K_F_t: NDArray, norm_t: NDArray) -> dict[str, NDArray]:
     """The bounded least squares in NumPy for the samples given, with their diagnosis."""
     terms = affine_terms(leg, knee, hip)
     M = len(terms.names)
@@ -439,7 +439,9 @@ def _bounded(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN001
         b[..., 3:] = torque_weight * np.einsum("...ij,...j->...i", JinvT, tau_t - terms.tau0)
     # a muscle that is not 'ok' at a posture (slack, over-contracted, over-stretched:
     # geometric) cannot be used there: it is held at 0 Pa, as in the realisable set
-    held = muscle_states(leg.muscles, terms.length, np.zeros_like(terms.length)) != 0
+    # (inside 0..p_max the state does not depend on the pressure: computed once)
+    state = muscle_states(leg.muscles, terms.length, np.zeros_like(terms.length))
+    held = state != 0
     upper = np.where(held, 0.0, terms.p_max)
     A = np.where(held[:, None, :], 0.0, A)
     sol = bounded_lstsq(A, b, np.zeros(M), upper)
@@ -451,9 +453,7 @@ def _bounded(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN001
     # within the bounds the affine terms are exact (a pressure-affine law)
     K_real = terms.K0 + (p[..., None, None] * terms.C).sum(axis=-3)
     tau_real = terms.tau0 + (p[..., None] * terms.T).sum(axis=-2)
-    state = muscle_states(leg.muscles, terms.length, p)
     K_F_real = foot_stiffness_from_joint(J, K_real if G is None else K_real - G)
-    K_F_t = foot_stiffness_from_joint(J, K_t if G is None else K_t - G)
     exact = np.sqrt(np.sum((K_F_real - K_F_t) ** 2, axis=(-1, -2))) <= EXACT_RTOL * norm_t
     if tau_t is not None:
         exact &= _torque_met(tau_t, tau_real)
