@@ -39,7 +39,8 @@ margin of a sample is the smallest of ``p/p_max - 0.05``,
 count of samples realisable with 30 kPa and 0.5 % of slack, made smooth.
 Designs leaving the plausible DMSP geometry are penalised: a rest length
 outside 0.10-0.50 m, a moment arm above 8 cm anywhere on the take-off, or a
-path closer than 2 mm to a joint axis it spans.
+path that comes within 2 mm of, or sweeps across, the axis of a joint it
+spans anywhere in the joint limits (its moment arm would change sign).
 
 The bi-articular PAM is a DMSP-20 (``d0 = 0.020``): with a DMSP-10 the same
 search tops out near 79 % of the samples (run with ``--bi-d0 0.010``): from
@@ -87,13 +88,14 @@ from pamleg.stiffness import affine_terms, evaluate_muscles
 from pamleg.takeoff import plan_takeoff
 
 DATA = Path(__file__).resolve().parents[1] / "src/pamleg/data"
+_STARTED = time.perf_counter()
 
 #: The target: at least this fraction of take-off samples realisable exactly.
 REQUIRED_FRACTION = 0.90
 #: Plausible DMSP geometry (the penalties of the search).
 L0_RANGE = (0.10, 0.50)     # m, rest length
 MAX_ARM = 0.08              # m, |dl/dq| on the take-off
-CLEARANCE = 0.002           # m, from a spanned joint axis over the joint-limit box
+CLEARANCE = 0.002           # m, path to spanned joint axes, one side, over the limits
 LEVER = 0.08                # m, attachment past a joint along the segment
 ACROSS = 0.05               # m, attachment offset across the segment
 TRUNK_REACH = 0.25          # m, trunk attachments at most this far above the hip
@@ -201,20 +203,28 @@ def longest_lengths(leg: Leg, muscles: list[Muscle], refine: bool = False) -> ND
     return best
 
 
-def _clearance(leg: Leg, muscles: list[Muscle]) -> NDArray:
-    """Smallest distance of each muscle's path from a joint axis it spans, on the box grid."""
+def _side_margin(leg: Leg, muscles: list[Muscle]) -> NDArray:
+    """How far each muscle's path stays on one side of every joint axis it spans, m.
+
+    The signed distance of a spanned joint's axis from the muscle's line is
+    that joint's moment arm; over the joint-limit box grid it must keep one
+    sign, so the smallest signed distance (sign of the median) is returned:
+    negative if the path sweeps across an axis somewhere in the box.
+    """
     geo = path_arrays(muscles, leg.segments.l2)
     gk, gh = _box_grid(leg)
     P = attachment_points(geo, gk, gh)                        # (G, G, 2, M, 2)
     p, q = P[..., 0, :, :], P[..., 1, :, :]
     knee_at = leg.segments.l2 * np.stack([-np.sin(gh), -np.cos(gh)], -1)[..., None, :]
+    d = q - p
     out = np.full(len(muscles), np.inf)
     for centre, joint in ((np.zeros_like(knee_at), "hip"), (knee_at, "knee")):
-        pq, po = q - p, centre - p
-        s = np.clip(np.sum(po * pq, -1) / np.maximum(np.sum(pq * pq, -1), 1e-300), 0, 1)
-        d = np.linalg.norm(po - s[..., None] * pq, axis=-1).reshape(-1, len(muscles)).min(0)
+        c = centre - p
+        side = (d[..., 0] * c[..., 1] - d[..., 1] * c[..., 0]) / np.linalg.norm(d, axis=-1)
+        side = side.reshape(-1, len(muscles))
+        worst = (np.sign(np.median(side, axis=0)) * side).min(axis=0)
         spans = np.array([joint in m.joints for m in muscles])
-        out = np.where(spans, np.minimum(out, d), out)
+        out = np.where(spans, np.minimum(out, worst), out)
     return out
 
 
@@ -355,7 +365,7 @@ def objective(x: NDArray, data: dict[str, Any], layout: Layout, leg: Leg, tg: Ta
     l0 = np.array([m.l0 for m in fl.muscles])
     penalty = (np.clip(l0 - L0_RANGE[1], 0, None).sum() + np.clip(L0_RANGE[0] - l0, 0, None).sum()
                + max(float(np.abs(sol.moment_arm).max()) - MAX_ARM, 0.0)
-               + np.clip(CLEARANCE - _clearance(leg, list(fl.muscles)), 0, None).sum())
+               + np.clip(CLEARANCE - _side_margin(leg, list(fl.muscles)), 0, None).sum())
     penalty += sign_penalty(layout, sol)
     score = np.mean(1.0 / (1.0 + np.exp(np.clip(-margins(fl, sol) / SOFTNESS, -50, 50))))
     return float(-score + 50.0 * penalty)
@@ -412,6 +422,14 @@ def check(layout: Layout, leg: Leg, out=print) -> list[str]:
                              if st.state[i, m]} | ({"singular"} if not finite[r].all() else set()))
             out(f"  not realisable: t = {tg.t[r[0]]:.3f}-{tg.t[r[-1]]:.3f} s "
                 f"({len(r)} samples): {', '.join(labels)}")
+            i = r[-1]
+            out(f"    at t = {tg.t[i]:.3f} s the exact pressures would be "
+                + ", ".join(f"{name} {sol.p[i, m] / 1e3:.0f}" for m, name in enumerate(names))
+                + " kPa" + "".join(
+                    f"; {names[m]} alone (K12 / C12) pulls with torque "
+                    f"({sol.p[i, m] * sol.T[i, m, 0]:+.1f}, {sol.p[i, m] * sol.T[i, m, 1]:+.1f})"
+                    f" N m against ({tg.tau[i, 0]:+.1f}, {tg.tau[i, 1]:+.1f}) needed"
+                    for m in range(len(names)) if leg.muscles[m].biarticular and layout.torque))
     if frac < REQUIRED_FRACTION:
         problems.append(f"only {100 * frac:.1f} % of the samples realisable")
     if ok.any():
@@ -515,11 +533,28 @@ def write_values(text: str, layout: Layout, data: dict[str, Any],
                     body = re.sub(rf"(?m)^({key}\s*=\s*)[-+0-9.eE]+",
                                   rf"\g<1>{_num(v, 2 if key == 'rest_deg' else 4)}", body)
         elif table == "landing" and landing is not None:
+            # [landing.pressure] lines `name = [...]`, or one inline `pressure = {...}`
+            for name, values in landing.items():
+                listed = ", ".join(f"{p:.1f}" for p in values)
+                body = re.sub(rf"(?m)^({re.escape(name)}\s*=\s*\[)[^\]]*(\])",
+                              rf"\g<1>{listed}\g<2>", body)
             entries = ", ".join(f"{name} = [{', '.join(f'{p:.1f}' for p in values)}]"
                                 for name, values in landing.items())
             body = re.sub(r"(?m)^(pressure\s*=\s*)\{[^}]*\}", rf"\g<1>{{ {entries} }}", body)
         out.append(body)
     return "".join(out)
+
+
+def base_leg(data: dict[str, Any], source: str) -> Leg:
+    """The fixed part of the leg file `data` (segments, limits, [pam], take-off, ...).
+
+    Its muscle set is a placeholder: the search puts its own in (:func:`fast_leg`),
+    so a file whose current muscles no longer validate can still be re-solved.
+    """
+    fixed = {k: v for k, v in data.items() if k not in ("muscle", "spring", "landing")}
+    fixed["muscle"] = [{"name": "placeholder", "origin": {"body": "trunk", "at": [-0.19, 0.02]},
+                        "insertion": {"body": "thigh", "at": [-0.0734, 0.0]}, "l0": 0.16}]
+    return leg_from_dict(fixed, source)
 
 
 def load_shipped(layout: Layout) -> Leg:
@@ -543,9 +578,11 @@ def main_for(layout: Layout, argv: list[str] | None, doc: str,
     if d0_flag:
         parser.add_argument(d0_flag[0], type=float, default=None, metavar="M", help=d0_flag[1])
     args = parser.parse_args(argv)
-    start = time.perf_counter()
     if args.check:
-        problems = check(layout, load_shipped(layout))
+        try:
+            problems = check(layout, load_shipped(layout))
+        except pamleg.LegError as exc:
+            problems = [f"the leg file does not validate: {exc}"]
     else:
         text = layout.path.read_text(encoding="utf-8")
         data = tomllib.loads(text)
@@ -556,8 +593,9 @@ def main_for(layout: Layout, argv: list[str] | None, doc: str,
             for m in data["muscle"]:
                 if {m["origin"]["body"], m["insertion"]["body"]} == {"trunk", "shank"}:
                     m["d0"] = d0
-        leg = leg_from_dict(data, str(layout.path))
+        leg = base_leg(data, str(layout.path))
         x = optimise(layout, data, leg, args.maxiter, args.popsize, args.seed)
+        print("design vector:", ", ".join(f"{v:.6g}" for v in x))
         fitted = with_design(data, layout, x, leg, refine=True)
         for m in fitted["muscle"]:
             if m["name"] in layout.muscles:
@@ -579,7 +617,7 @@ def main_for(layout: Layout, argv: list[str] | None, doc: str,
         problems = check(layout, new_leg)
     for p in problems:
         print("MISS:", p)
-    print(f"({time.perf_counter() - start:.2f} s)")
+    print(f"({time.perf_counter() - _STARTED:.2f} s after the imports)")
     return 1 if problems else 0
 
 
