@@ -32,7 +32,7 @@ marked [calibrated] there are these):
   search, rounded up to 0.1 mm), so no PAM is ever over-stretched.
 
 The optimisation is scipy's differential evolution (fixed seed, the file's
-current values in the first population, so it never returns a worse design)
+current values in the first population, so its best never scores worse than them)
 maximising the mean over samples of ``sigmoid(margin / 0.01)``, where the
 margin of a sample is the smallest of ``p/p_max - 0.05``,
 ``0.95 - p/p_max`` and ``(0.205 - contraction) * 2`` over the PAMs: the
@@ -43,13 +43,21 @@ path that comes within 2 mm of, or sweeps across, the axis of a joint it
 spans anywhere in the joint limits (its moment arm would change sign).
 
 The bi-articular PAM is a DMSP-20 (``d0 = 0.020``): with a DMSP-10 the same
-search tops out near 79 % of the samples (run with ``--bi-d0 0.010``): from
-t = 0.32 s the requested K12 exceeds about 10 N m/rad, and with both moment
-arms at the 8 cm bound and the 0.40 m rest length that keeps its
-contraction within 21 % a DMSP-10 gives only
-``p_max (dF/dl) g_knee g_hip = 6e5 * 2.8e-3 * 0.08 * 0.08 = 10.8 N m/rad``.
-The DMSP-20's four times larger area gives four times the stiffness per
-pressure at the same geometry.
+search realises 157/201 samples, 78 % (``--d0 bi=0.010 --maxiter 300
+--popsize 15``): from t = 0.314 s, where the requested K12 passes
+10.0 N m/rad, the bi-articular PAM needs more than p_max although its moment
+arms sit at the 8 cm bound over much of the take-off.  Its coupling per
+pressure is about ``(dF/dl) g_knee g_hip`` with
+``dF/dl = 2 p (pi d0^2/4) beta1 (l/l0) / l0``; at the 0.37 m rest length that
+keeps its contraction within 21 % with such arms (19 % contraction, l/l0 =
+0.81), ``p_max (dF/dl) g_knee g_hip = 6e5 * 3.1e-3 * 0.08 * 0.08 = 11.9 N m/rad``
+at best, against 14.7 N m/rad asked at lift-off.  The DMSP-20's four times
+larger area gives four times the stiffness per pressure at the same geometry.
+
+The shipped values came from longer runs of this search (``--maxiter 400
+--popsize 15``) started from earlier designs; the default run (120
+generations, about 2 minutes on one core) starts from them and returns them
+unchanged unless it finds a better design.
 
 Usage::
 
@@ -127,6 +135,8 @@ class Layout:
     signs : tuple of (int, int)
         Per muscle, the sign its moment arms ``(g_knee, g_hip)`` must keep over
         the take-off (0: free); empty: all free.
+    file : Path or None
+        A copy of the leg file to calibrate instead of the shipped one.
     """
 
     name: str
@@ -134,10 +144,14 @@ class Layout:
     springs: tuple[tuple[str, str, tuple[float, float]], ...]
     torque: bool = False
     signs: tuple[tuple[int, int], ...] = ()
+    file: Path | None = None
 
     @property
     def path(self) -> Path:
-        return DATA / pamleg.leg.SHIPPED_LEGS[self.name]
+        """The leg file: `file` if given, else the shipped one."""
+        if self.file is not None:
+            return self.file
+        return DATA / pamleg.leg.SHIPPED_LEGS.get(self.name, f"{self.name}_leg.toml")
 
 
 #: The reference leg's roles for the mono-articular PAMs (knee extensor: g_knee < 0;
@@ -347,17 +361,18 @@ def solve(leg: Leg, tg: Target, torque: bool) -> Solution:
     return Solution(p, (l0 - paths.length) / l0, paths.moment_arm, at.C, at.T)
 
 
-def margins(leg: Leg, sol: Solution) -> NDArray:
+def margins(leg: Leg, sol: Solution, p_margin: float = P_MARGIN) -> NDArray:
     """Per sample, the smallest slack to the search's margins (negative: missed)."""
     p_max = np.array([m.p_max for m in leg.muscles])
     eps_max = np.array([m.max_contraction for m in leg.muscles]) - EPS_MARGIN
     u = sol.p / p_max
-    m = np.minimum(np.minimum(u - P_MARGIN, 1.0 - P_MARGIN - u),
+    m = np.minimum(np.minimum(u - p_margin, 1.0 - p_margin - u),
                    2.0 * (eps_max - sol.contraction)).min(-1)
     return np.where(np.isfinite(m), m, -1.0)
 
 
-def objective(x: NDArray, data: dict[str, Any], layout: Layout, leg: Leg, tg: Target) -> float:
+def objective(x: NDArray, data: dict[str, Any], layout: Layout, leg: Leg, tg: Target,
+              p_margin: float = P_MARGIN) -> float:
     """Minus the smooth count of realisable samples, plus the penalties."""
     d = with_design(data, layout, x, leg)
     fl = fast_leg(d, leg)
@@ -367,7 +382,8 @@ def objective(x: NDArray, data: dict[str, Any], layout: Layout, leg: Leg, tg: Ta
                + max(float(np.abs(sol.moment_arm).max()) - MAX_ARM, 0.0)
                + np.clip(CLEARANCE - _side_margin(leg, list(fl.muscles)), 0, None).sum())
     penalty += sign_penalty(layout, sol)
-    score = np.mean(1.0 / (1.0 + np.exp(np.clip(-margins(fl, sol) / SOFTNESS, -50, 50))))
+    score = np.mean(1.0 / (1.0 + np.exp(np.clip(-margins(fl, sol, p_margin) / SOFTNESS,
+                                                -50, 50))))
     return float(-score + 50.0 * penalty)
 
 
@@ -382,14 +398,14 @@ def sign_penalty(layout: Layout, sol: Solution) -> float:
 
 
 def optimise(layout: Layout, data: dict[str, Any], leg: Leg, maxiter: int, popsize: int,
-             seed: int = 0) -> NDArray:
+             seed: int = 0, p_margin: float = P_MARGIN) -> NDArray:
     """Differential evolution over the design, started with the file's values."""
     tg = target(leg)
     lo_hi = bounds(data, layout, leg)
     x0 = np.clip(current(data, layout), [b[0] for b in lo_hi], [b[1] for b in lo_hi])
-    res = differential_evolution(objective, lo_hi, args=(data, layout, leg, tg), seed=seed,
-                                 maxiter=maxiter, popsize=popsize, tol=1e-12, x0=x0,
-                                 polish=False, init="sobol")
+    res = differential_evolution(objective, lo_hi, args=(data, layout, leg, tg, p_margin),
+                                 seed=seed, maxiter=maxiter, popsize=popsize, tol=1e-12,
+                                 x0=x0, polish=False, init="sobol")
     return res.x
 
 
@@ -422,7 +438,11 @@ def check(layout: Layout, leg: Leg, out=print) -> list[str]:
                              if st.state[i, m]} | ({"singular"} if not finite[r].all() else set()))
             out(f"  not realisable: t = {tg.t[r[0]]:.3f}-{tg.t[r[-1]]:.3f} s "
                 f"({len(r)} samples): {', '.join(labels)}")
-            i = r[-1]
+            fin = r[finite[r]]
+            if not fin.size:
+                out("    singular there: a slack PAM gives neither stiffness nor torque")
+                continue
+            i = fin[-1]
             out(f"    at t = {tg.t[i]:.3f} s the exact pressures would be "
                 + ", ".join(f"{name} {sol.p[i, m] / 1e3:.0f}" for m, name in enumerate(names))
                 + " kPa" + "".join(
@@ -566,8 +586,15 @@ def load_shipped(layout: Layout) -> Leg:
         return load_leg(layout.path)
 
 
-def main_for(layout: Layout, argv: list[str] | None, doc: str,
-             d0_flag: tuple[str, str] | None = None) -> int:
+def _what_if(text: str) -> tuple[str, float]:
+    name, _, value = text.partition("=")
+    try:
+        return name.strip(), float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected NAME=METRES, got {text!r}") from None
+
+
+def main_for(layout: Layout, argv: list[str] | None, doc: str) -> int:
     """The command line of a calibration script."""
     parser = argparse.ArgumentParser(description=doc.splitlines()[0])
     parser.add_argument("--write", action="store_true", help="rewrite the shipped leg file")
@@ -575,56 +602,71 @@ def main_for(layout: Layout, argv: list[str] | None, doc: str,
     parser.add_argument("--maxiter", type=int, default=120, help="generations of the search")
     parser.add_argument("--popsize", type=int, default=12, help="population per parameter")
     parser.add_argument("--seed", type=int, default=0)
-    if d0_flag:
-        parser.add_argument(d0_flag[0], type=float, default=None, metavar="M", help=d0_flag[1])
+    parser.add_argument("--margin", type=float, default=P_MARGIN,
+                        help=f"pressure margin of the search, fraction of p_max ({P_MARGIN})")
+    parser.add_argument("--file", type=Path, default=None,
+                        help="calibrate (or --check) this copy of the leg file instead")
+    parser.add_argument("--d0", type=_what_if, action="append", default=[], metavar="NAME=M",
+                        help="what-if: search with muscle NAME's diameter set to M metres "
+                             "(e.g. bi=0.010, a DMSP-10); never written")
     args = parser.parse_args(argv)
+    if args.file is not None:
+        layout = dataclasses.replace(layout, file=args.file)
     if args.check:
         try:
-            problems = check(layout, load_shipped(layout))
+            problems = check(layout, load_leg(args.file) if args.file else load_shipped(layout))
         except pamleg.LegError as exc:
             problems = [f"the leg file does not validate: {exc}"]
     else:
-        text = layout.path.read_text(encoding="utf-8")
-        data = tomllib.loads(text)
-        d0 = getattr(args, d0_flag[0].lstrip("-").replace("-", "_")) if d0_flag else None
-        if d0 is not None:  # what-if: the bi-articular PAMs with another diameter
-            if args.write:
-                raise SystemExit("--write with a what-if diameter is refused")
-            for m in data["muscle"]:
-                if {m["origin"]["body"], m["insertion"]["body"]} == {"trunk", "shank"}:
-                    m["d0"] = d0
-        leg = base_leg(data, str(layout.path))
-        x = optimise(layout, data, leg, args.maxiter, args.popsize, args.seed)
-        print("design vector:", ", ".join(f"{v:.6g}" for v in x))
-        fitted = with_design(data, layout, x, leg, refine=True)
-        for m in fitted["muscle"]:
-            if m["name"] in layout.muscles:
-                print(f"[[muscle]] {m['name']}: origin {m['origin']['body']} "
-                      f"{m['origin']['at']}, insertion {m['insertion']['body']} "
-                      f"{m['insertion']['at']}, l0 = {m['l0']:.4f}")
-        for joint, key, _ in layout.springs:
-            print(f"[[spring]] {joint}: {key} = {_spring_table(fitted, joint)[key]:g}")
-        new_leg = leg_from_dict(fitted, f"{layout.path} (re-solved)")
-        landing = landing_pressures(layout, new_leg)
-        print("[landing] pressure = " + ", ".join(f"{k} {[v / 1e3 for v in vals]} kPa"
-                                                  for k, vals in landing.items()))
-        if d0 is None:  # the file as it would be written, read back
-            text = write_values(text, layout, fitted, landing)
-            new_leg = leg_from_dict(tomllib.loads(text), f"{layout.path} (re-solved)")
-        if args.write:
-            layout.path.write_text(text, encoding="utf-8")
-            print(f"wrote {layout.path}")
-        problems = check(layout, new_leg)
+        problems = _resolve(layout, args)
     for p in problems:
         print("MISS:", p)
     print(f"({time.perf_counter() - _STARTED:.2f} s after the imports)")
     return 1 if problems else 0
 
 
+def _resolve(layout: Layout, args: argparse.Namespace) -> list[str]:
+    """Re-solve the fitted values, print them, check them, write them with --write."""
+    text = layout.path.read_text(encoding="utf-8")
+    data = tomllib.loads(text)
+    if args.d0 and args.write:
+        raise SystemExit("--write with a what-if diameter is refused")
+    tables = {m["name"]: m for m in data["muscle"]}
+    for name, d0 in args.d0:
+        if name not in tables:
+            raise SystemExit(f"--d0: no muscle {name!r}; the leg has {', '.join(tables)}")
+        tables[name]["d0"] = d0
+    leg = base_leg(data, str(layout.path))
+    x = optimise(layout, data, leg, args.maxiter, args.popsize, args.seed, args.margin)
+    print("design vector:", ", ".join(f"{v:.6g}" for v in x))
+    fitted = with_design(data, layout, x, leg, refine=True)
+    for m in fitted["muscle"]:
+        if m["name"] in layout.muscles:
+            print(f"[[muscle]] {m['name']}: origin {m['origin']['body']} "
+                  f"{m['origin']['at']}, insertion {m['insertion']['body']} "
+                  f"{m['insertion']['at']}, l0 = {m['l0']:.4f}, d0 = {m.get('d0', leg.pam.d0)}")
+    for joint, key, _ in layout.springs:
+        print(f"[[spring]] {joint}: {key} = {_spring_table(fitted, joint)[key]:g}")
+    source = f"{layout.path} (re-solved)"
+    try:
+        new_leg = leg_from_dict(fitted, source)
+        landing = landing_pressures(layout, new_leg)
+        print("[landing] pressure = " + ", ".join(f"{k} {[v / 1e3 for v in vals]} kPa"
+                                                  for k, vals in landing.items()))
+        if not args.d0:  # the file as it would be written, read back
+            text = write_values(text, layout, fitted, landing)
+            new_leg = leg_from_dict(tomllib.loads(text), source)
+    except pamleg.LegError as exc:
+        return [f"the re-solved leg does not validate (nothing written): {exc}"]
+    problems = check(layout, new_leg)
+    if args.write:
+        layout.path.write_text(text, encoding="utf-8")
+        print(f"wrote {layout.path}")
+    return problems
+
+
 def main(argv: list[str] | None = None) -> int:
-    return main_for(BIARTICULAR, argv, __doc__,
-                    ("--bi-d0", "what-if: search with this bi-articular PAM diameter, m "
-                                "(0.010: a DMSP-10); never written"))
+    return main_for(BIARTICULAR, argv, __doc__)
 
 
 if __name__ == "__main__":

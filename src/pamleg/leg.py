@@ -678,6 +678,7 @@ def _parse(text: str, source: str) -> Leg:
 SHIPPED_LEGS: Mapping[str, str] = MappingProxyType({
     "reference": "reference_leg.toml",
     "biarticular": "biarticular_leg.toml",
+    "antagonistic": "antagonistic_leg.toml",
 })
 
 

@@ -416,9 +416,11 @@ def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa:
 
 
 def _torque_met(tau_t: NDArray, tau: NDArray) -> NDArray:
-    """Torque realised to :data:`EXACT_RTOL` of the torques' size."""
+    """Torque realised to :data:`EXACT_RTOL` of the torques' size (at least of 1 N m)."""
+    # relative to the torques' size, with a floor of 1 N m: near lift-off the
+    # needed torque is ~1e-13 N m and a purely relative test would fail on rounding
     scale = np.linalg.norm(tau_t, axis=-1) + np.linalg.norm(tau, axis=-1)
-    return np.linalg.norm(tau - tau_t, axis=-1) <= EXACT_RTOL * np.maximum(scale, 1e-300)
+    return np.linalg.norm(tau - tau_t, axis=-1) <= EXACT_RTOL * np.maximum(scale, 1.0)
 
 
 def _bounded(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN001
