@@ -297,3 +297,38 @@ def test_leg_list(run_main):
     assert r.returncode == 0 and r.stderr == ""
     assert r.stdout == "reference\nbiarticular\nantagonistic\n"
     assert tuple(r.stdout.splitlines()) == tuple(pamleg.leg.SHIPPED_LEGS)
+
+
+@pytest.mark.parametrize("command", [("stiffness-range",), ("reproduce", "--out", "OUT")])
+def test_paper_only_commands_refuse_a_muscle_set_leg(run_main, tmp_path, command):
+    # regression: `reproduce --leg <[[muscle]] leg>` ended in an AttributeError traceback
+    out = tmp_path / "out"
+    args = [str(out) if a == "OUT" else a for a in command]
+    r = run_main(*args, "--leg", "biarticular")
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
+    assert "[knee]" in r.stderr and "[[muscle]]" in r.stderr and command[0] in r.stderr
+    assert not out.exists() or not any(out.iterdir())  # nothing written
+
+
+def test_leg_flag_takes_a_shipped_name(run_main):
+    by_name = run_main("stiffness", "--leg", "antagonistic", "--knee-deg", "-60",
+                       "--hip-deg", "30", "--json")
+    text = pamleg.leg.shipped_leg_text("antagonistic")
+    assert by_name.returncode == 0 and "knee_flex" in by_name.stdout
+    assert "knee_flex" in text
+
+
+def test_leg_flag_prefers_an_existing_file(run_main, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "biarticular").write_text(pamleg.leg.shipped_leg_text("antagonistic"))
+    r = run_main("stiffness", "--leg", "biarticular", "--knee-deg", "-60", "--hip-deg", "30",
+                 "--json")
+    assert r.returncode == 0 and "knee_flex" in r.stdout  # the file, not the shipped leg
+
+
+def test_leg_flag_unknown_name(run_main):
+    r = run_main("plan", "--leg", "no-such-leg", "--a", "0.15", "--b", "0.09",
+                 "--theta-e-deg", "90")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1
+    assert "no-such-leg: no such file" in r.stderr and "biarticular" in r.stderr

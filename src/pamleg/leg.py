@@ -335,6 +335,20 @@ class Leg:
         """True for the paper's layout (one ``[knee]`` and one ``[hip]`` PAM)."""
         return self.knee is not None and self.hip is not None
 
+    def require_paper_layout(self, what: str) -> None:
+        """Raise :class:`LegError` unless the leg has the paper's ``[knee]``/``[hip]`` layout.
+
+        Parameters
+        ----------
+        what : str
+            What needs the layout, for the message (e.g. ``'stiffness-range'``).
+        """
+        if not self.legacy:
+            raise LegError(self.source, "knee", None,
+                           f"{what} is the paper's study of one PAM per joint and needs "
+                           "the [knee] and [hip] tables; this leg has [[muscle]] tables "
+                           "(use `pamleg realisable` and `pamleg plan` for muscle sets)")
+
     def muscle(self, name: str) -> Muscle:
         """The muscle called `name`.
 

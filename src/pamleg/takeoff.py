@@ -412,7 +412,13 @@ def stiffness_range(leg: Leg, plan: TakeoffPlan | None = None, n_pressures: int 
     Returns
     -------
     StiffnessRange
+
+    Raises
+    ------
+    LegError
+        If the leg has ``[[muscle]]`` tables instead of the paper's layout.
     """
+    leg.require_paper_layout("stiffness-range")
     plan = plan_takeoff(leg) if plan is None else plan
     p = np.linspace(0.0, leg.pam.p_max, max(int(n_pressures), 2))
     parts = {}

@@ -40,7 +40,9 @@ def build_parser() -> argparse.ArgumentParser:
         for name, cmd in module.COMMANDS.commands.items():
             p = sub.add_parser(name, help=cmd.help, description=cmd.help)
             if cmd.leg_flag:
-                p.add_argument("--leg", metavar="FILE", help="leg file (default: reference leg)")
+                p.add_argument("--leg", metavar="FILE|NAME",
+                               help="leg file, or a shipped leg's name (pamleg leg --list; "
+                                    "default: reference)")
             if cmd.json_flag:
                 p.add_argument("--json", action="store_true", help="print one JSON object")
             if cmd.configure is not None:

@@ -13,11 +13,13 @@ import math
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..leg import Leg, load_leg, reference_leg
+from ..errors import LegError
+from ..leg import SHIPPED_LEGS, Leg, load_leg, reference_leg, shipped_leg
 
 __all__ = ["CommandTable", "emit_json", "finite_float", "leg_from_args", "matrix_text",
            "positive_float", "posture_args", "text_table", "to_jsonable"]
@@ -143,7 +145,10 @@ def positive_float(text: str) -> float:
 
 
 def leg_from_args(args: argparse.Namespace) -> Leg:
-    """The leg of ``--leg FILE``, or the reference leg.
+    """The leg of ``--leg FILE|NAME``, or the reference leg.
+
+    A path that exists is read as a leg file; otherwise a name in
+    :data:`pamleg.leg.SHIPPED_LEGS` is the shipped leg of that name.
 
     Parameters
     ----------
@@ -152,8 +157,20 @@ def leg_from_args(args: argparse.Namespace) -> Leg:
     Returns
     -------
     Leg
+
+    Raises
+    ------
+    LegError
+        If the file is invalid, or neither a file nor a shipped leg's name.
     """
-    return reference_leg() if args.leg is None else load_leg(args.leg)
+    if args.leg is None:
+        return reference_leg()
+    if not Path(args.leg).exists() and args.leg in SHIPPED_LEGS:
+        return shipped_leg(args.leg)
+    if not Path(args.leg).exists():
+        raise LegError(args.leg, None, None, "no such file (nor a shipped leg: "
+                       + ", ".join(SHIPPED_LEGS) + ")")
+    return load_leg(args.leg)
 
 
 def text_table(rows: Sequence[Sequence[Any]], header: Sequence[str]) -> str:

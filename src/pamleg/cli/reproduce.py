@@ -25,6 +25,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     out = check_output_dir(args.out)  # before any work: exit 2 if it cannot be written
     leg = leg_from_args(args)
+    leg.require_paper_layout("reproduce")
     result = reproduce(leg, out, progress=True)
     verdicts = [c.agrees for c in result.claims]
     counts = {"agree": verdicts.count(True), "disagree": verdicts.count(False),

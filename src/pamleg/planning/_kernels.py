@@ -118,15 +118,18 @@ def _plan_kernel(knee, hip, Jinv, Kt, tau_t, weight, with_torque, k_knee, k_hip,
                     acc -= W[k, c] * x[c]
                 x[k] = acc / W[k, k]
             for m in range(nm):
+                p_out[i, m] = x[m]  # the unbounded solution, inside the box or not
                 if not (0.0 <= x[m] <= p_max[m]):
                     inside = False
+        else:
+            for m in range(nm):
+                p_out[i, m] = np.nan
         ok_out[i] = inside
         if not inside:
             continue
         K00, K01, K11 = k_knee, 0.0, k_hip
         t0, t1 = tau0[i, 0], tau0[i, 1]
         for m in range(nm):
-            p_out[i, m] = x[m]
             K00 += x[m] * C[m, 0]
             K01 += x[m] * C[m, 1]
             K11 += x[m] * C[m, 2]
@@ -181,9 +184,11 @@ def square_plan(leg, knee, hip, Jinv, K_t, tau_t, weight, k_springs, tau0):  # n
     Returns
     -------
     tuple or None
-        ``p (n, M)``, ``ok (n,)`` (solved inside the box), ``K (n, 3)`` as
-        (K11, K12, K22), ``tau (n, 2)``, ``r (n, m)`` residual rows,
-        ``state (n, M)``; entries of samples not ``ok`` are undefined.
+        ``p (n, M)`` the unbounded solution of the square system (NaN where
+        it is singular or a muscle is not ``ok``: that muscle is held at 0 Pa),
+        ``ok (n,)`` (solved inside the box), ``K (n, 3)`` as (K11, K12, K22),
+        ``tau (n, 2)``, ``r (n, m)`` residual rows, ``state (n, M)``; entries of
+        `K`, `tau` and `r` of samples not ``ok`` are undefined.
     """
     n, M = knee.shape[0], len(leg.muscles)
     m_rows = 3 if tau_t is None else 5

@@ -376,10 +376,12 @@ def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa:
         rest = np.arange(n)
     else:  # fill every sample from the kernel; those it could not solve are redone below
         p, ok, K3, tau, r, state = fast
-        e = np.sqrt(r[:, 0] ** 2 + r[:, 1] ** 2 + r[:, 2] ** 2) / np.maximum(norm_t, 1e-300)
-        ok &= e <= EXACT_RTOL
+        idx = np.flatnonzero(ok)  # r, K3, tau are defined there only
+        e = np.sqrt(np.sum(r[idx, :3] ** 2, axis=-1)) / np.maximum(norm_t[idx], 1e-300)
+        met = e <= EXACT_RTOL
         if tau_t is not None:
-            ok &= _torque_met(tau_t, tau)
+            met &= _torque_met(tau_t[idx], tau[idx])
+        ok[idx] = met
         out["p"], out["unconstrained"] = p, p.copy()
         out["residual"] = np.sqrt(np.sum(r * r, axis=-1))
         out["K_real"] = np.stack([K3[:, 0], K3[:, 1], K3[:, 1], K3[:, 2]], -1).reshape(n, 2, 2)
@@ -391,7 +393,8 @@ def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa:
     if rest.size:
         sub = _bounded(leg, knee[rest], hip[rest], J[rest], Jinv[rest], K_t[rest],
                        None if tau_t is None else tau_t[rest], torque_weight,
-                       None if G is None else G[rest], K_F_target[rest], norm_t[rest])
+                       None if G is None else G[rest], K_F_target[rest], norm_t[rest],
+                       None if fast is None else out["unconstrained"][rest])
         for key, value in sub.items():
             out[key][rest] = value
 
@@ -419,14 +422,22 @@ def _torque_met(tau_t: NDArray, tau: NDArray) -> NDArray:
     """Torque realised to :data:`EXACT_RTOL` of the torques' size (at least of 1 N m)."""
     # relative to the torques' size, with a floor of 1 N m: near lift-off the
     # needed torque is ~1e-13 N m and a purely relative test would fail on rounding
-    scale = np.linalg.norm(tau_t, axis=-1) + np.linalg.norm(tau, axis=-1)
-    return np.linalg.norm(tau - tau_t, axis=-1) <= EXACT_RTOL * np.maximum(scale, 1.0)
+    def norm(v: NDArray) -> NDArray:
+        return np.sqrt(v[..., 0] ** 2 + v[..., 1] ** 2)
+
+    scale = norm(tau_t) + norm(tau)
+    return norm(tau - tau_t) <= EXACT_RTOL * np.maximum(scale, 1.0)
 
 
 def _bounded(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN001
              Jinv: NDArray, K_t: NDArray, tau_t: NDArray | None, torque_weight: float,
-             G: NDArray | None, K_F_t: NDArray, norm_t: NDArray) -> dict[str, NDArray]:
-    """The bounded least squares in NumPy for the samples given, with their diagnosis."""
+             G: NDArray | None, K_F_t: NDArray, norm_t: NDArray,
+             unconstrained: NDArray | None = None) -> dict[str, NDArray]:
+    """The bounded least squares in NumPy for the samples given, with their diagnosis.
+
+    `unconstrained`, if given, is the unbounded square solution the compiled
+    path found (NaN where singular or a muscle is held): it is not solved again.
+    """
     terms = affine_terms(leg, knee, hip)
     M = len(terms.names)
     m_rows = 3 if tau_t is None else 5
@@ -448,10 +459,11 @@ def _bounded(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN001
     A = np.where(held[:, None, :], 0.0, A)
     sol = bounded_lstsq(A, b, np.zeros(M), upper)
     p = sol.x
-    unconstrained = p.copy()  # where the bounds are not active, p is the free solution
-    rest = np.flatnonzero(np.any((sol.active != 0) & ~held, axis=-1) | ~sol.exact)
-    if rest.size:
-        unconstrained[rest] = _unconstrained(A[rest], b[rest])
+    if unconstrained is None:
+        unconstrained = p.copy()  # where the bounds are not active, p is the free solution
+        rest = np.flatnonzero(np.any((sol.active != 0) & ~held, axis=-1) | ~sol.exact)
+        if rest.size:
+            unconstrained[rest] = _unconstrained(A[rest], b[rest])
     # within the bounds the affine terms are exact (a pressure-affine law)
     K_real = terms.K0 + (p[..., None, None] * terms.C).sum(axis=-3)
     tau_real = terms.tau0 + (p[..., None] * terms.T).sum(axis=-2)

@@ -135,7 +135,10 @@ def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = Fal
     ------
     OutputError
         If `out` cannot be written (checked before any work).
+    LegError
+        If `leg` has ``[[muscle]]`` tables instead of the paper's layout.
     """
+    leg.require_paper_layout("reproduce")
     out = check_output_dir(out)
     stream = (sys.stderr if sys.stderr.isatty() else None) if progress is True else (
         progress or None)
