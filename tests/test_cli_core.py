@@ -118,7 +118,9 @@ def _is_2x2(m):
 ])
 def test_ellipse_to_joint_json_matches_the_api(leg, fixture_leg_file, run_main,
                                                a, b, th, knee, hip):
-    r = run_main(*_e2j_argv(a, b, th, knee, hip), "--leg", fixture_leg_file, "--json")
+    # the straight knee lies outside the leg's limits: evaluated with --ignore-limits
+    r = run_main(*_e2j_argv(a, b, th, knee, hip), "--leg", fixture_leg_file, "--json",
+                 "--ignore-limits")
     assert r.returncode == 0 and r.stderr == ""
     out = _one_json_object(r.stdout)
     assert set(out) == {"J", "K_F", "K_q", "k_knee", "k_hip", "coupling"}
@@ -189,7 +191,7 @@ def test_joint_to_ellipse_text(run_main):
 def test_joint_to_ellipse_singular_posture(run_main, run_pamleg, runner, knee):
     run = run_main if runner == "main" else run_pamleg
     for extra in ([], ["--json"]):
-        r = run(*_j2e_argv(5, 20, knee, 30), *extra)
+        r = run(*_j2e_argv(5, 20, knee, 30), "--ignore-limits", *extra)
         assert r.returncode == 2
         assert r.stdout == ""
         assert len(r.stderr.splitlines()) == 1
@@ -242,11 +244,12 @@ BAD_FLAGS = [
 
 @pytest.mark.parametrize("argv", [pytest.param(a, id=i) for i, a in BAD_FLAGS])
 def test_bad_flags_exit_2_through_main(run_main, argv):
+    # issue 9 class 7: bad flags are reported one way, one line, as every other error
     r = run_main(*argv)
     assert r.returncode == 2
     assert r.stdout == ""
-    assert "usage:" in r.stderr and "error:" in r.stderr
-    assert "Traceback" not in r.stderr
+    assert r.stderr.startswith("pamleg: error: ") and r.stderr.count("\n") == 1
+    assert "usage:" not in r.stderr and "Traceback" not in r.stderr
 
 
 @pytest.mark.parametrize("argv", [pytest.param(a, id=i) for i, a in BAD_FLAGS
@@ -255,7 +258,7 @@ def test_bad_flags_exit_2_through_the_installed_command(run_pamleg, argv):
     r = run_pamleg(*argv)
     assert r.returncode == 2
     assert r.stdout == ""
-    assert "usage:" in r.stderr and "error:" in r.stderr
+    assert r.stderr.startswith("pamleg: error: ") and r.stderr.count("\n") == 1
     assert "Traceback" not in r.stderr
 
 

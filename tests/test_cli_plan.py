@@ -150,11 +150,15 @@ def test_schedule_flag_and_leg_plan_table(run_main, tmp_path, reference_leg_dict
 
 
 BAD = [
-    (("--a", "-1", "--b", "0.09", "--theta-e-deg", "90"), "--a must be positive"),
-    (("--a", "0", "--b", "0.09", "--theta-e-deg", "90"), "--a must be positive"),
-    (("--a", "0.15", "--b", "nan", "--theta-e-deg", "90"), "--b must be positive and finite"),
-    (("--a", "0.15", "--b", "inf", "--theta-e-deg", "90"), "--b must be positive and finite"),
-    (("--a", "0.15", "--b", "0.09", "--theta-e-deg", "inf"), "--theta-e-deg must be finite"),
+    (("--a", "-1", "--b", "0.09", "--theta-e-deg", "90"),
+     "argument --a: must be within [0.0001, 10] m, got -1"),
+    (("--a", "0", "--b", "0.09", "--theta-e-deg", "90"), "argument --a: must be within"),
+    (("--a", "0.15", "--b", "nan", "--theta-e-deg", "90"), "argument --b: must be finite"),
+    (("--a", "0.15", "--b", "inf", "--theta-e-deg", "90"), "argument --b: must be finite"),
+    (("--a", "0.15", "--b", "0.09", "--theta-e-deg", "inf"),
+     "argument --theta-e-deg: must be finite"),
+    (("--a", "1e-160", "--b", "0.09", "--theta-e-deg", "90"),  # issue 9 class 1
+     "argument --a: must be within [0.0001, 10] m, got 1e-160"),
     (("--a", "abc", "--b", "0.09", "--theta-e-deg", "90"), "--a: not a number"),
     (("--a", "0.15", "--theta-e-deg", "90"), "together"),
     ((), "no foot stiffness ellipse"),

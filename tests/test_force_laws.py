@@ -130,7 +130,8 @@ def test_state_codes(law):
     assert set(np.unique(state)) <= {int(s) for s in MuscleState}
     p_max, l0 = _param(muscles, "p_max"), _param(muscles, "l0")
     bad_p = (pressure < 0.0) | (pressure > p_max * (1 + 1e-9))
-    assert np.all(state[bad_p] == MuscleState.OVER_PRESSURE)
+    assert np.all(state[pressure < 0.0] == MuscleState.NEGATIVE_PRESSURE)
+    assert np.all(state[bad_p & (pressure >= 0.0)] == MuscleState.OVER_PRESSURE)
     stretched = ~bad_p & (length > l0 * (1 + STRETCH_TOLERANCE) * (1 + 1e-9))
     assert stretched.any()
     assert np.all(state[stretched] == MuscleState.OVER_STRETCHED)

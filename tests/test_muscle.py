@@ -127,7 +127,7 @@ P_MAX = 6e5
 
 def test_state_labels():
     assert [s.label for s in MuscleState] == [
-        "ok", "slack", "over-contracted", "over-stretched", "over-pressure"]
+        "ok", "slack", "over-contracted", "over-stretched", "over-pressure", "negative-pressure"]
     codes = np.array([[0, 1], [2, 3]], dtype=np.int8)
     assert state_names(codes).tolist() == [["ok", "slack"], ["over-contracted",
                                                                 "over-stretched"]]
@@ -151,7 +151,9 @@ def test_docstring_lists_every_non_ok_state_once():
 def _active(eps: float, p: float, max_contraction: float) -> set[MuscleState]:
     """Which conditions hold, written from the definitions (issue item 3, ERRATA 4)."""
     active = set()
-    if not (0.0 <= p <= P_MAX):  # also catches NaN
+    if p < 0.0:
+        active.add(MuscleState.NEGATIVE_PRESSURE)
+    elif not p <= P_MAX:  # also catches NaN
         active.add(MuscleState.OVER_PRESSURE)
     if eps < -STRETCH_TOLERANCE:
         active.add(MuscleState.OVER_STRETCHED)
@@ -198,7 +200,7 @@ def test_state_precedence_follows_docstring(max_contraction):
     (0.1, 0.0, "ok"),
     (0.1, P_MAX, "ok"),                           # p == p_max is admissible
     (0.1, P_MAX * (1 + 1e-9), "over-pressure"),
-    (0.1, -1e-3, "over-pressure"),
+    (0.1, -1e-3, "negative-pressure"),
     (0.1, math.nan, "over-pressure"),
     (0.26, 3e5, "over-contracted"),               # beyond max_contraction = 0.25
     (0.24, 3e5, "ok"),
@@ -206,7 +208,7 @@ def test_state_precedence_follows_docstring(max_contraction):
     (-STRETCH_TOLERANCE * (1 + 1e-6), 3e5, "over-stretched"),
     (0.4, 3e5, "over-contracted"),                # slack too, but over-contracted wins
     (0.4, 7e5, "over-pressure"),
-    (-0.1, -1.0, "over-pressure"),
+    (-0.1, -1.0, "negative-pressure"),
 ])
 def test_state_table(eps, pressure, state):
     code = muscle_state(L0 * (1.0 - eps), pressure, L0, ALPHA0, P_MAX, 0.25)

@@ -244,7 +244,8 @@ def test_muscle_accessor():
         assert m["state"].shape == (7,) and set(m["state"]) <= {"ok", "slack",
                                                                "over-contracted",
                                                                "over-stretched",
-                                                               "over-pressure"}
+                                                               "over-pressure",
+                                                               "negative-pressure"}
         seen.append(m["length"])
     assert not np.allclose(seen[0], seen[2])
     np.testing.assert_allclose(sum(r.muscle(n)["torque"] for n in leg.muscle_names)

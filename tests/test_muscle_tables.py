@@ -268,12 +268,12 @@ def test_bad_pressure_flags_installed_command(write_leg, run_pamleg):
 
 @pytest.mark.parametrize("value", ["x=abc", "knee=abc", "=0.1", "knee"])
 def test_malformed_pressure_is_a_usage_error(write_leg, run_main, value):
-    """argparse rejects it: exit 2, usage plus one 'error:' line naming --pressure."""
+    """argparse rejects it: exit 2, one 'pamleg: error:' line naming --pressure."""
     r = run_main(*STIFFNESS, "--leg", write_leg(_base()), "--pressure", value)
     assert r.returncode == 2 and r.stdout == ""
-    assert "Traceback" not in r.stderr
+    assert "Traceback" not in r.stderr and r.stderr.count("\n") == 1
     last = r.stderr.splitlines()[-1]
-    assert last.startswith("pamleg stiffness: error: argument --pressure"), last
+    assert last.startswith("pamleg: error: stiffness: argument --pressure"), last
     assert repr(value.partition("=")[2] if "=" in value and value[0] != "=" else value) in last
 
 

@@ -48,7 +48,10 @@ class MuscleState(IntEnum):
     """State of one muscle evaluation (ERRATA 4).
 
     When several apply, the first in this order is reported:
-    ``over-pressure``, ``over-stretched``, ``over-contracted``, ``slack``.
+    ``negative-pressure``, ``over-pressure``, ``over-stretched``,
+    ``over-contracted``, ``slack``.  ``negative-pressure`` is a gauge pressure
+    below 0 (a vacuum gives no tension); ``over-pressure`` one above ``p_max``
+    or not finite.
     ``slack`` is geometric (Chou's bracket is negative, so no pressure
     gives tension); an unpressurised muscle in range is ``ok`` with zero
     tension.
@@ -59,6 +62,7 @@ class MuscleState(IntEnum):
     OVER_CONTRACTED = 2
     OVER_STRETCHED = 3
     OVER_PRESSURE = 4
+    NEGATIVE_PRESSURE = 5
 
     @property
     def label(self) -> str:
@@ -131,7 +135,7 @@ def chou_force(length: ArrayLike, pressure: ArrayLike, l0: float, d0: float,
     ``eps = (l0 - l) / l0``.  Where the bracket is negative the law would make
     the muscle push; a braided muscle cannot, so the tension is 0 there and
     :func:`muscle_state` reports ``slack`` (ERRATA 4).  Likewise a negative
-    (vacuum) gauge pressure gives no tension; it is reported ``over-pressure``.
+    (vacuum) gauge pressure gives no tension; it is reported ``negative-pressure``.
 
     Parameters
     ----------
@@ -206,8 +210,8 @@ def muscle_state(length: ArrayLike, pressure: ArrayLike, l0: float, alpha0: floa
     alpha0 : float, rad
         Initial braid angle.
     p_max : float, Pa
-        Highest admissible pressure; pressures outside ``[0, p_max]`` are
-        ``over-pressure``.
+        Highest admissible pressure; pressures above it (or not finite) are
+        ``over-pressure``, below 0 ``negative-pressure``.
     max_contraction : float, dimensionless
         Largest contraction the muscle reaches; beyond it ``over-contracted``.
 
@@ -228,6 +232,7 @@ def muscle_state(length: ArrayLike, pressure: ArrayLike, l0: float, alpha0: floa
     state[np.broadcast_to(beta1 * (1.0 - eps) ** 2 <= beta2, shape)] = MuscleState.SLACK
     state[np.broadcast_to(eps > max_contraction, shape)] = MuscleState.OVER_CONTRACTED
     state[np.broadcast_to(eps < -STRETCH_TOLERANCE, shape)] = MuscleState.OVER_STRETCHED
-    bad_p = (pressure < 0.0) | (pressure > p_max * (1.0 + _PRESSURE_RTOL)) | ~np.isfinite(pressure)
+    bad_p = (pressure > p_max * (1.0 + _PRESSURE_RTOL)) | ~np.isfinite(pressure)
     state[np.broadcast_to(bad_p, shape)] = MuscleState.OVER_PRESSURE
+    state[np.broadcast_to(pressure < 0.0, shape)] = MuscleState.NEGATIVE_PRESSURE
     return state

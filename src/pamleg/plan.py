@@ -77,7 +77,6 @@ from .errors import PlanError
 from .joint import joint_posture
 from .kinematics import geometric_stiffness, jacobian, require_regular
 from .leg import Leg, StiffnessSchedule
-from .muscle import MuscleState
 from .planning.loads import ground_reaction, joint_torque_from_force
 from .planning.schedule import (
     SCHEDULE_COLUMNS,
@@ -156,9 +155,10 @@ _DESCRIPTIONS = {
     Reason.OVER_STRETCHED: "muscle over-stretched",
 }
 _REASON_LABELS = np.array([r.label for r in Reason])
-# MuscleState code -> Reason code (OVER_PRESSURE is split by the pressure's sign).
+# MuscleState code -> Reason code.
 _STATE_TO_REASON = np.array([Reason.OK, Reason.SLACK, Reason.OVER_CONTRACTED,
-                             Reason.OVER_STRETCHED, Reason.ABOVE_P_MAX], dtype=np.int8)
+                             Reason.OVER_STRETCHED, Reason.ABOVE_P_MAX,
+                             Reason.NEGATIVE_PRESSURE], dtype=np.int8)
 
 
 @dataclass(frozen=True)
@@ -340,7 +340,6 @@ def _pressure(K: NDArray, c: NDArray, k: NDArray) -> NDArray:
 
 def _reason(p: NDArray, state: NDArray) -> NDArray:
     reason = np.array(_STATE_TO_REASON[state])  # a copy, also for 0-d input
-    reason[(state == MuscleState.OVER_PRESSURE) & (p < 0.0)] = Reason.NEGATIVE_PRESSURE
     reason[~np.isfinite(p)] = Reason.NO_PRESSURE
     return reason
 
@@ -776,8 +775,17 @@ class StiffnessPlan:
             },
         }
 
+    #: Key paths (``fnmatch`` patterns) of :meth:`to_dict` that may hold null: a
+    #: pressure where none is finite (slack muscle), what follows from it (the
+    #: torque it produces, the realised ellipse, the axis error), the realised
+    #: ellipse where the foot stiffness is not positive definite, and the same in
+    #: the comparisons.  Any other non-finite number is an error on output.
+    JSON_NULLABLE = ("p_knee", "p_hip", "pressures.*", "realised.*", "axis_error",
+                     "torque.*.produced", "torque.*.gap", "torque.*.preload.*",
+                     "best_vs_plain.*", "loaded_vs_unloaded.*")
+
     def to_dict(self) -> dict[str, Any]:
-        """The ``pamleg plan --json`` object (SI, radians; NaN becomes null on output).
+        """The ``pamleg plan --json`` object (SI, radians; nulls: :attr:`JSON_NULLABLE`).
 
         The contract keys are ``t``, ``p_knee``, ``p_hip``, ``feasible``,
         ``k_knee``, ``k_hip``, ``realised`` (``a``, ``b``, ``theta_e``) and

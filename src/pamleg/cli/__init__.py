@@ -15,7 +15,9 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
+from .. import __version__
 from ..errors import PamlegError
 from . import core, plan, realisable, reproduce, takeoff
 from ._common import to_jsonable
@@ -26,6 +28,19 @@ __all__ = ["MODULES", "build_parser", "main", "to_jsonable"]
 MODULES = (core, takeoff, plan, realisable, reproduce)
 
 
+_ERRATA_NOTE = ("ERRATA n (in these help texts, the leg files and the report) means item n "
+                "of pamleg's errata list, docs/errata.md (installed as pamleg/data/errata.md); "
+                "the report of `pamleg reproduce` quotes every item it cites.")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with pamleg's one-line errors: ``pamleg: error: COMMAND: what``, exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        where = self.prog.removeprefix("pamleg").strip()
+        self.exit(2, f"pamleg: error: {where + ': ' if where else ''}{message}\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of ``pamleg`` with every subcommand of :data:`MODULES`.
 
@@ -33,8 +48,11 @@ def build_parser() -> argparse.ArgumentParser:
     -------
     argparse.ArgumentParser
     """
-    parser = argparse.ArgumentParser(
-        prog="pamleg", description="Joint and foot stiffness of PAM-driven robot legs.")
+    parser = _Parser(
+        prog="pamleg", description="Joint and foot stiffness of PAM-driven robot legs.",
+        epilog="Units: SI in leg files and JSON (m, rad, Pa, N m/rad); flags say theirs "
+               "(deg, MPa).  " + _ERRATA_NOTE)
+    parser.add_argument("--version", action="version", version=f"pamleg {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for module in MODULES:
         for name, cmd in module.COMMANDS.commands.items():
@@ -47,6 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
                 p.add_argument("--json", action="store_true", help="print one JSON object")
             if cmd.configure is not None:
                 cmd.configure(p)
+            p.epilog = " ".join(filter(None, (p.epilog, _ERRATA_NOTE)))
             p.set_defaults(func=cmd.func)
     return parser
 

@@ -11,14 +11,18 @@ import numpy as np
 
 from ..errors import PamlegError
 from ..leg import SHIPPED_LEGS, Leg, shipped_leg_text
+from ..muscle import MuscleState
+from ..ranges import JOINT_STIFFNESS, PRESSURE_MPA
 from ._common import (
     CommandTable,
+    ellipse_args,
     emit_json,
-    finite_float,
     leg_from_args,
     matrix_text,
-    positive_float,
     posture_args,
+    posture_from_args,
+    ranged,
+    say,
     text_table,
 )
 
@@ -33,18 +37,22 @@ def _pressure_pair(text: str) -> tuple[str, float]:
     name, sep, value = text.partition("=")
     if not sep or not name:
         raise argparse.ArgumentTypeError(f"expected NAME=MPA, got {text!r}")
-    return name, finite_float(value) * 1e6
+    return name, ranged(PRESSURE_MPA)(value) * 1e6
 
 
 def _cfg_stiffness(p: argparse.ArgumentParser) -> None:
     posture_args(p)
     p.add_argument("--pressure", type=_pressure_pair, action="append", default=[],
-                   metavar="NAME=MPA", help="pressure of muscle NAME, MPa (repeat per muscle; "
-                   "a muscle not named gets 0)")
-    p.add_argument("--p-knee-mpa", type=finite_float, help="knee PAM pressure, MPa (the paper's "
-                   "[knee]/[hip] layout: the muscle 'knee')")
-    p.add_argument("--p-hip-mpa", type=finite_float,
+                   metavar="NAME=MPA", help="gauge pressure of muscle NAME in MPa (leg files "
+                   "and JSON use Pa); repeat per muscle; a muscle not named gets 0; "
+                   f"within {PRESSURE_MPA.text()}, outside 0..p_max flagged by the state")
+    p.add_argument("--p-knee-mpa", type=ranged(PRESSURE_MPA),
+                   help="knee PAM pressure, MPa (the paper's [knee]/[hip] layout: the muscle "
+                        "'knee')")
+    p.add_argument("--p-hip-mpa", type=ranged(PRESSURE_MPA),
                    help="hip PAM pressure, MPa (the muscle 'hip')")
+    p.epilog = ("muscle states: " + ", ".join(s.label for s in MuscleState)
+                + " (docs/leg-file.md says when each applies).")
 
 
 def _named_pressures(leg: Leg, args: argparse.Namespace) -> np.ndarray:
@@ -77,7 +85,7 @@ def _cmd_stiffness(args: argparse.Namespace) -> int:
 
     leg = leg_from_args(args)
     pressures = _named_pressures(leg, args)
-    knee, hip = math.radians(args.knee_deg), math.radians(args.hip_deg)
+    knee, hip = posture_from_args(args, leg)
     r = evaluate_muscles(leg, knee, hip, pressures)
     out: dict[str, Any] = {}
     if leg.legacy:  # the paper's per-joint view, with its constant-arm form
@@ -106,18 +114,16 @@ def _cmd_stiffness(args: argparse.Namespace) -> int:
     print(text_table(rows, ["muscle", "p (MPa)", "length (m)", "contraction", "force (N)",
                         "arm knee (m/rad)", "arm hip (m/rad)", "state"]))
     print(f"\nK_q (N m/rad, knee/hip)  {matrix_text(r.K_q)}")
-    print(f"torque (N m)            knee {r.torque[0]:.6g}, hip {r.torque[1]:.6g}")
+    say(f"torque (N m)            knee {r.torque[0]:.6g}, hip {r.torque[1]:.6g}")
     if leg.legacy:
-        print("paper's constant-arm form (Eqs. 5, 8): knee "
+        say("paper's constant-arm form (Eqs. 5, 8): knee "
               f"{float(out['knee']['stiffness_paper']):.6g}, hip "
               f"{float(out['hip']['stiffness_paper']):.6g} N m/rad")
     return 0
 
 
 def _cfg_e2j(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--a", type=positive_float, required=True, help="semi-axis a of Eq. (20), m")
-    p.add_argument("--b", type=positive_float, required=True, help="semi-axis b of Eq. (20), m")
-    p.add_argument("--theta-e-deg", type=finite_float, required=True, help="ellipse angle, deg")
+    ellipse_args(p, required=True)
     posture_args(p)
 
 
@@ -127,8 +133,8 @@ def _cmd_e2j(args: argparse.Namespace) -> int:
     from ..ellipse import ellipse_to_joint_result
 
     leg = leg_from_args(args)
-    r = ellipse_to_joint_result(leg, args.a, args.b, math.radians(args.theta_e_deg),
-                                math.radians(args.knee_deg), math.radians(args.hip_deg))
+    knee, hip = posture_from_args(args, leg)
+    r = ellipse_to_joint_result(leg, args.a, args.b, math.radians(args.theta_e_deg), knee, hip)
     out = {"J": r.J, "K_F": r.K_F, "K_q": r.K_q, "k_knee": r.k_knee, "k_hip": r.k_hip,
            "coupling": r.coupling}
     if args.json:
@@ -137,15 +143,17 @@ def _cmd_e2j(args: argparse.Namespace) -> int:
     print(f"J   (m/rad)    {matrix_text(r.J)}")
     print(f"K_F (N/m)      {matrix_text(r.K_F)}")
     print(f"K_q (N m/rad)  {matrix_text(r.K_q)}")
-    print(f"k_knee = {r.k_knee:.6g} N m/rad, k_hip = {r.k_hip:.6g} N m/rad, "
+    say(f"k_knee = {r.k_knee:.6g} N m/rad, k_hip = {r.k_hip:.6g} N m/rad, "
           f"coupling K_q[0,1] = {r.coupling:.6g} N m/rad "
           f"({float(r.coupling_ratio):.3g} of sqrt(k_knee k_hip); Eq. 21 drops it, ERRATA 6)")
     return 0
 
 
 def _cfg_j2e(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--k-knee", type=positive_float, required=True, help="knee stiffness, N m/rad")
-    p.add_argument("--k-hip", type=positive_float, required=True, help="hip stiffness, N m/rad")
+    p.add_argument("--k-knee", type=ranged(JOINT_STIFFNESS), required=True,
+                   help=f"knee stiffness, N m/rad, within {JOINT_STIFFNESS.text()}")
+    p.add_argument("--k-hip", type=ranged(JOINT_STIFFNESS), required=True,
+                   help=f"hip stiffness, N m/rad, within {JOINT_STIFFNESS.text()}")
     posture_args(p)
 
 
@@ -155,8 +163,8 @@ def _cmd_j2e(args: argparse.Namespace) -> int:
     from ..ellipse import joint_to_ellipse
 
     leg = leg_from_args(args)
-    e = joint_to_ellipse(leg, args.k_knee, args.k_hip, math.radians(args.knee_deg),
-                         math.radians(args.hip_deg))
+    knee, hip = posture_from_args(args, leg)
+    e = joint_to_ellipse(leg, args.k_knee, args.k_hip, knee, hip)
     out = {"K_F": e.K_F, "a": e.a, "b": e.b, "theta_e": e.theta_e,
            "principal_stiffness": e.principal_stiffness,
            "principal_directions": e.principal_directions}
@@ -164,11 +172,11 @@ def _cmd_j2e(args: argparse.Namespace) -> int:
         emit_json(out)
         return 0
     print(f"K_F (N/m)  {matrix_text(e.K_F)}")
-    print(f"Eq. (20) ellipse: a = {e.a:.6g} m, b = {e.b:.6g} m, "
+    say(f"Eq. (20) ellipse: a = {e.a:.6g} m, b = {e.b:.6g} m, "
           f"theta_e = {math.degrees(e.theta_e):.6g} deg (a-axis at -theta_e, ERRATA 5)")
     for i, name in enumerate(("stiffest", "softest")):
         d = e.principal_directions[i]
-        print(f"principal stiffness ({name}): {e.principal_stiffness[i]:.6g} N/m along "
+        say(f"principal stiffness ({name}): {e.principal_stiffness[i]:.6g} N/m along "
               f"({d[0]:.6g}, {d[1]:.6g}), {math.degrees(math.atan2(d[1], d[0])):.6g} deg")
     return 0
 

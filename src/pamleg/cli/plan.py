@@ -36,7 +36,8 @@ import numpy as np
 from ..output import OutputError, check_output_dir, render_artifact, write_atomic
 from ..plan import PlanError, StiffnessPlan, load_schedule_csv, plan_takeoff_stiffness
 from ..planning import PressurePlan, plan_takeoff_pressures
-from ._common import CommandTable, emit_json, leg_from_args, text_table
+from ..ranges import TORQUE_WEIGHT
+from ._common import CommandTable, ellipse_args, emit_json, leg_from_args, ranged, say, text_table
 
 __all__ = ["COMMANDS"]
 
@@ -49,11 +50,7 @@ MAX_LISTED_RUNS = 12
 
 
 def _cfg_plan(p: argparse.ArgumentParser) -> None:
-    # Numbers are read as text and checked here, so that a bad value gives one
-    # line (exit 2) rather than argparse's usage block.
-    p.add_argument("--a", metavar="A", help="semi-axis a of Eq. (20), m (constant ellipse)")
-    p.add_argument("--b", metavar="B", help="semi-axis b of Eq. (20), m (constant ellipse)")
-    p.add_argument("--theta-e-deg", metavar="T", help="ellipse angle of Eq. (17), deg")
+    ellipse_args(p, required=False)  # a constant ellipse; or --schedule, or [plan]
     p.add_argument("--schedule", metavar="CSV",
                    help="ellipse over take-off: CSV with columns t, a, b, theta_e_deg "
                         "(interpolated linearly onto the take-off samples)")
@@ -69,25 +66,12 @@ def _cfg_plan(p: argparse.ArgumentParser) -> None:
     p.add_argument("--with-torque", action="store_true",
                    help="also realise the torque the take-off needs, J^T (-f) (needs [body]); "
                         "for any muscle set, by one bounded solve over all muscles")
-    p.add_argument("--torque-weight", metavar="W", default=None,
+    p.add_argument("--torque-weight", metavar="W", default=None, type=ranged(TORQUE_WEIGHT),
                    help="with --with-torque: weight of 1 N of foot-force error against 1 N/m "
-                        "of foot-stiffness error, 1/m (default 1)")
+                        f"of foot-stiffness error, 1/m (default 1; within {TORQUE_WEIGHT.text()})")
     p.add_argument("--strict", action="store_true",
                    help="exit with status 3 if any sample is infeasible")
     p.add_argument("--out", metavar="DIR", help="write plan.csv and the figures to DIR")
-
-
-def _number(flag: str, text: str | None, *, positive: bool) -> float | None:
-    if text is None:
-        return None
-    try:
-        value = float(text)
-    except ValueError:
-        raise PlanError(f"{flag}: not a number: {text!r}") from None
-    if not math.isfinite(value) or (positive and value <= 0.0):
-        need = "positive and finite" if positive else "finite"
-        raise PlanError(f"{flag} must be {need}, got {text}")
-    return value
 
 
 def _plan_csv(plan: StiffnessPlan) -> bytes:
@@ -196,12 +180,12 @@ def _print_muscle_table(plan: PressurePlan) -> None:
                         "reason"]))
     s = plan.summary()
     what = "stiffness and torque" if plan.with_torque else "the full K_q"
-    print(f"{n} samples, muscles {', '.join(plan.names)}: {what} realised exactly at "
+    say(f"{n} samples, muscles {', '.join(plan.names)}: {what} realised exactly at "
           f"{s['feasible_fraction']:.1%} of samples; foot stiffness error mean "
           f"{s['error_mean']:.3g}, max {s['error_max']:.3g}")
     if plan.torque_needed is not None:
         gap = s["torque_gap_rms"]
-        print(f"torque gap (needed minus realised), RMS: knee {gap[0]:.3g} N m, "
+        say(f"torque gap (needed minus realised), RMS: knee {gap[0]:.3g} N m, "
               f"hip {gap[1]:.3g} N m")
 
 
@@ -246,7 +230,7 @@ def _print_table(plan: StiffnessPlan) -> None:
                         "feasible", "real a (m)", "real b (m)", "real th_e (deg)",
                         "rel. error", "axis err (deg)"]))
     s = plan.summary()
-    print(f"{n} samples, diagonal {plan.diagonal}{', loaded' if plan.loaded else ''}: "
+    say(f"{n} samples, diagonal {plan.diagonal}{', loaded' if plan.loaded else ''}: "
           f"feasible {s['feasible_fraction']:.1%} (knee {s['feasible_knee']:.1%}, "
           f"hip {s['feasible_hip']:.1%}); realised foot stiffness: mean relative error "
           f"{s['error_mean']:.3g}, mean a-axis error {math.degrees(s['axis_error_mean']):.3g} deg "
@@ -254,13 +238,13 @@ def _print_table(plan: StiffnessPlan) -> None:
     best = plan.compare_best()
     if best is not None:
         b = best["summary"]
-        print(f"best vs plain diagonal: mean error {b['error_mean_plain']:.3g} -> "
+        say(f"best vs plain diagonal: mean error {b['error_mean_plain']:.3g} -> "
               f"{b['error_mean_best']:.3g} (improved at {b['improved_fraction']:.1%} of samples); "
               f"feasible {b['feasible_fraction_plain']:.1%} -> {b['feasible_fraction_best']:.1%}")
     un = plan.compare_unloaded()
     if un is not None:
         u = un["summary"]
-        print(f"load term (ERRATA 7) moves the pressures by up to {u['dp_knee_max'] / 1e6:.3g} MPa "
+        say(f"load term (ERRATA 7) moves the pressures by up to {u['dp_knee_max'] / 1e6:.3g} MPa "
               f"(knee) and {u['dp_hip_max'] / 1e6:.3g} MPa (hip); feasible "
               f"{u['feasible_fraction_unloaded']:.1%} unloaded -> "
               f"{u['feasible_fraction_loaded']:.1%} loaded")
@@ -270,21 +254,19 @@ def _print_table(plan: StiffnessPlan) -> None:
             if p.samples == 0:
                 print(f"torque {name}: no feasible sample to compare")
                 continue
-            print(f"torque {name}: needed minus produced {p.gap_mean:+.3g} N m on average "
+            say(f"torque {name}: needed minus produced {p.gap_mean:+.3g} N m on average "
                   f"(RMS {p.gap_rms:.3g}) over {p.samples} feasible samples; moving the spring "
                   f"rest angle by {math.degrees(p.shift):+.3g} deg to "
                   f"{math.degrees(p.spring_rest):.4g} deg closes it on average "
                   f"(RMS left {p.residual_rms:.3g} N m)")
     else:
-        print("torque check needs a [body] table (mass) in the leg file")
+        say("torque check needs a [body] table (mass) in the leg file")
 
 
 @command("plan", "PAM pressures for a foot stiffness ellipse over take-off, with feasibility",
          _cfg_plan)
 def _cmd_plan(args: argparse.Namespace) -> int:
-    a = _number("--a", args.a, positive=True)
-    b = _number("--b", args.b, positive=True)
-    th = _number("--theta-e-deg", args.theta_e_deg, positive=False)
+    a, b, th = args.a, args.b, args.theta_e_deg
     given = [v is not None for v in (a, b, th)]
     if any(given) and not all(given):
         raise PlanError("give --a, --b and --theta-e-deg together (or a --schedule)")
@@ -301,7 +283,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if not all(given) and schedule is None and leg.plan is None:
         raise PlanError("no foot stiffness ellipse: give --a, --b and --theta-e-deg, or "
                         f"--schedule CSV, or a [plan] table in {leg.source}")
-    torque_weight = _number("--torque-weight", args.torque_weight, positive=True)
+    torque_weight = args.torque_weight
     if torque_weight is not None and not args.with_torque:
         raise PlanError("--torque-weight goes with --with-torque")
     if not leg.legacy or args.with_torque:
@@ -315,7 +297,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             loaded=args.loaded, with_torque=args.with_torque,
             torque_weight=1.0 if torque_weight is None else torque_weight)
         if args.json:
-            emit_json(mplan.to_dict())
+            emit_json(mplan.to_dict(), mplan.JSON_NULLABLE)
         else:
             _print_muscle_table(mplan)
         if out is not None:
@@ -329,7 +311,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         leg, a, b, None if th is None else math.radians(th), schedule=schedule,
         loaded=args.loaded, diagonal=diagonal)
     if args.json:
-        emit_json({**plan.to_dict(), **_legacy_contract(plan)})
+        emit_json({**plan.to_dict(), **_legacy_contract(plan)}, plan.JSON_NULLABLE)
     else:
         _print_table(plan)
     if out is not None:

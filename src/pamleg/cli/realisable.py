@@ -10,8 +10,17 @@ import numpy as np
 
 from ..errors import PamlegError
 from ..output import OutputError, check_output_dir, render_artifact, write_atomic
+from ..ranges import RATIO, SEMI_AXIS
 from ..studies.realisable import ENTRY_NAMES, realisable_set
-from ._common import CommandTable, emit_json, leg_from_args, posture_args
+from ._common import (
+    CommandTable,
+    emit_json,
+    leg_from_args,
+    posture_args,
+    posture_from_args,
+    ranged,
+    say,
+)
 
 __all__ = ["COMMANDS"]
 
@@ -20,34 +29,21 @@ COMMANDS = CommandTable()
 command = COMMANDS.command
 
 
-def _positive(flag: str, text: str | None) -> float | None:
-    if text is None:
-        return None
-    try:
-        value = float(text)
-    except ValueError:
-        raise PamlegError(f"{flag}: not a number: {text!r}") from None
-    if not (math.isfinite(value) and value > 0.0):
-        raise PamlegError(f"{flag} must be positive and finite, got {text}")
-    return value
-
-
 def _cfg(p: argparse.ArgumentParser) -> None:
     posture_args(p)
-    p.add_argument("--scale", metavar="M", help="sqrt(a b) held over the ellipse grid, m "
-                   "(default: the [study] held ellipse's)")
-    p.add_argument("--max-ratio", metavar="R", default="5",
-                   help="largest a/b of the grid (default 5; the grid runs from 1)")
+    p.add_argument("--scale", metavar="M", type=ranged(SEMI_AXIS),
+                   help="sqrt(a b) held over the ellipse grid, m (default: the [study] held "
+                        f"ellipse's; within {SEMI_AXIS.text()})")
+    p.add_argument("--max-ratio", metavar="R", default=5.0, type=ranged(RATIO),
+                   help="largest a/b of the grid (default 5; the grid runs from 1; within "
+                        f"{RATIO.text()})")
     p.add_argument("--out", metavar="DIR", help="write the region figure (PNG, SVG, CSV) to DIR")
 
 
 @command("realisable", "the joint stiffness set the muscles produce over 0..p_max (a zonotope "
          "in K11, K12, K22) and the foot ellipses it realises exactly at a posture", _cfg)
 def _cmd_realisable(args: argparse.Namespace) -> int:
-    scale = _positive("--scale", args.scale)
-    max_ratio = _positive("--max-ratio", args.max_ratio)
-    if max_ratio < 1.0:
-        raise PamlegError(f"--max-ratio must be at least 1, got {args.max_ratio}")
+    scale, max_ratio = args.scale, args.max_ratio
     out = None
     if args.out is not None:
         try:
@@ -60,11 +56,7 @@ def _cmd_realisable(args: argparse.Namespace) -> int:
             raise PamlegError(f"{leg.source}: no [study] table with a held ellipse: give "
                               "--scale M")
         scale = math.sqrt(leg.study.a * leg.study.b)
-    knee, hip = math.radians(args.knee_deg), math.radians(args.hip_deg)
-    for name, q, (lo, hi) in (("knee", knee, leg.limits.knee), ("hip", hip, leg.limits.hip)):
-        if not lo <= q <= hi:
-            raise PamlegError(f"--{name}-deg {math.degrees(q):g} is outside the leg's [limits] "
-                              f"[{math.degrees(lo):g}, {math.degrees(hi):g}] deg")
+    knee, hip = posture_from_args(args, leg)
     ratio = np.linspace(1.0, max_ratio, 41)
     r = realisable_set(leg, knee, hip, scale=scale, ratio=ratio)
     if out is not None:
@@ -97,20 +89,20 @@ def _cmd_realisable(args: argparse.Namespace) -> int:
         emit_json(result)
         return 0
     used = [n for n, u in zip(r.names, r.used, strict=True) if u]
-    print(f"posture knee {args.knee_deg:g} deg, hip {args.hip_deg:g} deg; muscles in the set: "
+    say(f"posture knee {args.knee_deg:g} deg, hip {args.hip_deg:g} deg; muscles in the set: "
           f"{', '.join(used) or 'none'}" + (f" (not ok here: "
                                             f"{', '.join(set(r.names) - set(used))})"
                                             if len(used) < len(r.names) else ""))
-    print(f"realisable K_q over 0..p_max: a {z.dimension}-dimensional zonotope in "
+    say(f"realisable K_q over 0..p_max: a {z.dimension}-dimensional zonotope in "
           f"(K11, K12, K22) with {len(z.vertices)} vertices, K12 from "
           f"{z.vertices[:, 1].min():.4g} to {z.vertices[:, 1].max():.4g} N m/rad")
     for v in z.vertices:
         print(f"  vertex  K11 {v[0]:10.4g}  K12 {v[1]:10.4g}  K22 {v[2]:10.4g}")
-    print(f"foot ellipses with sqrt(a b) = {r.scale:.4g} m: {r.fraction:.1%} of the grid "
+    say(f"foot ellipses with sqrt(a b) = {r.scale:.4g} m: {r.fraction:.1%} of the grid "
           f"(theta_e 0..180 deg x a/b 1..{max_ratio:g}) realisable exactly")
     if "held" in result:
         h = result["held"]
-        print(f"held ellipse a {h['a']:g} m, b {h['b']:g} m, theta_e "
+        say(f"held ellipse a {h['a']:g} m, b {h['b']:g} m, theta_e "
               f"{math.degrees(h['theta_e']):g} deg: "
               f"{'realisable' if h['realisable'] else 'not realisable'} here")
     return 0

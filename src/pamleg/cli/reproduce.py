@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ._common import CommandTable, emit_json, leg_from_args
+from ._common import CommandTable, emit_json, leg_from_args, say
 
 __all__ = ["COMMANDS"]
 
@@ -34,8 +34,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         emit_json({"out": str(result.out), "files": [p.name for p in result.files],
                     "claims": counts})
         return 0
-    print(f"wrote {len(result.files)} files to {result.out}/ (open report.html)")
-    print(f"claims: {counts['agree']} agree, {counts['disagree']} disagree, "
+    say(f"wrote {len(result.files)} files to {result.out}/ (open report.html)")
+    say(f"claims: {counts['agree']} agree, {counts['disagree']} disagree, "
           f"{counts['cannot_check']} cannot be checked")
     sys.stdout.flush()
     return 0

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 
 from ..takeoff import plan_takeoff, stiffness_range
-from ._common import CommandTable, emit_json, leg_from_args, text_table
+from ._common import CommandTable, emit_json, leg_from_args, say, text_table
 
 __all__ = ["COMMANDS"]
 
@@ -38,7 +38,7 @@ def _cmd_takeoff(args: argparse.Namespace) -> int:
              math.degrees(plan.knee[i]), math.degrees(plan.hip[i])] for i in idx]
     print(text_table(rows, ["t (s)", "x (m)", "y (m)", "vx (m/s)", "vy (m/s)", "ax (m/s2)",
                         "ay (m/s2)", "knee (deg)", "hip (deg)"]))
-    print(f"{plan.t.size} samples; knee moves {math.degrees(np.ptp(plan.knee)):.1f} deg, "
+    say(f"{plan.t.size} samples; knee moves {math.degrees(np.ptp(plan.knee)):.1f} deg, "
           f"hip {math.degrees(np.ptp(plan.hip)):.1f} deg")
     return 0
 
@@ -59,6 +59,6 @@ def _cmd_range(args: argparse.Namespace) -> int:
                          f"t={at[1]['t']:.3g} s, p={at[1]['pressure'] / 1e6:.3g} MPa"])
     print(text_table(rows, ["joint", "form", "min (N m/rad)", "max (N m/rad)", "max at"]))
     p0, p1 = out["pressure"]
-    print(f"pressure {p0 / 1e6:g}..{p1 / 1e6:g} MPa over {rng.plan.t.size} take-off samples; "
+    say(f"pressure {p0 / 1e6:g}..{p1 / 1e6:g} MPa over {rng.plan.t.size} take-off samples; "
           f"points with a muscle not ok: knee {out['knee']['not_ok']}, hip {out['hip']['not_ok']}")
     return 0

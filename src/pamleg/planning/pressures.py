@@ -271,8 +271,14 @@ class PressurePlan:
             out["torque_gap_max"] = np.max(np.abs(gap), axis=0)
         return out
 
+    #: Key paths (``fnmatch`` patterns) of :meth:`to_dict` that may hold null:
+    #: ``unconstrained`` where the request has no unique unbounded solution, the
+    #: realised ellipse and its axis error where the realised foot stiffness is
+    #: not positive definite (or is a circle).
+    JSON_NULLABLE = ("unconstrained.*", "realised.*", "axis_error")
+
     def to_dict(self) -> dict[str, Any]:
-        """The JSON object of ``pamleg plan`` for any muscle set.
+        """The JSON object of ``pamleg plan`` for any muscle set (nulls: :attr:`JSON_NULLABLE`).
 
         Returns
         -------
