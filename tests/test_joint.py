@@ -71,7 +71,7 @@ def _lambdify(expr, geometry, keys):
 
 def _paper_form(geometry, arm):
     # Eqs. (5)/(8): d * dF/dl * dl/dth + k with the moment arm held at d; pamleg takes
-    # the muscle term's magnitude (docs/errata.md 1).
+    # the muscle term's magnitude (ERRATA 10).
     dF = sp.diff(F_OF_L, _ell).subs(_ell, L_SYM)
     return arm * sp.Abs(dF * sp.diff(L_SYM, _th)) + _k
 

@@ -40,7 +40,7 @@ with ``a_c`` the planned centroid acceleration.  The leg pushes the ground
 with ``-f``; by virtual work the joint torque that holds it (the generalised
 force in the direction of increasing angle, as in :mod:`pamleg.joint`) is
 ``tau = J^T (-f)`` (Eq. 13 reads ``f = J^-T tau`` and so has the sign of the
-force the leg exerts, see ``docs/errata.md``).  Differentiating ``tau`` at a
+force the leg exerts, see ERRATA 20).  Differentiating ``tau`` at a
 constant foot stiffness gives the restoring joint stiffness
 ``K_q = -dtau/dq = J^T K_F J + (dJ^T/dq) f`` (ERRATA 7,
 :func:`pamleg.kinematics.geometric_stiffness`).

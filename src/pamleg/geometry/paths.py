@@ -3,7 +3,7 @@
 A muscle is the straight line between two points fixed in two bodies of the
 planar chain trunk -(hip)- thigh -(knee)- shank (frames in
 :mod:`pamleg.model.muscles`).  With ``d = P_ins(q) - P_org(q)`` and
-``l = |d|`` (ERRATA 3 and 4 generalised to any muscle set):
+``l = |d|`` (ERRATA 3 and 4 generalised to any muscle set, ERRATA 23):
 
     g_i  = d . d_i / l
     H_ij = (d_i . d_j + d . d_ij - g_i g_j) / l
@@ -185,7 +185,7 @@ class MusclePaths:
 
 
 def muscle_paths(leg: _HasMuscles, knee: ArrayLike, hip: ArrayLike) -> MusclePaths:
-    """Length, moment arms and Hessian of every muscle of `leg` (ERRATA 4 generalised).
+    """Length, moment arms and Hessian of every muscle of `leg` (ERRATA 23).
 
     Parameters
     ----------

@@ -1,6 +1,6 @@
 """The loads of a take-off: ground reaction and the joint torque that holds it.
 
-Sign conventions (``docs/errata.md`` note 11): ``f`` is the ground reaction
+Sign conventions (ERRATA 20): ``f`` is the ground reaction
 on the foot, the leg pushes with ``-f`` and the joint torque that holds it is
 ``tau = J^T (-f)``.
 """

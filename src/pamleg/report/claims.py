@@ -270,7 +270,7 @@ def _ratio_claims(c: Computation) -> list[Claim]:
         f"{n} samples; b held at {st.b:g} m: falls at knee {fb['knee'][1]}, hip "
         f"{fb['hip'][1]} of {n}",
         ok, "True with a held (b shrinks), the opposite with b held: the paper does not say "
-        "which is held (docs/errata.md)."))
+        "which is held (ERRATA 17)."))
     # Conclusion 2: a/b = 4, theta_e = 90 deg gives stable jumping.
     want = PAPER["stable_jump"]
     key = next((k for k in keys if math.isclose(s.families[k].ratio, want["ratio"])), None)

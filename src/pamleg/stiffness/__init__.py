@@ -1,4 +1,4 @@
-"""Joint torque and stiffness of a leg's muscle set (ERRATA 4 generalised)."""
+"""Joint torque and stiffness of a leg's muscle set (ERRATA 23)."""
 
 from .muscleset import (
     AffineTerms,

@@ -3,7 +3,7 @@
 The kernels fuse, per posture and muscle, what :mod:`pamleg.geometry.paths`
 (muscle length, moment arms ``g``, Hessian ``H``) and Chou's law
 (:mod:`pamleg.muscle`, Eq. 2) compute, and sum ``K_q = sum F' g g^T + F H +
-diag(k)`` (ERRATA 4 generalised) without temporaries.  They are used only for
+diag(k)`` (ERRATA 23) without temporaries.  They are used only for
 large batches of legs whose muscles all follow Chou's law; every entry point
 returns ``None`` when it does not apply and the caller takes the NumPy path.
 ``tests/test_stiffness_kernels.py`` checks kernel against NumPy to 1e-12.

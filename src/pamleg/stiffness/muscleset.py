@@ -1,4 +1,4 @@
-"""Torque and the full joint stiffness of any muscle set (ERRATA 4 generalised).
+"""Torque and the full joint stiffness of any muscle set (ERRATA 23).
 
 For muscles of tension ``F_m(l_m, p_m)`` along paths ``l_m(q)`` with moment
 arms ``g_m = dl_m/dq`` and Hessians ``H_m = d2l_m/dq2``, and torsional springs
@@ -255,7 +255,7 @@ def leg_stiffness(leg, knee: ArrayLike, hip: ArrayLike,  # noqa: ANN001 - Leg
                   pressures: ArrayLike) -> NDArray:
     """Full restoring joint stiffness ``K_q`` of `leg`'s muscle set, N m/rad.
 
-    ``K_q = sum_m (dF/dl) g g^T + F H + diag(k)`` (ERRATA 4 generalised).
+    ``K_q = sum_m (dF/dl) g g^T + F H + diag(k)`` (ERRATA 23).
 
     Parameters
     ----------
