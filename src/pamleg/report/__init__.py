@@ -12,6 +12,8 @@
     Figures 2, 3, 6, 8-12 and two beyond the paper, each with its data.
 ``html``
     The self-contained ``report.html``.
+``errata``
+    pamleg's errata list (``docs/errata.md``) and the report's appendix of it.
 ``writer``
     Output checks, rendering, atomic writes, progress.
 """

@@ -13,6 +13,7 @@ from ..artifacts import Claim, FigureArtifact
 from ..studies import CRITERIA
 from .claims import format_intervals
 from .compute import Computation
+from .errata import with_errata_appendix
 from .paper import PAPER
 
 __all__ = ["findings", "render_html"]
@@ -192,6 +193,7 @@ def _img(png: bytes) -> str:
     return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
 
 
+@with_errata_appendix
 def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[FigureArtifact],
                 pngs: dict[str, bytes], extra_note: str | None = None,
                 plan_names: Sequence[str] = (), beyond: Sequence = (),
