@@ -167,3 +167,16 @@ def test_to_jsonable_nullable_paths():
         "realised": {"a": [1.0, None]}, "error": [0.1, None]}
     assert to_jsonable({"x": [1.0, 2.0]}, nullable=()) == {"x": [1.0, 2.0]}
     assert _common.TEXT_WIDTH == 100
+
+
+def test_docs_list_every_range():
+    from pathlib import Path
+
+    import pamleg.ranges as ranges
+
+    doc = (Path(__file__).resolve().parents[1] / "docs/cli.md").read_text(encoding="utf-8")
+    for name in ranges.__all__:
+        r = getattr(ranges, name)
+        if isinstance(r, ranges.Range) and name != "SCHEDULE_ANGLE_DEG":
+            row = next(line for line in doc.splitlines() if line.startswith(f"| `{name}`"))
+            assert r.text() in row, (name, row)

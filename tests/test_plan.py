@@ -539,7 +539,10 @@ def test_schedule_csv_is_interpolated_onto_the_takeoff(tleg, takeoff_leg_dict, t
     ("t,a,b,theta_e_deg\n", r"no data rows"),
     ("", r"empty file"),
     ("t,a,b,theta_e_deg\n0,0.1,x,90\n", r"row 1, column b: not a number"),
-    ("t,a,b,theta_e_deg\n0,0.1,0.1,90\n0.1,0,0.1,90\n", r"row 2, column a: .*positive"),
+    ("t,a,b,theta_e_deg\n0,0.1,0.1,90\n0.1,0,0.1,90\n",
+     r"row 2, column a: must be within \[0.0001, 10\] m"),
+    ("t,a,b,theta_e_deg\n0,0.1,0.1,90\n0.1,0.1,0.1,1e300\n",  # issue 9 class 1
+     r"row 2, column theta_e_deg: must be within \[-360, 360\] deg"),
     ("t,a,b,theta_e_deg\n0,0.1,0.1,nan\n", r"row 1, column theta_e_deg: must be finite"),
     ("t,a,b,theta_e_deg\n-0.1,0.1,0.1,90\n", r"row 1, column t: .*before the take-off"),
     ("t,a,b,theta_e_deg\n0.2,0.1,0.1,90\n0.1,0.1,0.1,90\n", r"row 2, column t: .*increase"),

@@ -11,6 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import PlanError
 from ..leg import StiffnessSchedule
+from ..ranges import ANGLE_DEG, SEMI_AXIS
 
 __all__ = ["SCHEDULE_COLUMNS", "load_schedule_csv", "schedule_on_samples", "takeoff_ellipse"]
 
@@ -61,7 +62,8 @@ def load_schedule_csv(path: str | Path) -> StiffnessSchedule:
     The header names the columns ``t`` (s), ``a``, ``b`` (m) and
     ``theta_e_deg`` (deg), in any order; every column must be there and no
     other.  One row per time, times strictly increasing and not negative,
-    semi-axes positive, all values finite.  Blank lines are skipped.
+    semi-axes and angles inside :data:`pamleg.ranges.SEMI_AXIS` and
+    :data:`pamleg.ranges.ANGLE_DEG`, all values finite.  Blank lines are skipped.
 
     Parameters
     ----------
@@ -109,9 +111,12 @@ def load_schedule_csv(path: str | Path) -> StiffnessSchedule:
                                 f"{cell.strip()!r}") from None
             if not math.isfinite(value):
                 raise PlanError(f"{src}: row {i}, column {name}: must be finite, got {value}")
-            if name in ("a", "b") and value <= 0.0:
-                raise PlanError(f"{src}: row {i}, column {name}: semi-axis must be positive, "
-                                f"got {value:g}")
+            rng = {"a": SEMI_AXIS, "b": SEMI_AXIS, "theta_e_deg": ANGLE_DEG}.get(name)
+            if rng is not None:
+                try:
+                    rng.check(value)
+                except ValueError as exc:
+                    raise PlanError(f"{src}: row {i}, column {name}: {exc}") from None
             if name == "t" and value < 0.0:
                 raise PlanError(f"{src}: row {i}, column t: t = {value:g} s is before the "
                                 "take-off starts (t = 0)")
