@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import stat
 import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -42,6 +44,7 @@ from numpy.typing import NDArray
 from .errors import LegError
 from .io.muscles import (
     check_muscle_paths,
+    check_taut_somewhere,
     legacy_muscles,
     pam_parameters,
     read_muscles,
@@ -50,6 +53,7 @@ from .io.muscles import (
 from .io.tables import Table
 from .joint import pam_length
 from .model import Muscle, Spring
+from .model import ranges as R
 from .model.legacy import PAM, JointGeometry
 from .muscle import STRETCH_TOLERANCE
 
@@ -401,13 +405,15 @@ _rad = math.radians
 
 
 def _segments(t: Table) -> Segments:
-    return Segments(t.number("l1", positive=True), t.number("l2", positive=True),
-                    t.number("l3", positive=True))
+    return Segments(*(t.number(key, positive=True, within=R.LENGTH)
+                      for key in ("l1", "l2", "l3")))
 
 
 def _limits(t: Table) -> Limits:
-    knee = tuple(map(_rad, t.interval("knee_deg")))
-    hip = tuple(map(_rad, t.interval("hip_deg")))
+    # Each limit within [-180, 180] deg: at most one turn wide, so every check
+    # over the range (reach, grids) does bounded work.
+    knee = tuple(map(_rad, t.interval("knee_deg", within=R.LIMIT_DEG)))
+    hip = tuple(map(_rad, t.interval("hip_deg", within=R.LIMIT_DEG)))
     return Limits(knee=knee, hip=hip)  # type: ignore[arg-type]
 
 
@@ -415,25 +421,27 @@ def _pam(t: Table) -> PAM:
     return PAM(**pam_parameters(t, None))
 
 
+def _joint_keys(t: Table, offsets: tuple[str, str, str]) -> tuple[float, ...]:
+    return (*(t.number(key, positive=True, within=R.OFFSET) for key in offsets),
+            t.number("l0", positive=True, within=R.LENGTH),
+            t.number("k", nonnegative=True, within=R.SPRING_K),
+            _rad(t.number("spring_rest_deg", 0.0, within=R.ANGLE_DEG)))
+
+
 def _knee(t: Table) -> JointGeometry:
-    return JointGeometry.knee(
-        t.number("t1", positive=True), t.number("r2", positive=True),
-        t.number("t2", positive=True), t.number("l0", positive=True),
-        t.number("k", nonnegative=True), _rad(t.number("spring_rest_deg", 0.0)))
+    return JointGeometry.knee(*_joint_keys(t, ("t1", "r2", "t2")))
 
 
 def _hip(t: Table) -> JointGeometry:
-    return JointGeometry.hip(
-        t.number("h1", positive=True), t.number("h2", positive=True),
-        t.number("t4", positive=True), t.number("l0", positive=True),
-        t.number("k", nonnegative=True), _rad(t.number("spring_rest_deg", 0.0)))
+    return JointGeometry.hip(*_joint_keys(t, ("h1", "h2", "t4")))
 
 
 def _takeoff(t: Table) -> Takeoff:
-    duration = t.number("duration", positive=True)
-    samples = t.integer("samples", minimum=MIN_TAKEOFF_SAMPLES)
-    start = t.vector("start", 2)
-    liftoff = t.vector("liftoff", 2)
+    duration = t.number("duration", positive=True, within=R.DURATION)
+    samples = t.integer("samples", minimum=MIN_TAKEOFF_SAMPLES,
+                        maximum=R.MAX_TAKEOFF_SAMPLES)
+    start = t.vector("start", 2, within=R.POSITION)
+    liftoff = t.vector("liftoff", 2, within=R.POSITION)
     lambdas = tuple(t.number(f"lambda{i}", 3.0) for i in range(1, 5))
     for i, lam in enumerate(lambdas, start=1):
         if lam < 3.0:
@@ -441,24 +449,41 @@ def _takeoff(t: Table) -> Takeoff:
         if lam != int(lam):
             raise t.fail(f"lambda{i}", f"must be a whole number: (t - t_f)^lambda of Eq. (1) "
                          f"is not real before t_f otherwise, got {lam:g}")
-    height = t.optional_number("jump_height", positive=True)
-    distance = t.optional_number("jump_distance")
+        t._check_range(f"lambda{i}", lam, R.LAMBDA)
+    height = t.optional_number("jump_height", positive=True, within=R.JUMP_HEIGHT)
+    distance = t.optional_number("jump_distance", within=R.JUMP_DISTANCE)
     velocity = None
     if "liftoff_velocity" in t.data:
         if height is not None or distance is not None:
             raise t.fail("liftoff_velocity", "give either liftoff_velocity or "
                          "jump_height/jump_distance, not both")
-        velocity = t.vector("liftoff_velocity", 2)
+        velocity = t.vector("liftoff_velocity", 2, within=R.VELOCITY)
     else:
         t.used.add("liftoff_velocity")
         if height is None:
             raise t.fail("jump_height", "missing (or give liftoff_velocity)")
-    accel = t.vector("liftoff_acceleration", 2) if "liftoff_acceleration" in t.data else None
+    accel = (t.vector("liftoff_acceleration", 2, within=R.ACCELERATION)
+             if "liftoff_acceleration" in t.data else None)
     t.used.add("liftoff_acceleration")
+    shaping = []
+    for key, (la, lb) in (("u1", lambdas[:2]), ("u2", lambdas[2:])):
+        u = t.number(key, 0.0)
+        # Largest |u t^la (t - T)^lb| on [0, T], at t = T la / (la + lb); in logs
+        # so that no power overflows.
+        if u != 0.0:
+            log_peak = (math.log(abs(u)) + (la + lb) * math.log(duration)
+                        + la * math.log(la) + lb * math.log(lb) - (la + lb) * math.log(la + lb))
+            if log_peak > math.log(R.SHAPING_PEAK.hi):
+                raise t.fail(key, f"the shaping term of Eq. (1) would move the centroid by "
+                             f"{'%.3g' % math.exp(log_peak) if log_peak < 700 else 'over 1e300'}"
+                             f" m (u t^lambda (t - T)^lambda peaks there); at most "
+                             f"{R.SHAPING_PEAK.hi:g} m is accepted (docs/leg-file.md)")
+        shaping.append(u)
     return Takeoff(
         duration=duration, samples=samples, start=start, liftoff=liftoff,  # type: ignore[arg-type]
-        start_acceleration=t.vector("start_acceleration", 2, [0.0, 0.0]),  # type: ignore[arg-type]
-        u1=t.number("u1", 0.0), u2=t.number("u2", 0.0),
+        start_acceleration=t.vector("start_acceleration", 2, [0.0, 0.0],  # type: ignore[arg-type]
+                                    within=R.ACCELERATION),
+        u1=shaping[0], u2=shaping[1],
         lambdas=lambdas,  # type: ignore[arg-type]
         given_velocity=velocity,  # type: ignore[arg-type]
         given_liftoff_acceleration=accel,  # type: ignore[arg-type]
@@ -468,25 +493,31 @@ def _takeoff(t: Table) -> Takeoff:
 
 
 def _body(t: Table) -> Body:
-    return Body(mass=t.number("mass", positive=True),
-                gravity=t.number("gravity", STANDARD_GRAVITY, positive=True))
+    return Body(mass=t.number("mass", positive=True, within=R.MASS),
+                gravity=t.number("gravity", STANDARD_GRAVITY, positive=True, within=R.GRAVITY))
 
 
 def _landing(t: Table) -> Landing:
-    knee = tuple(map(_rad, t.vector("knee_deg", None)))
-    hip = tuple(map(_rad, t.vector("hip_deg", None)))
+    knee = tuple(map(_rad, t.vector("knee_deg", None, within=R.ANGLE_DEG,
+                                    max_entries=R.MAX_LANDING_STATES)))
+    hip = tuple(map(_rad, t.vector("hip_deg", None, within=R.ANGLE_DEG,
+                                   max_entries=R.MAX_LANDING_STATES)))
     n = len(knee)
     if len(hip) != n:
         raise t.fail("hip_deg", f"must have as many entries as knee_deg ({n}), got {len(hip)}")
 
     def per_state(table: Table, key: str, label: str) -> tuple[float, ...]:
-        values = table.vector(key, None)
+        values = table.vector(key, None, max_entries=R.MAX_LANDING_STATES)
         if len(values) == 1:
             values = values * n
         if len(values) != n:
             raise t.fail(label, f"must have 1 or {n} entries, got {len(values)}")
         if any(v < 0.0 for v in values):
             raise t.fail(label, f"pressures must not be negative, got {list(values)}")
+        for v in values:
+            if not R.LANDING_PRESSURE.contains(v):
+                raise t.fail(label, f"{v:g} is outside the range {R.LANDING_PRESSURE} that "
+                             "pamleg accepts (docs/leg-file.md)")
         return values
 
     if "pressure" in t.data:
@@ -496,6 +527,9 @@ def _landing(t: Table) -> Landing:
                              "pressure table, not both")
         t.used.add("pressure")
         sub = Table(t.source, t.name, t.data["pressure"])
+        if len(sub.data) > R.MAX_MUSCLES:
+            raise t.fail("pressure", f"names {len(sub.data)} muscles; a leg has at most "
+                         f"{R.MAX_MUSCLES}")
         pressures = {name: per_state(sub, name, f"pressure.{name}") for name in sub.data}
         sub.used.update(sub.data)
     else:
@@ -510,12 +544,18 @@ def _study(t: Table) -> Study:
     for key, (lo, _) in (("a_range", a_range), ("b_range", b_range)):
         if lo <= 0.0:
             raise t.fail(key, f"semi-axes must be positive, got min {lo:g}")
+    for key, bounds in (("a_range", a_range), ("b_range", b_range)):
+        for v in bounds:
+            t._check_range(key, v, R.SEMI_AXIS)
     return Study(
-        a=t.number("a", positive=True), b=t.number("b", positive=True),
-        theta_e=_rad(t.number("theta_e_deg")),
+        a=t.number("a", positive=True, within=R.SEMI_AXIS),
+        b=t.number("b", positive=True, within=R.SEMI_AXIS),
+        theta_e=_rad(t.number("theta_e_deg", within=R.ANGLE_DEG)),
         a_range=a_range, b_range=b_range,
-        theta_e_range=tuple(map(_rad, t.interval("theta_e_range_deg"))),  # type: ignore[arg-type]
-        ratios=t.vector("ratios", None, positive=True),
+        theta_e_range=tuple(map(_rad, t.interval(  # type: ignore[arg-type]
+            "theta_e_range_deg", within=R.ANGLE_DEG))),
+        ratios=t.vector("ratios", None, positive=True, within=R.RATIO,
+                        max_entries=R.MAX_RATIOS),
     )
 
 
@@ -523,7 +563,7 @@ def _study(t: Table) -> Study:
 
 
 def _plan(t: Table) -> StiffnessSchedule:
-    times = t.vector("t", None)
+    times = t.vector("t", None, within=R.TIME, max_entries=R.MAX_SCHEDULE_POINTS)
     n = len(times)
     if times[0] < 0.0:
         raise t.fail("t", f"times must not be negative, got {times[0]:g}")
@@ -531,7 +571,9 @@ def _plan(t: Table) -> StiffnessSchedule:
         raise t.fail("t", f"times must increase strictly, got {list(times)}")
     values = {}
     for key in ("a", "b", "theta_e_deg"):
-        v = t.vector(key, None, positive=key != "theta_e_deg")
+        v = t.vector(key, None, positive=key != "theta_e_deg",
+                     within=R.ANGLE_DEG if key == "theta_e_deg" else R.SEMI_AXIS,
+                     max_entries=R.MAX_SCHEDULE_POINTS)
         if len(v) == 1:
             v = v * n
         if len(v) != n:
@@ -558,17 +600,21 @@ def _check_reach(leg: Leg) -> None:
     """The PAM must reach its attachment points over the joint's whole range.
 
     The longest muscle length over ``[min, max]`` must not exceed
-    ``l0 (1 + STRETCH_TOLERANCE)``; the attachment points must not coincide.
+    ``l0 (1 + STRETCH_TOLERANCE)``; the attachment points must not coincide;
+    and the PAM must be able to pull somewhere in the range
+    (:func:`pamleg.io.muscles.check_taut_somewhere`).
     """
-    for joint, (lo, hi), key in ((leg.knee, leg.limits.knee, "knee_deg"),
-                                 (leg.hip, leg.limits.hip, "hip_deg")):
-        # l(theta) is largest where theta + phi = pi (mod 2 pi), else at an end.
-        candidates = [lo, hi]
-        n = math.ceil((lo + joint.phi - math.pi) / (2 * math.pi))
-        while (c := math.pi - joint.phi + 2 * math.pi * n) <= hi:
-            candidates.append(c)
-            n += 1
-        lengths = pam_length(np.asarray(candidates), joint.R, joint.t, joint.phi)[0]
+    for joint, (lo, hi), key, muscle in ((leg.knee, leg.limits.knee, "knee_deg", leg.muscles[0]),
+                                         (leg.hip, leg.limits.hip, "hip_deg", leg.muscles[1])):
+        # l(theta) is largest where theta + phi = pi (mod 2 pi), smallest where
+        # theta + phi = 0 (mod 2 pi), else at an end.  The limits lie within one
+        # turn ([limits]), so each family holds at most two candidates.
+        turns = np.arange(math.floor((lo + joint.phi) / (2 * math.pi)) - 1,
+                          math.ceil((hi + joint.phi) / (2 * math.pi)) + 2)
+        inner = np.concatenate([math.pi - joint.phi + 2 * math.pi * turns,
+                                -joint.phi + 2 * math.pi * turns])
+        candidates = np.concatenate([[lo, hi], inner[(inner >= lo) & (inner <= hi)]])
+        lengths = pam_length(candidates, joint.R, joint.t, joint.phi)[0]
         longest = float(lengths.max())
         where = math.degrees(candidates[int(lengths.argmax())])
         if longest > joint.l0 * (1.0 + STRETCH_TOLERANCE):
@@ -582,6 +628,7 @@ def _check_reach(leg: Leg) -> None:
         if math.isclose(joint.R, joint.t, rel_tol=1e-12) and 2 * math.pi * n - joint.phi <= hi:
             raise LegError(leg.source, joint.name, None,
                            "the PAM attachment points coincide inside the joint range")
+        check_taut_somewhere(leg.source, joint.name, muscle, float(lengths.min()), longest)
 
 
 def leg_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Leg:
@@ -671,20 +718,58 @@ def load_leg(path: str | Path) -> Leg:
         If the file is missing, is not TOML, or any table or key is invalid.
     """
     path = Path(path)
+    return _parse(_read_leg_text(path), str(path))
+
+
+def _read_leg_text(path: Path) -> str:
+    """The text of a leg file: a regular file of at most ``LEG_FILE_BYTES``, UTF-8.
+
+    Checked with ``os.stat`` before opening (a FIFO, a device such as
+    ``/dev/zero`` or a directory is refused, never read), opened non-blocking
+    and read with a bounded read, so no leg file can hang or exhaust memory.
+    """
     try:
-        text = path.read_text(encoding="utf-8")
+        info = os.stat(path)
     except FileNotFoundError:
         raise LegError(str(path), None, None, "no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise LegError(str(path), None, None, f"cannot read: {exc}") from None
-    return _parse(text, str(path))
+    except OSError as exc:
+        raise LegError(str(path), None, None, f"cannot read: {exc.strerror or exc}") from None
+    if not stat.S_ISREG(info.st_mode):
+        kind = "a directory" if stat.S_ISDIR(info.st_mode) else "not a regular file"
+        raise LegError(str(path), None, None, f"cannot read: {kind} (a leg file must be a "
+                       "regular file)")
+    if info.st_size > R.LEG_FILE_BYTES:
+        raise LegError(str(path), None, None, f"file is {info.st_size} bytes; a leg file is "
+                       f"at most {R.LEG_FILE_BYTES} bytes (1 MiB)")
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as f:
+            if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):  # replaced since the stat
+                raise LegError(str(path), None, None, "cannot read: not a regular file")
+            data = f.read(R.LEG_FILE_BYTES + 1)
+    except OSError as exc:
+        raise LegError(str(path), None, None, f"cannot read: {exc.strerror or exc}") from None
+    if len(data) > R.LEG_FILE_BYTES:
+        raise LegError(str(path), None, None, f"a leg file is at most {R.LEG_FILE_BYTES} bytes "
+                       "(1 MiB)")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise LegError(str(path), None, None, f"cannot read: not UTF-8 text ({exc.reason} at "
+                       f"byte {exc.start})") from None
 
 
 def _parse(text: str, source: str) -> Leg:
+    # A UTF-8 byte-order mark (some Windows editors write one) is not TOML: drop it.
+    text = text.removeprefix("\ufeff")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise LegError(source, None, None, f"not valid TOML: {exc}") from None
+    except RecursionError:
+        raise LegError(source, None, None, "not a leg file: arrays or inline tables nested "
+                       "too deeply for the TOML parser (a leg file nests only a few levels)"
+                       ) from None
     return leg_from_dict(data, source)
 
 

@@ -18,10 +18,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import PamlegError
+from .errors import LegError, PamlegError
 from .joint import evaluate_joint
 from .kinematics import inverse_kinematics, knee_branch
 from .leg import Leg, Takeoff
+from .muscle import state_names
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -393,6 +394,23 @@ class StiffnessRange:
         return out
 
 
+def _require_ok_somewhere(leg: Leg, joint: str, state: NDArray) -> None:
+    """Refuse a take-off during which `joint`'s muscle is never ``ok`` (at 0 Pa: geometry).
+
+    Every bound of the paper's studies is taken over the ``ok`` points; with
+    none they would all be NaN.  The leg file passed its checks, so the muscle
+    can pull somewhere inside the joint limits, only not along this take-off.
+    """
+    if np.any(state == 0):
+        return
+    names, counts = np.unique(state_names(state), return_counts=True)
+    seen = ", ".join(f"{name} at {n}" for name, n in zip(names, counts, strict=True))
+    raise LegError(leg.source, joint, "l0",
+                   f"the {joint} PAM is never ok during the take-off ({seen} of "
+                   f"{state.size} samples), so the paper's stiffness range is empty: change "
+                   f"its geometry or rest length, or the [takeoff]")
+
+
 def stiffness_range(leg: Leg, plan: TakeoffPlan | None = None, n_pressures: int = 61
                     ) -> StiffnessRange:
     """Knee and hip stiffness over all take-off samples and pressures 0..p_max.
@@ -416,7 +434,8 @@ def stiffness_range(leg: Leg, plan: TakeoffPlan | None = None, n_pressures: int 
     Raises
     ------
     LegError
-        If the leg has ``[[muscle]]`` tables instead of the paper's layout.
+        If the leg has ``[[muscle]]`` tables instead of the paper's layout, or
+        if a joint's muscle is ``ok`` at no take-off sample.
     """
     leg.require_paper_layout("stiffness-range")
     plan = plan_takeoff(leg) if plan is None else plan
@@ -424,6 +443,7 @@ def stiffness_range(leg: Leg, plan: TakeoffPlan | None = None, n_pressures: int 
     parts = {}
     for name, joint, angle in (("knee", leg.knee, plan.knee), ("hip", leg.hip, plan.hip)):
         r = evaluate_joint(joint, leg.pam, angle[:, None], p[None, :])
+        _require_ok_somewhere(leg, name, r.state[:, 0])
         parts[name] = {"exact": r.stiffness, "paper": r.stiffness_paper, "state": r.state}
     return StiffnessRange(pressure=p, knee=parts["knee"], hip=parts["hip"], plan=plan)
 

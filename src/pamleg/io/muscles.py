@@ -20,11 +20,12 @@ from ..errors import LegError
 from ..forcelaw import LAWS
 from ..geometry.paths import attachment_points, path_arrays
 from ..model import BODIES, JOINTS, Attachment, Muscle, Spring
-from ..muscle import STRETCH_TOLERANCE
+from ..model import ranges as R
+from ..muscle import STRETCH_TOLERANCE, MuscleState, free_contraction, state_names
 from .tables import Table
 
-__all__ = ["AXIS_CLEARANCE", "MAX_BRAID_DEG", "check_muscle_paths", "legacy_muscles",
-           "read_muscles", "read_springs"]
+__all__ = ["AXIS_CLEARANCE", "MAX_BRAID_DEG", "check_muscle_paths", "check_taut_somewhere",
+           "legacy_muscles", "read_muscles", "read_springs"]
 
 MAX_BRAID_DEG = 54.7  # at or above arctan(sqrt 2) the muscle cannot contract
 
@@ -62,19 +63,21 @@ def pam_parameters(t: Table, defaults: Mapping[str, float] | None) -> dict[str, 
                          else "missing (and no [pam] table gives a default)")
         return t.number(key, **kw)
 
-    d0 = get("d0", "d0", positive=True)
+    d0 = get("d0", "d0", positive=True, within=R.DIAMETER)
     if "alpha0_deg" in t.data or "alpha0" not in d:
         alpha0_deg = get("alpha0_deg", "alpha0_deg", positive=True)
         if alpha0_deg >= MAX_BRAID_DEG:
             raise t.fail("alpha0_deg", f"braid angle {alpha0_deg:g} deg is at or above 54.7 "
                          "deg (arctan sqrt 2): the muscle cannot contract")
+        t._check_range("alpha0_deg", alpha0_deg, R.ALPHA0_DEG)
         alpha0 = math.radians(alpha0_deg)
     else:
         t.used.add("alpha0_deg")
         alpha0 = d["alpha0"]
-    return {"d0": d0, "alpha0": alpha0, "p_max": get("p_max", "p_max", positive=True),
+    return {"d0": d0, "alpha0": alpha0,
+            "p_max": get("p_max", "p_max", positive=True, within=R.P_MAX),
             "max_contraction": get("max_contraction", "max_contraction", positive=True,
-                                   below=1.0)}
+                                   below=1.0, within=R.MAX_CONTRACTION)}
 
 
 def _attachment(t: Table, key: str) -> Attachment:
@@ -88,7 +91,7 @@ def _attachment(t: Table, key: str) -> Attachment:
                      f"got {raw!r}")
     try:
         body = sub.string("body", choices=BODIES)
-        along, across = sub.vector("at", 2)
+        along, across = sub.vector("at", 2, within=R.ATTACHMENT)
         sub.finish()
     except LegError as exc:
         raise t.fail(f"{key}.{exc.key}", exc.what) from None
@@ -120,6 +123,9 @@ def read_muscles(source: str, tables: Any, pam: Mapping[str, float] | None
     """
     if not isinstance(tables, list) or not tables:
         raise LegError(source, "muscle", None, "must be an array of tables ([[muscle]])")
+    if len(tables) > R.MAX_MUSCLES:
+        raise LegError(source, "muscle", None, f"a leg has at most {R.MAX_MUSCLES} muscles "
+                       f"(docs/leg-file.md), this file gives {len(tables)}")
     muscles: list[Muscle] = []
     for i, data in enumerate(tables, start=1):
         t = Table(source, f"muscle[{i}]", data)
@@ -133,7 +139,7 @@ def read_muscles(source: str, tables: Any, pam: Mapping[str, float] | None
         if origin.body == insertion.body:
             raise t.fail("insertion", f"both ends are on the {origin.body}: a muscle must span "
                          "a joint")
-        l0 = t.number("l0", positive=True)
+        l0 = t.number("l0", positive=True, within=R.LENGTH)
         params = pam_parameters(t, pam if pam is not None else {})
         law = t.string("law", "chou", choices=tuple(LAWS))
         t.finish()
@@ -155,12 +161,15 @@ def read_springs(source: str, tables: Any) -> tuple[Spring, ...]:
     """
     if not isinstance(tables, list):
         raise LegError(source, "spring", None, "must be an array of tables ([[spring]])")
+    if len(tables) > R.MAX_SPRINGS:
+        raise LegError(source, "spring", None, f"a leg has at most {R.MAX_SPRINGS} springs "
+                       f"(docs/leg-file.md), this file gives {len(tables)}")
     springs = []
     for i, data in enumerate(tables, start=1):
         t = Table(source, f"spring[{i}]", data)
         joint = t.string("joint", choices=JOINTS)
-        springs.append(Spring(joint, t.number("k", nonnegative=True),
-                              math.radians(t.number("rest_deg", 0.0))))
+        springs.append(Spring(joint, t.number("k", nonnegative=True, within=R.SPRING_K),
+                              math.radians(t.number("rest_deg", 0.0, within=R.ANGLE_DEG))))
         t.finish()
     return tuple(springs)
 
@@ -199,6 +208,44 @@ def legacy_muscles(l2: float, pam: Mapping[str, float], knee: Any, hip: Any
     )
     springs = (Spring("knee", knee.k, knee.spring_rest), Spring("hip", hip.k, hip.spring_rest))
     return muscles, springs
+
+
+def check_taut_somewhere(source: str, table: str, muscle: Muscle, shortest: float,
+                         longest: float) -> None:
+    """A muscle must be able to pull somewhere over the box of joint limits.
+
+    Its length there spans ``[shortest, longest]`` (a path's length is
+    continuous in the joint angles).  No longer than ``l0 (1 +
+    STRETCH_TOLERANCE)`` (checked before), the muscle is ``ok`` on an interval
+    of lengths that reaches up to that bound, so it can pull somewhere if and
+    only if it is ``ok`` at `longest`; otherwise it is over-contracted or slack
+    at every posture the leg can take and every number about it would be NaN.
+
+    Parameters
+    ----------
+    source : str
+    table : str
+        Table for the message (``'knee'``, ``'muscle[2] bi'``).
+    muscle : Muscle
+    shortest, longest : float, m
+        Extremes of the muscle's length over the joint limits.
+
+    Raises
+    ------
+    LegError
+        Naming `table` and ``l0``.
+    """
+    law = LAWS[muscle.law]
+    state = int(law.state(np.array([[longest]]), np.zeros((1, 1)), [muscle])[0, 0])
+    if state == MuscleState.OK:
+        return
+    pull = min(muscle.max_contraction, float(free_contraction(muscle.alpha0)))
+    raise LegError(source, table, "l0",
+                   f"the PAM is never taut over the joint limits: {state_names(state)} "
+                   f"everywhere (its length {shortest:.4g}-{longest:.4g} m is a contraction "
+                   f"of at least {100 * (1 - longest / muscle.l0):.3g} % of rest length "
+                   f"{muscle.l0:g} m; it pulls only below {100 * pull:.3g} %, set by "
+                   "max_contraction and alpha0_deg)")
 
 
 def _segment_distance(o: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -304,3 +351,4 @@ def check_muscle_paths(source: str, muscles: Sequence[Muscle], l2: float,
                            f"{measure.closest_axis(kq, hq)} axis at knee "
                            f"{math.degrees(kq):.1f} deg, hip {math.degrees(hq):.1f} deg (it must "
                            f"clear every joint it spans by {AXIS_CLEARANCE * 1e3:g} mm)")
+        check_taut_somewhere(source, table, m, shortest, longest)

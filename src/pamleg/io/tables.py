@@ -6,6 +6,7 @@ import math
 from typing import Any
 
 from ..errors import LegError
+from ..model.ranges import MAX_ENTRIES, Range
 
 __all__: list[str] = []  # used by the readers of pamleg.io and pamleg.leg only
 
@@ -33,15 +34,20 @@ class Table:
 
     def _check_number(self, key: str, value: Any) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.fail(key, f"must be a number, got {value!r}")
+            raise self.fail(key, f"must be a number, got {_short(value)}")
         value = float(value)
         if not math.isfinite(value):
             raise self.fail(key, f"must be finite, got {value}")
         return value
 
+    def _check_range(self, key: str, value: float, within: Range | None) -> None:
+        if within is not None and not within.contains(value):
+            raise self.fail(key, f"{value:g} is outside the range {within} that pamleg "
+                            "accepts (docs/leg-file.md)")
+
     def number(self, key: str, default: Any = None, *, positive: bool = False,
                nonnegative: bool = False, below: float | None = None,
-               above: float | None = None) -> float:
+               above: float | None = None, within: Range | None = None) -> float:
         raw = self._raw(key, REQUIRED if default is None else default)
         value = self._check_number(key, raw)
         if positive and value <= 0.0:
@@ -52,6 +58,7 @@ class Table:
             raise self.fail(key, f"must be below {below:g}, got {value:g}")
         if above is not None and value <= above:
             raise self.fail(key, f"must be above {above:g}, got {value:g}")
+        self._check_range(key, value, within)
         return value
 
     def optional_number(self, key: str, **kw: Any) -> float | None:
@@ -60,30 +67,40 @@ class Table:
             return None
         return self.number(key, **kw)
 
-    def integer(self, key: str, default: Any = None, *, minimum: int) -> int:
+    def integer(self, key: str, default: Any = None, *, minimum: int,
+                maximum: int | None = None) -> int:
         raw = self._raw(key, REQUIRED if default is None else default)
         if isinstance(raw, bool) or not isinstance(raw, int):
             raise self.fail(key, f"must be a whole number, got {raw!r}")
         if raw < minimum:
             raise self.fail(key, f"must be at least {minimum}, got {raw}")
+        if maximum is not None and raw > maximum:
+            raise self.fail(key, f"must be at most {maximum} (docs/leg-file.md), got {raw}")
         return raw
 
     def vector(self, key: str, n: int | None, default: Any = None, *,
-               positive: bool = False) -> tuple[float, ...]:
+               positive: bool = False, within: Range | None = None,
+               max_entries: int = MAX_ENTRIES) -> tuple[float, ...]:
         raw = self._raw(key, REQUIRED if default is None else default)
         if not isinstance(raw, list):
-            raise self.fail(key, f"must be an array of numbers, got {raw!r}")
+            raise self.fail(key, f"must be an array of numbers, got {_short(raw)}")
         if n is not None and len(raw) != n:
             raise self.fail(key, f"must have {n} entries, got {len(raw)}")
         if n is None and len(raw) == 0:
             raise self.fail(key, "must not be empty")
+        if len(raw) > max_entries:
+            raise self.fail(key, f"must have at most {max_entries} entries (docs/leg-file.md), "
+                            f"got {len(raw)}")
         values = tuple(self._check_number(key, v) for v in raw)
         if positive and any(v <= 0.0 for v in values):
-            raise self.fail(key, f"entries must be positive, got {list(values)}")
+            raise self.fail(key, f"entries must be positive, got {_short(list(values))}")
+        for v in values:
+            self._check_range(key, v, within)
         return values
 
-    def interval(self, key: str, default: Any = None) -> tuple[float, float]:
-        lo, hi = self.vector(key, 2, default)
+    def interval(self, key: str, default: Any = None, *,
+                 within: Range | None = None) -> tuple[float, float]:
+        lo, hi = self.vector(key, 2, default, within=within)
         if lo >= hi:
             raise self.fail(key, f"[min, max] needs min < max, got [{lo:g}, {hi:g}]")
         return lo, hi
@@ -104,3 +121,9 @@ class Table:
 
 
 REQUIRED = object()
+
+
+def _short(value: Any, limit: int = 80) -> str:
+    """``repr(value)`` cut to `limit` characters (a message stays one short line)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."

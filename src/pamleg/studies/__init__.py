@@ -294,8 +294,13 @@ def stiffness_bounds(rng: StiffnessRange) -> dict[str, dict[str, tuple[NDArray, 
             lo, hi = rng.bounds(joint, form)
             out[form][joint] = (np.full(n, lo), np.full(n, hi))
         part = getattr(rng, joint)
-        K = np.where(part["state"] == 0, part["exact"], np.nan)  # (n, pressures)
-        out["posture"][joint] = (np.nanmin(K, axis=1), np.nanmax(K, axis=1))
+        ok = part["state"] == 0  # (n, pressures)
+        # A sample where the muscle is never ok has no range: NaN, which no
+        # stiffness satisfies (computed without NumPy's All-NaN warning).
+        some = ok.any(axis=1)
+        lo = np.where(ok, part["exact"], np.inf).min(axis=1)
+        hi = np.where(ok, part["exact"], -np.inf).max(axis=1)
+        out["posture"][joint] = (np.where(some, lo, np.nan), np.where(some, hi, np.nan))
     return out
 
 

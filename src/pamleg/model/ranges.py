@@ -1,0 +1,134 @@
+"""The documented range of every numeric leg-file key and every size (data only).
+
+Each range is generous for any real robot leg (a millimetre to ten metres,
+a kilopascal to a hundred megapascal) but stays well inside where float
+arithmetic is meaningful: a product of any two in-range quantities, and the
+polynomials of Eq. (1) over the take-off, stay finite and far from
+underflow.  The readers of :mod:`pamleg.io` refuse a value outside its range
+with the range in the message; ``docs/leg-file.md`` lists them with the
+reason for each bound.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = [
+    "ACCELERATION",
+    "ALPHA0_DEG",
+    "ANGLE_DEG",
+    "ATTACHMENT",
+    "DIAMETER",
+    "DURATION",
+    "GRAVITY",
+    "JUMP_DISTANCE",
+    "JUMP_HEIGHT",
+    "LAMBDA",
+    "LANDING_PRESSURE",
+    "LEG_FILE_BYTES",
+    "LENGTH",
+    "LIMIT_DEG",
+    "MASS",
+    "MAX_CONTRACTION",
+    "MAX_ENTRIES",
+    "MAX_LANDING_STATES",
+    "MAX_MUSCLES",
+    "MAX_RATIOS",
+    "MAX_SCHEDULE_POINTS",
+    "MAX_SPRINGS",
+    "MAX_TAKEOFF_SAMPLES",
+    "OFFSET",
+    "POSITION",
+    "P_MAX",
+    "RATIO",
+    "SEMI_AXIS",
+    "SHAPING_PEAK",
+    "SPRING_K",
+    "STUDY_GRID",
+    "TIME",
+    "VELOCITY",
+    "Range",
+]
+
+
+@dataclass(frozen=True)
+class Range:
+    """A closed interval ``[lo, hi]`` (``hi`` open if `hi_open`) with its unit.
+
+    Attributes
+    ----------
+    lo, hi : float
+        Bounds, in `unit`.
+    unit : str
+        Unit for messages (``'m'``, ``'deg'``, ``''`` for none).
+    hi_open : bool
+        True if `hi` itself is excluded.
+    """
+
+    lo: float
+    hi: float
+    unit: str = ""
+    hi_open: bool = False
+
+    def contains(self, value: float) -> bool:
+        """True if `value` lies in the range.
+
+        Parameters
+        ----------
+        value : float
+
+        Returns
+        -------
+        bool
+        """
+        return self.lo <= value and (value < self.hi if self.hi_open else value <= self.hi)
+
+    def __str__(self) -> str:
+        close = ")" if self.hi_open else "]"
+        return f"[{self.lo:g}, {self.hi:g}{close}" + (f" {self.unit}" if self.unit else "")
+
+
+# Geometry, m.
+LENGTH = Range(1e-3, 10.0, "m")  # segment lengths l1 l2 l3, rest lengths l0
+OFFSET = Range(1e-4, 10.0, "m")  # [knee] t1 r2 t2, [hip] h1 h2 t4 (positive)
+ATTACHMENT = Range(-10.0, 10.0, "m")  # [[muscle]] at = [along, across]
+LIMIT_DEG = Range(-180.0, 180.0, "deg")  # each joint limit: at most one turn wide
+ANGLE_DEG = Range(-360.0, 360.0, "deg")  # spring rest, landing postures, ellipse angle
+
+# PAM (Eq. 2).
+DIAMETER = Range(1e-4, 1.0, "m")
+ALPHA0_DEG = Range(1.0, 54.7, "deg", hi_open=True)  # arctan sqrt 2 = 54.74 deg: no contraction
+P_MAX = Range(1e3, 1e8, "Pa")
+MAX_CONTRACTION = Range(1e-3, 0.9)
+SPRING_K = Range(0.0, 1e6, "N m/rad")
+
+# Take-off (Eq. 1).
+DURATION = Range(1e-3, 10.0, "s")
+POSITION = Range(-100.0, 100.0, "m")  # start, liftoff
+VELOCITY = Range(-1e3, 1e3, "m/s")  # liftoff_velocity entries
+ACCELERATION = Range(-1e4, 1e4, "m/s^2")  # start/liftoff_acceleration entries
+JUMP_HEIGHT = Range(1e-6, 1e3, "m")
+JUMP_DISTANCE = Range(-1e4, 1e4, "m")
+LAMBDA = Range(3.0, 20.0)  # whole numbers
+SHAPING_PEAK = Range(0.0, 100.0, "m")  # largest |u t^la (t - T)^lb| over take-off
+
+# Body.
+MASS = Range(1e-3, 1e4, "kg")
+GRAVITY = Range(1e-2, 100.0, "m/s^2")
+
+# Landing, study, plan.
+LANDING_PRESSURE = Range(0.0, 1e8, "Pa")
+SEMI_AXIS = Range(1e-4, 10.0, "m")  # a, b of Eq. (20) and their sweep ranges
+RATIO = Range(1e-2, 1e2)  # a/b of Fig. 10
+TIME = Range(0.0, 10.0, "s")  # [plan] t
+
+# Sizes, checked before any work.
+MAX_TAKEOFF_SAMPLES = 100_000
+MAX_MUSCLES = 32
+MAX_SPRINGS = 32
+MAX_LANDING_STATES = 1000
+MAX_RATIOS = 100
+MAX_SCHEDULE_POINTS = 10_000
+MAX_ENTRIES = 10_000  # any other array in a leg file
+LEG_FILE_BYTES = 1 << 20  # 1 MiB
+STUDY_GRID = Range(2, 100_001)  # points per sweep and of the feasibility grid
