@@ -474,9 +474,9 @@ def _takeoff(t: Table) -> Takeoff:
             log_peak = (math.log(abs(u)) + (la + lb) * math.log(duration)
                         + la * math.log(la) + lb * math.log(lb) - (la + lb) * math.log(la + lb))
             if log_peak > math.log(R.SHAPING_PEAK.hi):
-                raise t.fail(key, f"the shaping term of Eq. (1) would move the centroid by "
-                             f"{'%.3g' % math.exp(log_peak) if log_peak < 700 else 'over 1e300'}"
-                             f" m (u t^lambda (t - T)^lambda peaks there); at most "
+                peak = f"{math.exp(log_peak):.3g}" if log_peak < 700 else "over 1e300"
+                raise t.fail(key, f"the shaping term u t^lambda (t - T)^lambda of Eq. (1) "
+                             f"would move the centroid by {peak} m; at most "
                              f"{R.SHAPING_PEAK.hi:g} m is accepted (docs/leg-file.md)")
         shaping.append(u)
     return Takeoff(

@@ -57,6 +57,7 @@ from ..ellipse import (
     stiffness_error,
 )
 from ..leg import Leg, Study
+from ..model.ranges import STUDY_GRID
 from ..takeoff import StiffnessRange, TakeoffPlan, plan_takeoff, stiffness_range
 
 __all__ = [
@@ -734,6 +735,9 @@ def run_studies(leg: Leg, n_values: int = 201, n_grid: int = 2001,
     -------
     Studies
     """
+    for name, size in (("n_values", n_values), ("n_grid", n_grid)):
+        if not STUDY_GRID.contains(size):  # bounded work, docs/leg-file.md
+            raise ValueError(f"{name} must lie in {STUDY_GRID}, got {size}")
     plan = plan_takeoff(leg) if plan is None else plan
     rng = stiffness_range(leg, plan)
     fams = families(leg)
