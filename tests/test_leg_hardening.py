@@ -320,3 +320,11 @@ def test_every_range_is_in_the_leg_file_doc():
         value = getattr(ranges, name)
         if isinstance(value, ranges.Range):
             assert f"`{value}`" in doc, name
+
+
+def test_class3_reproduce_bounds_its_take_off_samples(run_main, write_leg, tmp_path):
+    """The studies' work grows as grid x samples: refused before it starts, naming the key."""
+    n = ranges.MAX_STUDY_SAMPLES + 1
+    path = write_leg(edit(r"^samples = 201 ", f"samples = {n} "))
+    assert_refused(run_main("reproduce", "--leg", path, "--out", tmp_path / "out"), path,
+                   "takeoff", "samples", f"at most {ranges.MAX_STUDY_SAMPLES}", f"got {n}")

@@ -36,6 +36,7 @@ __all__ = [
     "MAX_RATIOS",
     "MAX_SCHEDULE_POINTS",
     "MAX_SPRINGS",
+    "MAX_STUDY_SAMPLES",
     "MAX_TAKEOFF_SAMPLES",
     "OFFSET",
     "POSITION",
@@ -124,6 +125,7 @@ TIME = Range(0.0, 10.0, "s")  # [plan] t
 
 # Sizes, checked before any work.
 MAX_TAKEOFF_SAMPLES = 100_000
+MAX_STUDY_SAMPLES = 2001  # the Section 5.2 studies: STUDY_GRID values x samples x 2 x 2
 MAX_MUSCLES = 32
 MAX_SPRINGS = 32
 MAX_LANDING_STATES = 1000

@@ -56,8 +56,9 @@ from ..ellipse import (
     joint_to_ellipse,
     stiffness_error,
 )
+from ..errors import LegError
 from ..leg import Leg, Study
-from ..model.ranges import STUDY_GRID
+from ..model.ranges import MAX_STUDY_SAMPLES, STUDY_GRID
 from ..takeoff import StiffnessRange, TakeoffPlan, plan_takeoff, stiffness_range
 
 __all__ = [
@@ -734,11 +735,21 @@ def run_studies(leg: Leg, n_values: int = 201, n_grid: int = 2001,
     Returns
     -------
     Studies
+
+    Raises
+    ------
+    LegError
+        If the take-off has more than ``MAX_STUDY_SAMPLES`` samples.
     """
     for name, size in (("n_values", n_values), ("n_grid", n_grid)):
         if not STUDY_GRID.contains(size):  # bounded work, docs/leg-file.md
             raise ValueError(f"{name} must lie in {STUDY_GRID}, got {size}")
     plan = plan_takeoff(leg) if plan is None else plan
+    if plan.t.size > MAX_STUDY_SAMPLES:  # time and memory grow as n_grid x samples
+        raise LegError(leg.source, "takeoff", "samples",
+                       f"the Section 5.2 studies evaluate {n_grid} ellipses at every take-off "
+                       f"sample: at most {MAX_STUDY_SAMPLES} samples for them "
+                       f"(docs/leg-file.md), got {plan.t.size}")
     rng = stiffness_range(leg, plan)
     fams = families(leg)
     sweeps = {k: sweep(leg, f, plan=plan, n=n_values) for k, f in fams.items()}
