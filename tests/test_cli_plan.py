@@ -103,7 +103,11 @@ def test_best_and_loaded_extras(run_main, ref):
 
 
 def test_a_pressure_without_a_finite_value_is_null(run_main, reference_leg_dict, write_leg):
-    reference_leg_dict["knee"]["l0"] *= 1.6  # contraction above 1/3: the knee PAM is slack
+    # Contraction above 1/3 all through the take-off: the knee PAM is slack there; it
+    # still pulls near the bent knee limit (about 31.5 % < max_contraction), which a
+    # leg file needs (issue 9, class 1).
+    reference_leg_dict["knee"]["l0"] *= 1.46
+    reference_leg_dict["pam"]["max_contraction"] = 0.32
     leg_file = write_leg(reference_leg_dict, "slack_knee.toml")
     r = run_main("plan", "--leg", leg_file, *ELLIPSE, "--json")
     assert r.returncode == 0

@@ -173,9 +173,8 @@ NEVER_OK_IN_TAKEOFF = edit(r"^l0 = 0\.2262 ", "l0 = 0.28 ")
 def test_class1_never_ok_during_takeoff_loads_but_the_studies_refuse(run_main, write_leg):
     path = write_leg(NEVER_OK_IN_TAKEOFF)
     assert run_main("takeoff", "--leg", path).returncode == 0  # the leg itself is valid
-    for command in ("stiffness-range",):
-        assert_refused(run_main(command, "--leg", path), path, "knee", "l0",
-                       "never ok during the take-off", "over-contracted at 201 of 201")
+    assert_refused(run_main("stiffness-range", "--leg", path), path, "knee", "l0",
+                   "never ok during the take-off", "over-contracted at 201 of 201")
 
 
 def test_class1_never_ok_during_takeoff_reproduce_is_one_line(run_main, write_leg, tmp_path):

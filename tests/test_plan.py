@@ -163,7 +163,7 @@ def test_boundary_cases_on_both_sides(leg, fraction, reason):
 
 def test_slack_and_over_contracted_muscles_are_reasons(leg_dict):
     leg_dict["knee"]["l0"] = 0.30  # contraction 27-44 %: slack beyond 1/3 (alpha0 = 30 deg)
-    leg_dict["pam"]["max_contraction"] = 0.26
+    leg_dict["pam"]["max_contraction"] = 0.28  # ok up to 28 % (a leg file needs some ok)
     leg_dict["hip"]["l0"] = 0.185
     leg = _leg(leg_dict)
     knee = np.radians(np.linspace(-120, -35, 200))

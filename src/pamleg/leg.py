@@ -19,8 +19,11 @@ bi-articular PAMs, :mod:`pamleg.io.muscles`); or, the paper's layout,
 ``[plan]`` a foot stiffness schedule over take-off, see :class:`StiffnessSchedule`.
 
 Every key is checked when the leg is built; an unknown table or key, a
-missing key, a non-number, NaN, infinity or an unphysical value raises
-:class:`LegError`, whose message names the file, the key and what is wrong.
+missing key, a non-number, NaN, infinity, a value outside its documented range
+(:mod:`pamleg.model.ranges`, ``docs/leg-file.md``), an array or file above its
+size limit or an unphysical value (such as a muscle that can pull nowhere
+inside the joint limits) raises :class:`LegError`, whose message names the
+file, the key and what is wrong.
 """
 
 from __future__ import annotations
@@ -449,7 +452,7 @@ def _takeoff(t: Table) -> Takeoff:
         if lam != int(lam):
             raise t.fail(f"lambda{i}", f"must be a whole number: (t - t_f)^lambda of Eq. (1) "
                          f"is not real before t_f otherwise, got {lam:g}")
-        t._check_range(f"lambda{i}", lam, R.LAMBDA)
+        t.check_range(f"lambda{i}", lam, R.LAMBDA)
     height = t.optional_number("jump_height", positive=True, within=R.JUMP_HEIGHT)
     distance = t.optional_number("jump_distance", within=R.JUMP_DISTANCE)
     velocity = None
@@ -546,7 +549,7 @@ def _study(t: Table) -> Study:
             raise t.fail(key, f"semi-axes must be positive, got min {lo:g}")
     for key, bounds in (("a_range", a_range), ("b_range", b_range)):
         for v in bounds:
-            t._check_range(key, v, R.SEMI_AXIS)
+            t.check_range(key, v, R.SEMI_AXIS)
     return Study(
         a=t.number("a", positive=True, within=R.SEMI_AXIS),
         b=t.number("b", positive=True, within=R.SEMI_AXIS),

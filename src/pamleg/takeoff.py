@@ -408,7 +408,7 @@ def _require_ok_somewhere(leg: Leg, joint: str, state: NDArray) -> None:
     raise LegError(leg.source, joint, "l0",
                    f"the {joint} PAM is never ok during the take-off ({seen} of "
                    f"{state.size} samples), so the paper's stiffness range is empty: change "
-                   f"its geometry or rest length, or the [takeoff]")
+                   f"its geometry, rest length or PAM parameters, or the [takeoff]")
 
 
 def stiffness_range(leg: Leg, plan: TakeoffPlan | None = None, n_pressures: int = 61

@@ -69,7 +69,7 @@ def pam_parameters(t: Table, defaults: Mapping[str, float] | None) -> dict[str, 
         if alpha0_deg >= MAX_BRAID_DEG:
             raise t.fail("alpha0_deg", f"braid angle {alpha0_deg:g} deg is at or above 54.7 "
                          "deg (arctan sqrt 2): the muscle cannot contract")
-        t._check_range("alpha0_deg", alpha0_deg, R.ALPHA0_DEG)
+        t.check_range("alpha0_deg", alpha0_deg, R.ALPHA0_DEG)
         alpha0 = math.radians(alpha0_deg)
     else:
         t.used.add("alpha0_deg")

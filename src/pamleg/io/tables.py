@@ -40,7 +40,7 @@ class Table:
             raise self.fail(key, f"must be finite, got {value}")
         return value
 
-    def _check_range(self, key: str, value: float, within: Range | None) -> None:
+    def check_range(self, key: str, value: float, within: Range | None) -> None:
         if within is not None and not within.contains(value):
             raise self.fail(key, f"{value:g} is outside the range {within} that pamleg "
                             "accepts (docs/leg-file.md)")
@@ -58,7 +58,7 @@ class Table:
             raise self.fail(key, f"must be below {below:g}, got {value:g}")
         if above is not None and value <= above:
             raise self.fail(key, f"must be above {above:g}, got {value:g}")
-        self._check_range(key, value, within)
+        self.check_range(key, value, within)
         return value
 
     def optional_number(self, key: str, **kw: Any) -> float | None:
@@ -95,7 +95,7 @@ class Table:
         if positive and any(v <= 0.0 for v in values):
             raise self.fail(key, f"entries must be positive, got {_short(list(values))}")
         for v in values:
-            self._check_range(key, v, within)
+            self.check_range(key, v, within)
         return values
 
     def interval(self, key: str, default: Any = None, *,
