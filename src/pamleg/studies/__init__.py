@@ -56,7 +56,9 @@ from ..ellipse import (
     joint_to_ellipse,
     stiffness_error,
 )
+from ..errors import LegError
 from ..leg import Leg, Study
+from ..model.ranges import MAX_STUDY_SAMPLES, STUDY_GRID
 from ..takeoff import StiffnessRange, TakeoffPlan, plan_takeoff, stiffness_range
 
 __all__ = [
@@ -294,8 +296,13 @@ def stiffness_bounds(rng: StiffnessRange) -> dict[str, dict[str, tuple[NDArray, 
             lo, hi = rng.bounds(joint, form)
             out[form][joint] = (np.full(n, lo), np.full(n, hi))
         part = getattr(rng, joint)
-        K = np.where(part["state"] == 0, part["exact"], np.nan)  # (n, pressures)
-        out["posture"][joint] = (np.nanmin(K, axis=1), np.nanmax(K, axis=1))
+        ok = part["state"] == 0  # (n, pressures)
+        # A sample where the muscle is never ok has no range: NaN, which no
+        # stiffness satisfies (computed without NumPy's All-NaN warning).
+        some = ok.any(axis=1)
+        lo = np.where(ok, part["exact"], np.inf).min(axis=1)
+        hi = np.where(ok, part["exact"], -np.inf).max(axis=1)
+        out["posture"][joint] = (np.where(some, lo, np.nan), np.where(some, hi, np.nan))
     return out
 
 
@@ -728,8 +735,21 @@ def run_studies(leg: Leg, n_values: int = 201, n_grid: int = 2001,
     Returns
     -------
     Studies
+
+    Raises
+    ------
+    LegError
+        If the take-off has more than ``MAX_STUDY_SAMPLES`` samples.
     """
+    for name, size in (("n_values", n_values), ("n_grid", n_grid)):
+        if not STUDY_GRID.contains(size):  # bounded work, docs/leg-file.md
+            raise ValueError(f"{name} must lie in {STUDY_GRID}, got {size}")
     plan = plan_takeoff(leg) if plan is None else plan
+    if plan.t.size > MAX_STUDY_SAMPLES:  # time and memory grow as n_grid x samples
+        raise LegError(leg.source, "takeoff", "samples",
+                       f"the Section 5.2 studies evaluate {n_grid} ellipses at every take-off "
+                       f"sample: at most {MAX_STUDY_SAMPLES} samples for them "
+                       f"(docs/leg-file.md), got {plan.t.size}")
     rng = stiffness_range(leg, plan)
     fams = families(leg)
     sweeps = {k: sweep(leg, f, plan=plan, n=n_values) for k, f in fams.items()}
