@@ -313,11 +313,15 @@ def test_shipped_legs_are_inside_every_range(write_leg, name):
     assert load_leg(write_leg(pamleg.shipped_leg_text(name))) == pamleg.shipped_leg(name)
 
 
+#: Ranges of command-line flags: documented in docs/cli.md (tests/test_cli_hardening.py).
+CLI_RANGES = {"JOINT_STIFFNESS", "PRESSURE_MPA", "POSTURE_DEG", "TORQUE_WEIGHT", "GRID_RATIO"}
+
+
 def test_every_range_is_in_the_leg_file_doc():
     doc = (Path(__file__).parents[1] / "docs" / "leg-file.md").read_text(encoding="utf-8")
     for name in ranges.__all__:
         value = getattr(ranges, name)
-        if isinstance(value, ranges.Range):
+        if isinstance(value, ranges.Range) and name not in CLI_RANGES:
             assert f"`{value}`" in doc, name
 
 

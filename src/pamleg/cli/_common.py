@@ -22,7 +22,7 @@ import numpy as np
 
 from ..errors import LegError, PamlegError
 from ..leg import SHIPPED_LEGS, Leg, load_leg, reference_leg, shipped_leg
-from ..ranges import ANGLE_DEG, POSTURE_DEG, SEMI_AXIS, Range
+from ..model.ranges import ANGLE_DEG, POSTURE_DEG, SEMI_AXIS, Range
 
 __all__ = ["CommandTable", "NonFiniteResult", "check_range", "ellipse_args", "emit_json",
            "finite_float", "leg_from_args", "matrix_text", "positive_float", "posture_args",
@@ -172,7 +172,7 @@ def finite_float(text: str) -> float:
 
 
 def ranged(r: Range) -> Callable[[str], float]:
-    """argparse type: a finite number inside the range `r` (:mod:`pamleg.ranges`).
+    """argparse type: a finite number inside the range `r` (:mod:`pamleg.model.ranges`).
 
     Parameters
     ----------

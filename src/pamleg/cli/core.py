@@ -11,8 +11,8 @@ import numpy as np
 
 from ..errors import PamlegError
 from ..leg import SHIPPED_LEGS, Leg, shipped_leg_text
+from ..model.ranges import JOINT_STIFFNESS, PRESSURE_MPA
 from ..muscle import MuscleState
-from ..ranges import JOINT_STIFFNESS, PRESSURE_MPA
 from ._common import (
     CommandTable,
     ellipse_args,

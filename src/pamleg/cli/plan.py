@@ -33,10 +33,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..model.ranges import TORQUE_WEIGHT
 from ..output import OutputError, check_output_dir, render_artifact, write_atomic
 from ..plan import PlanError, StiffnessPlan, load_schedule_csv, plan_takeoff_stiffness
 from ..planning import PressurePlan, plan_takeoff_pressures
-from ..ranges import TORQUE_WEIGHT
 from ._common import CommandTable, ellipse_args, emit_json, leg_from_args, ranged, say, text_table
 
 __all__ = ["COMMANDS"]

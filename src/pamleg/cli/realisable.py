@@ -9,8 +9,8 @@ import sys
 import numpy as np
 
 from ..errors import PamlegError
+from ..model.ranges import GRID_RATIO, SEMI_AXIS
 from ..output import OutputError, check_output_dir, render_artifact, write_atomic
-from ..ranges import RATIO, SEMI_AXIS
 from ..studies.realisable import ENTRY_NAMES, realisable_set
 from ._common import (
     CommandTable,
@@ -34,9 +34,9 @@ def _cfg(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scale", metavar="M", type=ranged(SEMI_AXIS),
                    help="sqrt(a b) held over the ellipse grid, m (default: the [study] held "
                         f"ellipse's; within {SEMI_AXIS.text()})")
-    p.add_argument("--max-ratio", metavar="R", default=5.0, type=ranged(RATIO),
+    p.add_argument("--max-ratio", metavar="R", default=5.0, type=ranged(GRID_RATIO),
                    help="largest a/b of the grid (default 5; the grid runs from 1; within "
-                        f"{RATIO.text()})")
+                        f"{GRID_RATIO.text()})")
     p.add_argument("--out", metavar="DIR", help="write the region figure (PNG, SVG, CSV) to DIR")
 
 

@@ -11,6 +11,7 @@ reason for each bound.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 __all__ = [
@@ -21,6 +22,8 @@ __all__ = [
     "DIAMETER",
     "DURATION",
     "GRAVITY",
+    "GRID_RATIO",
+    "JOINT_STIFFNESS",
     "JUMP_DISTANCE",
     "JUMP_HEIGHT",
     "LAMBDA",
@@ -40,6 +43,8 @@ __all__ = [
     "MAX_TAKEOFF_SAMPLES",
     "OFFSET",
     "POSITION",
+    "POSTURE_DEG",
+    "PRESSURE_MPA",
     "P_MAX",
     "RATIO",
     "SEMI_AXIS",
@@ -47,6 +52,7 @@ __all__ = [
     "SPRING_K",
     "STUDY_GRID",
     "TIME",
+    "TORQUE_WEIGHT",
     "VELOCITY",
     "Range",
 ]
@@ -88,6 +94,38 @@ class Range:
         close = ")" if self.hi_open else "]"
         return f"[{self.lo:g}, {self.hi:g}{close}" + (f" {self.unit}" if self.unit else "")
 
+    def text(self) -> str:
+        """The range as printed in messages, e.g. ``'[0.0001, 10] m'``.
+
+        Returns
+        -------
+        str
+        """
+        return str(self)
+
+    def check(self, value: float) -> float:
+        """`value` if it is finite and inside the range.
+
+        Parameters
+        ----------
+        value : float
+
+        Returns
+        -------
+        float
+
+        Raises
+        ------
+        ValueError
+            With the range in the message.
+        """
+        value = float(value)
+        if not math.isfinite(value):
+            raise ValueError(f"must be finite, got {value!r}")
+        if not self.contains(value):
+            raise ValueError(f"must be within {self.text()}, got {value:g}")
+        return value
+
 
 # Geometry, m.
 LENGTH = Range(1e-3, 10.0, "m")  # segment lengths l1 l2 l3, rest lengths l0
@@ -122,6 +160,20 @@ LANDING_PRESSURE = Range(0.0, 1e8, "Pa")
 SEMI_AXIS = Range(1e-4, 10.0, "m")  # a, b of Eq. (20) and their sweep ranges
 RATIO = Range(1e-2, 1e2)  # a/b of Fig. 10
 TIME = Range(0.0, 10.0, "s")  # [plan] t
+
+# Command-line flags (docs/cli.md lists them with the reason for each bound).
+#: Joint stiffness of ``joint-to-ellipse``: below 1e-6 N m/rad the foot ellipse's
+#: axes exceed 1 km and come from rounding; above 1e6 no PAM leg is that stiff.
+JOINT_STIFFNESS = Range(1e-6, 1e6, "N m/rad")
+#: Pressure flags: ten times a DMSP's p_max either way (outside 0..p_max the
+#: muscle is evaluated and flagged by its state).
+PRESSURE_MPA = Range(-10.0, 10.0, "MPa")
+#: Any posture, even with --ignore-limits: one turn either way.
+POSTURE_DEG = Range(-360.0, 360.0, "deg")
+#: Weight of foot force against foot stiffness in the torque plan.
+TORQUE_WEIGHT = Range(1e-6, 1e6, "1/m")
+#: Largest a/b of a realisable-set grid (the grid runs from 1).
+GRID_RATIO = Range(1.0, 100.0)
 
 # Sizes, checked before any work.
 MAX_TAKEOFF_SAMPLES = 100_000

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import PlanError
 from ..leg import StiffnessSchedule
-from ..ranges import ANGLE_DEG, SEMI_AXIS
+from ..model.ranges import ANGLE_DEG, SEMI_AXIS
 
 __all__ = ["SCHEDULE_COLUMNS", "load_schedule_csv", "schedule_on_samples", "takeoff_ellipse"]
 
@@ -62,8 +62,8 @@ def load_schedule_csv(path: str | Path) -> StiffnessSchedule:
     The header names the columns ``t`` (s), ``a``, ``b`` (m) and
     ``theta_e_deg`` (deg), in any order; every column must be there and no
     other.  One row per time, times strictly increasing and not negative,
-    semi-axes and angles inside :data:`pamleg.ranges.SEMI_AXIS` and
-    :data:`pamleg.ranges.ANGLE_DEG`, all values finite.  Blank lines are skipped.
+    semi-axes and angles inside :data:`pamleg.model.ranges.SEMI_AXIS` and
+    :data:`pamleg.model.ranges.ANGLE_DEG`, all values finite.  Blank lines are skipped.
 
     Parameters
     ----------
