@@ -1,0 +1,698 @@
+"""What the fuzz test (``tests/test_fuzz.py``) generates and how it judges one run.
+
+Three parts, used by the test and by a longer run outside CI:
+
+* **Leg files**: a shipped leg parsed with tomllib, ONE value perturbed
+  (:func:`perturbed_legs`), or a whole-file oddity (:func:`odd_leg_files`),
+  written back by the small TOML writer :func:`toml_dumps`.
+* **Commands**: :data:`COMMANDS`, one :class:`Command` per subcommand with a
+  flag strategy and the JSON paths where the contract allows ``null``.  A new
+  command (simulator, fitter, design search, server) joins by adding one entry.
+* **The verdict**: :func:`run_main` runs ``pamleg.cli.main`` in-process under a
+  time and memory bound and :func:`problems` lists what breaks the contract:
+  exit 0 with strict JSON of finite numbers (``null`` only on whitelisted
+  paths), or exit 2 with exactly one ``pamleg: error:`` line and nothing on
+  stdout; no Python warning; no traceback; within the time bound.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import fnmatch
+import io
+import json
+import math
+import re
+import resource
+import signal
+import time
+import tomllib
+import traceback
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hypothesis import strategies as st
+
+from pamleg.leg import SHIPPED_LEGS, shipped_leg_text
+
+#: Wall-clock bound of one in-process run, s.
+TIME_LIMIT = 10.0
+#: Address space one in-process run may add to the test process, bytes.
+MEMORY_LIMIT = 2 << 30
+
+SHIPPED = tuple(SHIPPED_LEGS)
+BASE_LEGS: dict[str, dict[str, Any]] = {n: tomllib.loads(shipped_leg_text(n)) for n in SHIPPED}
+
+# --------------------------------------------------------------------- TOML writer
+
+_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+
+
+def _key(key: str) -> str:
+    return key if _BARE_KEY.match(key) else json.dumps(key)
+
+
+def _value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)  # ASCII escapes: a subset of TOML basic strings
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    if isinstance(v, Mapping):
+        return "{" + ", ".join(f"{_key(k)} = {_value(x)}" for k, x in v.items()) + "}"
+    raise TypeError(f"cannot write {v!r} as TOML")
+
+
+def _is_table_array(v: Any) -> bool:
+    return isinstance(v, list) and bool(v) and all(isinstance(x, Mapping) for x in v)
+
+
+def toml_dumps(data: Mapping[str, Any]) -> str:
+    """TOML for any tomllib result without dates: top-level tables, inline tables below.
+
+    Parameters
+    ----------
+    data : mapping
+
+    Returns
+    -------
+    str
+    """
+    out = [f"{_key(k)} = {_value(v)}" for k, v in data.items()
+           if not isinstance(v, Mapping) and not _is_table_array(v)]
+    for k, v in data.items():
+        if isinstance(v, Mapping):
+            out += ["", f"[{_key(k)}]"] + [f"{_key(a)} = {_value(b)}" for a, b in v.items()]
+        elif _is_table_array(v):
+            for item in v:
+                out += ["", f"[[{_key(k)}]]"] + [f"{_key(a)} = {_value(b)}"
+                                                 for a, b in item.items()]
+    return "\n".join(out).lstrip("\n") + "\n"
+
+
+# --------------------------------------------------------------------- leg files
+
+#: Extreme magnitudes of issue 9 (floats and TOML integers).
+EXTREME_VALUES: tuple[Any, ...] = (
+    0.0, -0.0, -1.0, 1e-300, -1e-300, 5e-324, 1e300, -1e300, 1e308, -1e308,
+    math.nan, math.inf, -math.inf, 0, -1, 1, 2, 2**63 - 1, -(2**63), 10**30, 10**400,
+)
+#: Values of the wrong type.
+WRONG_TYPES: tuple[Any, ...] = ("x", "", "0.1", True, False, [], [1.0], [[]], ["a", "b"],
+                                {}, {"k": 1.0}, [1.0, 2.0, 3.0], [1.0] * 1000)
+#: Factors applied to a number of the shipped leg (plausible-looking but wrong).
+FACTORS = (-1.0, 0.5, 1.5, 2.0, 10.0, 1e3, 1e6, 1e-3, 1e-6)
+
+
+def _paths(node: Any, prefix: tuple = ()) -> list[tuple]:
+    """Every path into `node` (tables, arrays, their elements and leaves)."""
+    out = [prefix] if prefix else []
+    if isinstance(node, Mapping):
+        for k, v in node.items():
+            out += _paths(v, prefix + (k,))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            out += _paths(v, prefix + (i,))
+    return out
+
+
+def _table_paths(node: Any, prefix: tuple = ()) -> list[tuple]:
+    """Paths of every table (where an unknown key can be added), the root included."""
+    out = [prefix] if isinstance(node, Mapping) else []
+    if isinstance(node, Mapping):
+        for k, v in node.items():
+            out += _table_paths(v, prefix + (k,))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            out += _table_paths(v, prefix + (i,))
+    return out
+
+
+def _get(data: Any, path: tuple) -> Any:
+    for p in path:
+        data = data[p]
+    return data
+
+
+def _show(path: tuple) -> str:
+    return "".join(f"[{p}]" if isinstance(p, int) else (f".{p}" if i else p)
+                   for i, p in enumerate(path))
+
+
+@dataclass
+class LegCase:
+    """A leg given to a command: a shipped name, or file bytes and what was changed."""
+
+    base: str
+    what: str
+    data: bytes | None = field(default=None, repr=False)  # None: pass the shipped name
+
+    def __str__(self) -> str:
+        return f"{self.base} leg, {self.what}"
+
+
+@st.composite
+def perturbed_legs(draw: st.DrawFn, bases: Sequence[str] = SHIPPED) -> LegCase:
+    """A shipped leg with one key perturbed: extreme, wrong type, scaled, deleted or unknown."""
+    base = draw(st.sampled_from(tuple(bases)))
+    data = copy.deepcopy(BASE_LEGS[base])
+    kind = draw(st.sampled_from(("extreme", "extreme", "wrong-type", "scale", "delete",
+                                 "unknown")))
+    if kind == "unknown":
+        where = draw(st.sampled_from(_table_paths(data)))
+        name = draw(st.sampled_from(("unknown_key", "l0 ", "L0", "knee", "muscle", "x")))
+        _get(data, where)[name] = draw(st.sampled_from((1.0, "x", {"a": 1.0})))
+        what = f"unknown key {_show(where + (name,))}"
+    else:
+        path = draw(st.sampled_from(_paths(data)))
+        parent, last = _get(data, path[:-1]), path[-1]
+        old = parent[last]
+        if kind == "delete":
+            del parent[last]
+            what = f"deleted {_show(path)}"
+        else:
+            if kind == "scale" and isinstance(old, int | float) and not isinstance(old, bool):
+                new: Any = old * draw(st.sampled_from(FACTORS))
+            elif kind == "wrong-type":
+                new = draw(st.sampled_from(WRONG_TYPES))
+            else:
+                new = draw(st.sampled_from(EXTREME_VALUES))
+            parent[last] = new
+            what = f"{_show(path)} = {_value(new)[:60]} (was {_value(old)[:60]})"
+    return LegCase(base, what, toml_dumps(data).encode("utf-8"))
+
+
+def _deep(n: int) -> str:
+    return "x = " + "[" * n + "]" * n + "\n"
+
+
+@st.composite
+def odd_leg_files(draw: st.DrawFn) -> LegCase:
+    """A whole-file oddity: BOM, UTF-16, invalid UTF-8, deep nesting, truncation, empty."""
+    base = draw(st.sampled_from(SHIPPED))
+    text = shipped_leg_text(base)
+    raw = text.encode("utf-8")
+    kind = draw(st.sampled_from(("bom", "utf-16", "invalid-utf8", "deep-array", "deep-table",
+                                 "truncated", "empty", "nul", "only-comments", "binary")))
+    if kind == "bom":
+        data = b"\xef\xbb\xbf" + raw
+    elif kind == "utf-16":
+        data = text.encode("utf-16")
+    elif kind == "invalid-utf8":
+        at = draw(st.integers(0, len(raw)))
+        data = raw[:at] + draw(st.sampled_from((b"\xff", b"\xc3\x28", b"\xed\xa0\x80"))) + raw[at:]
+    elif kind == "deep-array":
+        data = (_deep(draw(st.sampled_from((100, 1000, 5000, 100_000)))) + text).encode()
+    elif kind == "deep-table":
+        n = draw(st.sampled_from((100, 1000, 5000)))
+        data = raw + ("\n[" + ".".join(["t"] * n) + "]\n").encode()
+    elif kind == "truncated":
+        at = draw(st.integers(0, len(raw) - 1))
+        data = raw[:at]
+    elif kind == "empty":
+        data = b""
+    elif kind == "nul":
+        at = draw(st.integers(0, len(raw)))
+        data = raw[:at] + b"\x00" + raw[at:]
+    elif kind == "only-comments":
+        data = b"# nothing here\n"
+    else:
+        data = bytes(range(256)) * 4
+    return LegCase(base, f"file oddity {kind}", data)
+
+
+# --------------------------------------------------------------------- flag values
+
+_NOT_NUMBERS = ("", "abc", "nan", "NaN", "inf", "-inf", "Infinity", "1e999", "-1e999", "0x10",
+                "1,5", " 1", "1_000", "\u0661", "--", "1e", "e5", "None", "true")
+
+
+def numbers(lo: float, hi: float) -> st.SearchStrategy[str]:
+    """Number text for a flag: typical values in [lo, hi] mixed with extremes and non-numbers."""
+    typical = st.floats(lo, hi, allow_nan=False).map(repr)
+    extreme = st.sampled_from(("0", "-0", "-1", "1e-300", "-1e-300", "5e-324", "1e-160",
+                               "1e300", "-1e300", "1e308", "-1e308", "1.7976931348623157e308",
+                               "1e-12", "1e12", "-1e12"))
+    anyfloat = st.floats(allow_nan=True, allow_infinity=True).map(repr)
+    return st.one_of(typical, typical, extreme, st.sampled_from(_NOT_NUMBERS), anyfloat)
+
+
+@dataclass(frozen=True)
+class LegInfo:
+    """What a flag strategy needs to know about the leg a command runs on."""
+
+    muscles: tuple[str, ...]
+    legacy: bool
+    knee: tuple[float, float]  # limits, deg
+    hip: tuple[float, float]
+
+
+def leg_info(base: str) -> LegInfo:
+    """:class:`LegInfo` of a shipped leg (also used for its perturbed copies)."""
+    d = BASE_LEGS[base]
+    muscles = (tuple(m["name"] for m in d["muscle"]) if "muscle" in d else ("knee", "hip"))
+    return LegInfo(muscles, "muscle" not in d, tuple(d["limits"]["knee_deg"]),
+                   tuple(d["limits"]["hip_deg"]))
+
+
+@st.composite
+def _angle(draw: st.DrawFn, lo: float, hi: float) -> str:
+    inside = st.floats(lo, hi).map(repr)
+    outside = st.one_of(st.floats(hi + 1e-6, hi + 400), st.floats(lo - 400, lo - 1e-6)).map(repr)
+    return draw(st.one_of(inside, inside, inside, outside, numbers(-720, 720)))
+
+
+def _posture(draw: st.DrawFn, info: LegInfo, *, typical: bool) -> list[str]:
+    if typical:
+        k = repr(0.5 * sum(info.knee))
+        h = repr(0.5 * sum(info.hip))
+    else:
+        k, h = draw(_angle(*info.knee)), draw(_angle(*info.hip))
+    return ["--knee-deg", k, "--hip-deg", h]
+
+
+def _pick(draw: st.DrawFn, typical: bool, good: str, fuzz: st.SearchStrategy[str]) -> str:
+    return good if typical else draw(fuzz)
+
+
+FlagFn = Callable[[st.DrawFn, LegInfo, bool, Path], list[str]]
+
+
+def _f_stiffness(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[str]:
+    args = _posture(draw, info, typical=typical)
+    mpa = numbers(0.0, 0.8)
+    if info.legacy and draw(st.booleans()):
+        for flag in ("--p-knee-mpa", "--p-hip-mpa"):
+            if typical or draw(st.booleans()):
+                args += [flag, _pick(draw, typical, "0.3", mpa)]
+        return args
+    names = st.sampled_from(info.muscles) if typical else st.one_of(
+        st.sampled_from(info.muscles), st.sampled_from(("nope", "", "knee", "KNEE", "bi")))
+    for _ in range(draw(st.integers(0, len(info.muscles) + (0 if typical else 1)))):
+        item = f"{draw(names)}={_pick(draw, typical, '0.3', mpa)}"
+        if not typical and draw(st.integers(0, 9)) == 0:
+            item = draw(st.sampled_from(("=0.3", "knee", "knee==0.3", "knee=", "=")))
+        args += ["--pressure", item]
+    return args
+
+
+def _f_e2j(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[str]:
+    return ["--a", _pick(draw, typical, "0.15", numbers(0.01, 0.5)),
+            "--b", _pick(draw, typical, "0.09", numbers(0.01, 0.5)),
+            "--theta-e-deg", _pick(draw, typical, "90", numbers(-360, 360)),
+            *_posture(draw, info, typical=typical)]
+
+
+def _f_j2e(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[str]:
+    return ["--k-knee", _pick(draw, typical, "5", numbers(0.1, 100)),
+            "--k-hip", _pick(draw, typical, "20", numbers(0.1, 100)),
+            *_posture(draw, info, typical=typical)]
+
+
+def _f_leg(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[str]:
+    if draw(st.integers(0, 3)) == 0:
+        return ["--list"]
+    return [draw(st.sampled_from(SHIPPED)) if typical else draw(st.one_of(
+        st.sampled_from(SHIPPED), st.sampled_from(("", "nope", "../reference", "Reference")),
+        st.text(max_size=8)))]
+
+
+def _f_takeoff(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[str]:
+    return ["--ignore-limits"] if draw(st.booleans()) else []
+
+
+def _f_none(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[str]:
+    return []
+
+
+def _schedule(draw: st.DrawFn, typical: bool, tmp: Path) -> Path:
+    n = 3 if typical else draw(st.integers(0, 4))
+    rows = ["t,a,b,theta_e_deg"]
+    for i in range(n):
+        if typical:
+            rows.append(f"{0.2 * i},0.15,0.09,90")
+        else:
+            rows.append(",".join(draw(numbers(0.0, 0.4)) for _ in range(4)))
+    path = tmp / "schedule.csv"
+    path.write_text("\n".join(rows) + "\n", encoding="utf-8")
+    return path
+
+
+def _f_plan(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[str]:
+    args: list[str] = []
+    if not typical and draw(st.integers(0, 5)) == 0:
+        args += ["--schedule", str(_schedule(draw, typical, tmp))]
+    else:
+        for flag, good, lo, hi in (("--a", "0.15", 0.01, 0.5), ("--b", "0.09", 0.01, 0.5),
+                                   ("--theta-e-deg", "90", -360, 360)):
+            if typical or draw(st.integers(0, 9)):
+                args += [flag, _pick(draw, typical, good, numbers(lo, hi))]
+    if info.legacy and draw(st.integers(0, 2)) == 0:
+        args += ["--best-diagonal", draw(st.sampled_from(("nonnegative", "feasible")))]
+    if draw(st.booleans()):
+        args.append("--loaded")
+    if not info.legacy or draw(st.integers(0, 2)) == 0:
+        if draw(st.booleans()):
+            args.append("--with-torque")
+            if draw(st.integers(0, 2)) == 0:
+                args += ["--torque-weight", _pick(draw, typical, "1", numbers(1e-3, 1e3))]
+    if draw(st.integers(0, 5)) == 0:
+        args += ["--out", str(tmp / "out")]
+    return args
+
+
+def _f_realisable(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[str]:
+    args = _posture(draw, info, typical=typical)
+    if not typical and draw(st.booleans()):
+        args += ["--scale", draw(numbers(0.01, 0.5))]
+    if not typical and draw(st.booleans()):
+        args += ["--max-ratio", draw(numbers(1.0, 10.0))]
+    if draw(st.integers(0, 5)) == 0:
+        args += ["--out", str(tmp / "out")]
+    return args
+
+
+def _f_reproduce(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[str]:
+    return ["--out", str(tmp / "out")]
+
+
+#: JSON paths where ``null`` is the contract (fnmatch patterns; ``[]`` is a list item).
+#: Each entry cites where the contract says so.
+PLAN_NULLS = (
+    # README "Planning pressures": "a slack muscle (c = 0) has no pressure (null in JSON)";
+    # pamleg.plan module docstring step 3 and StiffnessPlan.p_knee: NaN where none is finite.
+    "p_knee[]", "p_hip[]", "pressures.knee[]", "pressures.hip[]",
+    "best_vs_plain.plain_p_knee[]", "best_vs_plain.plain_p_hip[]",
+    "loaded_vs_unloaded.unloaded_p_knee[]", "loaded_vs_unloaded.unloaded_p_hip[]",
+    "loaded_vs_unloaded.dp_knee[]", "loaded_vs_unloaded.dp_hip[]",
+    "loaded_vs_unloaded.summary.dp_*",
+    # StiffnessPlan.realised: "NaN semi-axes where it is not positive definite";
+    # axis_error: "NaN where either ellipse is a circle or none is realised".
+    "realised.a[]", "realised.b[]", "realised.theta_e[]", "axis_error[]",
+    "summary.axis_error_*", "best_vs_plain.plain_axis_error[]",
+    "best_vs_plain.summary.axis_error_*",
+    # StiffnessPlan.torque_knee/hip: "NaN where the joint is infeasible";
+    # SpringPreload.shift: "NaN if k = 0 or no sample is feasible".
+    "torque.*.produced[]", "torque.*.gap[]", "torque.*.preload.*",
+    # StiffnessPlan.to_dict: torque "null without a [body]"; so the ground reaction.
+    "torque", "ground_reaction",
+    # PressurePlan.unconstrained: "NaN where it has no unique solution";
+    # PressurePlan.summary: axis_error_mean None when no sample has a finite one;
+    # PressurePlan.runs: "muscle (name or None)", "t [first, last] (s or None)".
+    "unconstrained.*[]", "infeasible[].muscle", "infeasible[].t",
+)
+
+
+@dataclass(frozen=True)
+class Command:
+    """One subcommand under fuzz.
+
+    Attributes
+    ----------
+    flags : callable
+        ``flags(draw, leg_info, typical, tmp) -> argv tail``; `typical` asks for
+        values that should succeed (used when the leg file is what is fuzzed).
+    json : bool
+        Takes ``--json`` (then stdout must be one strict JSON object).
+    leg : bool
+        Takes ``--leg``.
+    nulls : tuple of str
+        JSON paths (fnmatch) where the contract allows ``null``.
+    outputs : bool
+        May write a folder (``--out``): after exit 2 it must not exist.
+    weight : int
+        Relative frequency in the mixed fuzz (a slow command gets 0 and its own test).
+    seconds : float
+        Time bound of one run, s.
+    """
+
+    flags: FlagFn
+    json: bool = True
+    leg: bool = True
+    nulls: tuple[str, ...] = ()
+    outputs: bool = False
+    weight: int = 1
+    seconds: float = TIME_LIMIT
+
+
+#: Every subcommand of ``pamleg --help``.  A new command joins with one entry.
+COMMANDS: dict[str, Command] = {
+    "stiffness": Command(_f_stiffness, weight=2),
+    "ellipse-to-joint": Command(_f_e2j, weight=2),
+    "joint-to-ellipse": Command(_f_j2e, weight=2),
+    "leg": Command(_f_leg, json=False, leg=False),
+    "takeoff": Command(_f_takeoff),
+    "stiffness-range": Command(_f_none),
+    "plan": Command(_f_plan, nulls=PLAN_NULLS, outputs=True, weight=2),
+    "realisable": Command(_f_realisable, outputs=True, weight=2),
+    # the light build of tests/test_fuzz.py takes about 5 s on the reference leg
+    "reproduce": Command(_f_reproduce, outputs=True, weight=0, seconds=30.0),
+}
+
+
+def weighted_commands(names: Sequence[str] | None = None) -> tuple[str, ...]:
+    """Command names repeated by weight, for ``st.sampled_from``."""
+    return tuple(n for n, c in COMMANDS.items() for _ in range(c.weight)
+                 if names is None or n in names)
+
+
+@st.composite
+def argvs(draw: st.DrawFn, command: str, leg: LegCase, tmp: Path, *, typical: bool
+          ) -> list[str]:
+    """The full argv of `command` on `leg` (written to ``tmp/leg.toml`` if it has data)."""
+    cmd = COMMANDS[command]
+    argv = [command]
+    if cmd.leg:
+        if leg.data is None:
+            argv += ["--leg", leg.base]
+        else:
+            path = tmp / "leg.toml"
+            path.write_bytes(leg.data)
+            argv += ["--leg", str(path)]
+    tail = cmd.flags(draw, leg_info(leg.base), typical, tmp)
+    if draw(st.integers(0, 3)):
+        # `--flag -1e300` is read by argparse as a flag, not a value: mostly glue
+        # such values on so that they reach pamleg's own checks.
+        glued: list[str] = []
+        for item in tail:
+            if glued and glued[-1].startswith("--") and "=" not in glued[-1] \
+                    and item.startswith("-") and not item.startswith("--"):
+                glued[-1] += "=" + item
+            else:
+                glued.append(item)
+        tail = glued
+    argv += tail
+    if cmd.json and draw(st.integers(0, 3)):
+        argv.append("--json")
+    return argv
+
+
+# --------------------------------------------------------------------- one run
+
+
+class RunTimeout(BaseException):
+    """Raised in the run by the timer (a BaseException: no ``except Exception`` eats it)."""
+
+
+@dataclass
+class Outcome:
+    """What one in-process run did."""
+
+    argv: list[str]
+    code: int | None
+    stdout: str
+    stderr: str
+    seconds: float
+    warnings: list[str] = field(default_factory=list)
+    exception: str | None = None  # "Type: message" of an exception escaping main
+    where: str | None = None  # file:line of the innermost pamleg frame
+
+
+def _vm_size() -> int:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmSize:"):
+                return int(line.split()[1]) * 1024
+    return 0  # pragma: no cover
+
+
+@contextlib.contextmanager
+def _bounded(seconds: float, memory: int):
+    def alarm(signum, frame):  # noqa: ANN001
+        raise RunTimeout(f"took more than {seconds:g} s")
+
+    old_handler = signal.signal(signal.SIGALRM, alarm)
+    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    limit = _vm_size() + memory
+    if hard != resource.RLIM_INFINITY:
+        limit = min(limit, hard)
+    resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+        signal.signal(signal.SIGALRM, old_handler)
+
+
+def _innermost_pamleg_frame(tb: Any) -> str | None:
+    where = None
+    for frame in traceback.extract_tb(tb):
+        if "/pamleg/" in frame.filename:
+            where = f"{frame.filename.split('/src/')[-1]}:{frame.lineno} ({frame.name})"
+    return where
+
+
+def run_main(argv: Sequence[str], *, seconds: float = TIME_LIMIT,
+             memory: int = MEMORY_LIMIT) -> Outcome:
+    """Run ``pamleg.cli.main(argv)`` in-process with captured output, warnings and bounds."""
+    from pamleg.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    code, exc, where = None, None, None
+    t0 = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
+                    _bounded(seconds, memory):
+                code = main(list(argv))
+        except (Exception, RunTimeout, RecursionError, MemoryError) as e:  # noqa: B014
+            exc = f"{type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}"[:200]
+            where = _innermost_pamleg_frame(e.__traceback__)
+        except SystemExit as e:  # main must return, never exit
+            exc = f"SystemExit: {e.code}"
+    seconds_taken = time.perf_counter() - t0
+    shown = [f"{w.category.__name__}: {str(w.message).splitlines()[0][:120]}" for w in caught]
+    return Outcome(list(argv), code, out.getvalue(), err.getvalue(), seconds_taken, shown, exc,
+                   where)
+
+
+def _reject_constant(name: str) -> Any:
+    raise ValueError(f"non-strict JSON constant {name}")
+
+
+def _null_paths(obj: Any, path: str = "") -> list[str]:
+    """Paths of null and non-finite numbers in a decoded JSON value."""
+    if obj is None:
+        return [path or "<root>"]
+    if isinstance(obj, float) and not math.isfinite(obj):  # pragma: no cover - parse rejects
+        return [path]
+    if isinstance(obj, dict):
+        return [p for k, v in obj.items() for p in _null_paths(v, f"{path}.{k}" if path else k)]
+    if isinstance(obj, list):
+        return [p for v in obj for p in _null_paths(v, f"{path}[]")]
+    return []
+
+
+_NUMBER_WORD = re.compile(r"(?<![\w.])[-+]?(nan|inf|infinity)(?![\w])", re.IGNORECASE)
+_OK_STDERR = ("pamleg: warning:", "pamleg: wrote ")
+
+
+def _flag_value(argv: Sequence[str], flag: str) -> str | None:
+    for i, item in enumerate(argv):
+        if item == flag and i + 1 < len(argv):
+            return argv[i + 1]
+        if item.startswith(flag + "="):
+            return item[len(flag) + 1:]
+    return None
+
+
+def _outside_limits(argv: Sequence[str], info: LegInfo) -> str | None:
+    """The first posture flag of `argv` outside the leg's [limits], if any."""
+    if "--ignore-limits" in argv:
+        return None
+    for flag, (lo, hi) in (("--knee-deg", info.knee), ("--hip-deg", info.hip)):
+        text = _flag_value(argv, flag)
+        try:
+            value = float(text) if text is not None else None
+        except ValueError:
+            continue
+        if value is not None and not lo <= value <= hi:
+            return f"{flag} {text} outside [{lo:g}, {hi:g}]"
+    return None
+
+
+def problems(command: str, o: Outcome, out_dir: Path | None = None,
+             limits: LegInfo | None = None) -> list[str]:
+    """How `o` breaks the contract of issue 9 (empty when it keeps it).
+
+    Each problem starts with a short class label, so that a long run can group them.
+    `limits`, when given, are the leg's joint limits: a posture outside them
+    must be refused (issue 9, class 2).
+    """
+    cmd = COMMANDS.get(command)
+    found: list[str] = []
+    if o.exception is not None:
+        label = "timeout" if o.exception.startswith("RunTimeout") else "traceback"
+        found.append(f"{label}: {o.exception} at {o.where}")
+        return found
+    if o.warnings:
+        found.append(f"python warning: {o.warnings[0]} (+{len(o.warnings) - 1} more)")
+    if cmd is not None and o.seconds > cmd.seconds:  # pragma: no cover - the timer fires
+        found.append(f"slow: {o.seconds:.1f} s")
+    if o.code == 0:
+        outside = None if limits is None else _outside_limits(o.argv, limits)
+        if outside is not None:
+            found.append(f"exit 0 with a posture outside the limits: {outside}")
+        bad = [line for line in o.stderr.splitlines() if not line.startswith(_OK_STDERR)]
+        if bad:
+            found.append(f"exit 0 with stderr: {bad[0][:160]}")
+        if cmd is not None and cmd.json and "--json" in o.argv:
+            try:
+                obj = json.loads(o.stdout, parse_constant=_reject_constant)
+            except ValueError as e:
+                found.append(f"exit 0 without strict JSON: {e}")
+            else:
+                if not isinstance(obj, dict):
+                    found.append("exit 0: JSON is not an object")
+                nulls = [p for p in _null_paths(obj)
+                         if not any(fnmatch.fnmatchcase(p, pat) for pat in cmd.nulls)]
+                if nulls:
+                    found.append(f"exit 0 with null at {sorted(set(nulls))[:4]}")
+        elif _NUMBER_WORD.search(o.stdout):
+            m = _NUMBER_WORD.search(o.stdout)
+            line = next(ln for ln in o.stdout.splitlines() if m.group(0) in ln)
+            found.append(f"exit 0 with non-finite text: {line.strip()[:120]}")
+        if out_dir is not None and (out_dir / "report.html").is_file():
+            html = (out_dir / "report.html").read_text(encoding="utf-8", errors="replace")
+            text = re.sub(r"<[^>]*>", " ", html)
+            m = _NUMBER_WORD.search(text)
+            if m:
+                at = m.start()
+                found.append(f"report.html shows non-finite: ...{text[max(0, at - 60):at + 20]!r}")
+    elif o.code == 2:
+        lines = o.stderr.splitlines()
+        if len(lines) != 1 or not lines[0].startswith("pamleg: error:"):
+            first = lines[0][:80] if lines else ""
+            found.append(f"exit 2 with {len(lines)} stderr lines (first: {first!r}; "
+                         f"last: {lines[-1][:120] if lines else ''!r})")
+        if o.stdout:
+            found.append(f"exit 2 with stdout: {o.stdout[:80]!r}")
+        if cmd is not None and cmd.outputs and out_dir is not None and out_dir.exists():
+            found.append(f"exit 2 left {out_dir.name}/ with {len(list(out_dir.iterdir()))} "
+                         "entries")
+    else:
+        found.append(f"exit status {o.code}: {o.stderr.strip()[:160]!r}")
+    return found
+
+
+def report(command: str, leg: LegCase, o: Outcome, found: list[str]) -> str:
+    """A failure message: the problems, the reproducer and the output's tails."""
+    return "\n".join([*found, f"command: pamleg {' '.join(o.argv)}", f"leg: {leg}",
+                      f"exit {o.code} in {o.seconds:.2f} s",
+                      f"stdout: {o.stdout[:300]!r}", f"stderr: {o.stderr[-600:]!r}"])

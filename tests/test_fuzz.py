@@ -1,0 +1,261 @@
+"""Property-based fuzz of every command (issue 9, "What users get").
+
+Each run of the real command (``pamleg.cli.main`` in-process, output captured)
+must EITHER exit 0 with stdout one strict JSON object (no NaN/Infinity) of
+finite numbers, ``null`` only where the contract allows it
+(:data:`fuzz_cases.PLAN_NULLS`), OR exit 2 with exactly one ``pamleg: error:``
+line on stderr and nothing on stdout; print no Python warning; finish within
+:data:`fuzz_cases.TIME_LIMIT` (10 s) and 2 GiB of extra address space
+(``RLIMIT_AS``).  Text output (no ``--json``) must not show ``nan``/``inf``.
+A command that writes ``--out`` must leave no folder when it fails.
+
+Inputs (see :mod:`fuzz_cases`): the shipped legs with ONE key perturbed
+(extremes, wrong types, scaled, deleted, unknown keys) and typical flags;
+whole-file oddities (BOM, UTF-16, invalid UTF-8, deep nesting, truncated,
+empty, NUL, binary); and fuzzed flag values (typical, tiny, huge, negative,
+nan/inf, non-numbers, postures in and outside the limits) on the shipped legs.
+``reproduce`` is fuzzed with a light build (one figure builder, figures not
+rasterised).  A small subprocess subset bounds memory (``RLIMIT_AS`` 2 GiB)
+and time for the unbounded-work class (wide limits, huge samples,
+``/dev/zero``, a FIFO, deep nesting).
+
+Size per run (deterministic: ``derandomize=True``, no example database, no
+shrinking so that the time stays bounded when a case fails; the failure
+message carries the full command and leg change instead):
+
+======================  ========  ==========================
+test                    examples  time (2 cores, fixes in)
+======================  ========  ==========================
+leg files               150       ~10 s
+file oddities           40        ~2 s
+flags                   200       ~8 s
+reproduce (light)       4         ~12 s
+subprocess subset       7         ~8 s
+======================  ========  ==========================
+
+About 400 cases, ~40 s when every run keeps the contract; on the code this
+branch starts from most of these tests fail (issue 9's classes), which is
+expected until the fixes land.  For a longer run outside CI,
+``PAMLEG_FUZZ_EXAMPLES=N`` multiplies the example counts by N and
+``PAMLEG_FUZZ_COLLECT=cases.jsonl`` records every case with its problems
+instead of failing at the first (FUZZ_FINDINGS.md was made so).
+
+New commands join by adding one entry to :data:`fuzz_cases.COMMANDS`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import strategies as st
+
+import fuzz_cases as fc
+from pamleg.output import csv_bytes
+
+pytestmark = pytest.mark.fuzz
+
+_SCALE = int(os.environ.get("PAMLEG_FUZZ_EXAMPLES", "1"))
+#: A JSON-lines file: record every case there instead of failing (the long run).
+_COLLECT = os.environ.get("PAMLEG_FUZZ_COLLECT")
+
+
+def _settings(n: int) -> settings:
+    return settings(max_examples=n * _SCALE, derandomize=True, database=None, deadline=None,
+                    phases=(Phase.explicit, Phase.generate), print_blob=False,
+                    suppress_health_check=list(HealthCheck))
+
+
+def _light_render(art) -> dict[str, bytes]:  # noqa: ANN001
+    """render_artifact without rasterising: the CSV for real, PNG/SVG as placeholders."""
+    return {f"{art.name}.png": b"png", f"{art.name}.svg": b"svg",
+            f"{art.name}.csv": csv_bytes(art.columns, art.data)}
+
+
+@pytest.fixture(scope="module", autouse=True)
+def light_build():
+    """One figure builder and no rasterising, for this module only (and a warm-up run)."""
+    from pamleg.cli import plan as cli_plan
+    from pamleg.cli import realisable as cli_realisable
+    from pamleg.report import figures as figures_mod
+    from pamleg.report import writer
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(figures_mod, "BUILDERS", ("_fig11_landing_postures",))
+        for module in (writer, cli_plan, cli_realisable):
+            mp.setattr(module, "render_artifact", _light_render)
+        for leg in fc.SHIPPED:  # compile the kernels before any run is timed
+            fc.run_main(["stiffness-range", "--leg", leg, "--json"], seconds=120)
+            fc.run_main(["plan", "--leg", leg, "--a", "0.15", "--b", "0.09",
+                         "--theta-e-deg", "90", "--with-torque", "--json"], seconds=120)
+            fc.run_main(["realisable", "--leg", leg, "--knee-deg", "-60", "--hip-deg", "30",
+                         "--scale", "0.1"], seconds=120)
+        yield
+
+
+def _check(command: str, leg: fc.LegCase, argv: list[str], tmp: Path) -> None:
+    outcome = fc.run_main(argv, seconds=fc.COMMANDS[command].seconds)
+    # The limits are known for a shipped leg as shipped (a perturbed one may have new ones).
+    limits = fc.leg_info(leg.base) if leg.data is None else None
+    found = fc.problems(command, outcome, tmp / "out", limits)
+    if _COLLECT:  # a long run outside CI: record every case, fail none
+        with open(_COLLECT, "a", encoding="utf-8") as f:
+            f.write(json.dumps({"command": command, "leg": str(leg), "argv": outcome.argv,
+                                "code": outcome.code, "seconds": outcome.seconds,
+                                "problems": found, "stderr": outcome.stderr[-400:]}) + "\n")
+        return
+    assert not found, fc.report(command, leg, outcome, found)
+
+
+_MIXED = fc.weighted_commands()
+
+
+@_settings(150)
+@given(data=st.data())
+def test_fuzz_leg_files(data):
+    """One key of a shipped leg perturbed; typical flags for every command."""
+    leg = data.draw(fc.perturbed_legs(), label="leg")
+    command = data.draw(st.sampled_from(tuple(n for n in _MIXED if fc.COMMANDS[n].leg)),
+                        label="command")
+    with tempfile.TemporaryDirectory() as tmp:
+        argv = data.draw(fc.argvs(command, leg, Path(tmp), typical=True), label="argv")
+        _check(command, leg, argv, Path(tmp))
+
+
+@_settings(40)
+@given(data=st.data())
+def test_fuzz_odd_files(data):
+    """Whole-file oddities: encodings, nesting, truncation, empty and binary files."""
+    leg = data.draw(fc.odd_leg_files(), label="leg")
+    command = data.draw(st.sampled_from(tuple(n for n in _MIXED if fc.COMMANDS[n].leg)),
+                        label="command")
+    with tempfile.TemporaryDirectory() as tmp:
+        argv = data.draw(fc.argvs(command, leg, Path(tmp), typical=True), label="argv")
+        _check(command, leg, argv, Path(tmp))
+
+
+@_settings(200)
+@given(data=st.data())
+def test_fuzz_flags(data):
+    """Fuzzed flag values for every command on the shipped legs."""
+    leg = fc.LegCase(data.draw(st.sampled_from(fc.SHIPPED), label="leg"), "as shipped")
+    command = data.draw(st.sampled_from(_MIXED), label="command")
+    with tempfile.TemporaryDirectory() as tmp:
+        argv = data.draw(fc.argvs(command, leg, Path(tmp), typical=False), label="argv")
+        _check(command, leg, argv, Path(tmp))
+
+
+@_settings(4)
+@given(data=st.data())
+def test_fuzz_reproduce(data):
+    """``reproduce`` (light build) on a perturbed reference leg."""
+    leg = data.draw(fc.perturbed_legs(bases=("reference",)), label="leg")
+    with tempfile.TemporaryDirectory() as tmp:
+        argv = data.draw(fc.argvs("reproduce", leg, Path(tmp), typical=True), label="argv")
+        _check("reproduce", leg, argv, Path(tmp))
+
+
+def test_commands_table_covers_every_subcommand():
+    """A command added to the CLI must be added to the fuzz table too."""
+    from pamleg.cli import MODULES
+
+    assert set(fc.COMMANDS) == {n for m in MODULES for n in m.COMMANDS.commands}
+
+
+def test_verdict_catches_what_it_should():
+    """The checker itself: a null, a traceback, a usage block and a stray file are problems."""
+    ok = fc.Outcome(["takeoff", "--json"], 0, '{"a": 1.0}\n', "", 0.1)
+    assert fc.problems("takeoff", ok) == []
+    null = fc.Outcome(["takeoff", "--json"], 0, '{"a": [1.0, null]}\n', "", 0.1)
+    assert fc.problems("takeoff", null) == ["exit 0 with null at ['a[]']"]
+    nan = fc.Outcome(["takeoff", "--json"], 0, '{"a": NaN}\n', "", 0.1)
+    assert "strict JSON" in fc.problems("takeoff", nan)[0]
+    slack = fc.Outcome(["plan", "--json"], 0, '{"p_knee": [null], "torque": null}\n', "", 0.1)
+    assert fc.problems("plan", slack) == []
+    usage = fc.Outcome(["stiffness"], 2, "", "usage: pamleg\npamleg: error: x\n", 0.1)
+    assert "2 stderr lines" in fc.problems("stiffness", usage)[0]
+    crash = fc.run_main(["stiffness", "--knee-deg", "0", "--hip-deg", "0", "--pressure", "x=1"],
+                        seconds=5)
+    assert crash.code == 2 and fc.problems("stiffness", crash) == []
+    text = fc.Outcome(["stiffness-range"], 0, "knee  nan  3.2\n", "", 0.1)
+    assert "non-finite text" in fc.problems("stiffness-range", text)[0]
+    posture = fc.Outcome(["stiffness", "--knee-deg", "60", "--hip-deg=0"], 0, "x\n", "", 0.1)
+    limits = fc.leg_info("reference")
+    assert "outside the limits: --knee-deg 60" in fc.problems("stiffness", posture, None,
+                                                               limits)[0]
+    ignored = fc.Outcome(["takeoff", "--knee-deg", "60", "--ignore-limits"], 0, "x\n", "", 0.1)
+    assert fc.problems("takeoff", ignored, None, limits) == []
+
+
+def test_toml_writer_round_trips():
+    import tomllib
+
+    for name, data in fc.BASE_LEGS.items():
+        assert tomllib.loads(fc.toml_dumps(data)) == data, name
+
+
+# ----------------------------------------------------------- subprocess, memory-bounded
+
+_SUBPROCESS_SECONDS = 15
+
+
+def _limit_memory() -> None:  # pragma: no cover - runs in the child
+    resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))
+
+
+def _leg_with(edit: str, old: str) -> str:
+    text = fc.shipped_leg_text("reference")
+    assert old in text
+    return text.replace(old, edit, 1)
+
+
+_UNBOUNDED = {
+    "hip limits wider than a turn": ("stiffness-range", lambda: _leg_with(
+        "hip_deg = [0.0, 1e12]", "hip_deg = [0.0, 55.0]")),
+    "knee limits +-1e300": ("takeoff", lambda: _leg_with(
+        "knee_deg = [-1e300, 1e300]", "knee_deg = [-110.0, -25.0]")),
+    "a billion take-off samples": ("takeoff", lambda: _leg_with(
+        "samples = 1000000000", "samples = 201")),
+    "5000-deep inline array": ("takeoff", lambda: "x = " + "[" * 5000 + "]" * 5000 + "\n"),
+    "/dev/zero": ("takeoff", lambda: Path("/dev/zero")),
+    "a FIFO": ("takeoff", lambda: "fifo"),
+    "reproduce on wide limits": ("reproduce", lambda: _leg_with(
+        "hip_deg = [0.0, 1e12]", "hip_deg = [0.0, 55.0]")),
+}
+
+
+@pytest.mark.parametrize("case", list(_UNBOUNDED))
+def test_unbounded_work_is_refused(case, tmp_path):
+    """Bounded in a child process: exit 2 with one line, under 2 GiB and in time."""
+    if case in ("/dev/zero", "a FIFO") and os.name != "posix":  # pragma: no cover
+        pytest.skip("POSIX special files")
+    command, make = _UNBOUNDED[case]
+    leg = make()
+    if leg == "fifo":
+        path = tmp_path / "leg.toml"
+        os.mkfifo(path)
+    elif isinstance(leg, Path):
+        path = leg
+    else:
+        path = tmp_path / "leg.toml"
+        path.write_text(leg, encoding="utf-8")
+    argv = [sys.executable, "-c", "import sys; from pamleg.cli import main; sys.exit(main())",
+            command, "--leg", str(path)]
+    if command == "reproduce":
+        argv += ["--out", str(tmp_path / "out")]
+    try:
+        proc = subprocess.run(argv, capture_output=True, text=True, timeout=_SUBPROCESS_SECONDS,
+                              preexec_fn=_limit_memory, check=False)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"{case}: no answer within {_SUBPROCESS_SECONDS} s: {' '.join(argv[3:])}")
+    lines = proc.stderr.splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and lines[0].startswith("pamleg: error:"), (
+        f"{case}: exit {proc.returncode}, stderr tail {proc.stderr[-400:]!r}")
+    assert proc.stdout == ""
