@@ -165,12 +165,13 @@ class LegCase:
 
 
 @st.composite
-def perturbed_legs(draw: st.DrawFn, bases: Sequence[str] = SHIPPED) -> LegCase:
+def perturbed_legs(draw: st.DrawFn, bases: Sequence[str] = SHIPPED,
+                   kinds: Sequence[str] = ("extreme", "extreme", "wrong-type", "scale",
+                                           "delete", "unknown")) -> LegCase:
     """A shipped leg with one key perturbed: extreme, wrong type, scaled, deleted or unknown."""
     base = draw(st.sampled_from(tuple(bases)))
     data = copy.deepcopy(BASE_LEGS[base])
-    kind = draw(st.sampled_from(("extreme", "extreme", "wrong-type", "scale", "delete",
-                                 "unknown")))
+    kind = draw(st.sampled_from(tuple(kinds)))
     if kind == "unknown":
         where = draw(st.sampled_from(_table_paths(data)))
         name = draw(st.sampled_from(("unknown_key", "l0 ", "L0", "knee", "muscle", "x")))
@@ -522,10 +523,13 @@ class Outcome:
 
 
 def _vm_size() -> int:
-    with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith("VmSize:"):
-                return int(line.split()[1]) * 1024
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmSize:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:  # pragma: no cover - not Linux
+        pass
     return 0  # pragma: no cover
 
 
@@ -536,16 +540,19 @@ def _bounded(seconds: float, memory: int):
 
     old_handler = signal.signal(signal.SIGALRM, alarm)
     soft, hard = resource.getrlimit(resource.RLIMIT_AS)
-    limit = _vm_size() + memory
-    if hard != resource.RLIM_INFINITY:
-        limit = min(limit, hard)
-    resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+    used = _vm_size()  # 0 where /proc is missing: then no memory bound in-process
+    if used:
+        limit = used + memory
+        if hard != resource.RLIM_INFINITY:
+            limit = min(limit, hard)
+        resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
     signal.setitimer(signal.ITIMER_REAL, seconds)
     try:
         yield
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
-        resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+        if used:
+            resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
         signal.signal(signal.SIGALRM, old_handler)
 
 

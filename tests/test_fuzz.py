@@ -7,7 +7,9 @@ finite numbers, ``null`` only where the contract allows it
 line on stderr and nothing on stdout; print no Python warning; finish within
 :data:`fuzz_cases.TIME_LIMIT` (10 s) and 2 GiB of extra address space
 (``RLIMIT_AS``).  Text output (no ``--json``) must not show ``nan``/``inf``.
-A command that writes ``--out`` must leave no folder when it fails.
+A command that writes ``--out`` must leave no folder when it fails.  A
+posture outside a shipped leg's joint limits must be refused (unless
+``--ignore-limits``), and a UTF-8 BOM accepted or named (issue 9, classes 2, 7).
 
 Inputs (see :mod:`fuzz_cases`): the shipped legs with ONE key perturbed
 (extremes, wrong types, scaled, deleted, unknown keys) and typical flags;
@@ -21,24 +23,28 @@ and time for the unbounded-work class (wide limits, huge samples,
 
 Size per run (deterministic: ``derandomize=True``, no example database, no
 shrinking so that the time stays bounded when a case fails; the failure
-message carries the full command and leg change instead):
+message carries the full command and leg change instead).  Times measured on
+2 cores with every case run to the end (``PAMLEG_FUZZ_COLLECT``, below):
 
-======================  ========  ==========================
-test                    examples  time (2 cores, fixes in)
-======================  ========  ==========================
+======================  ========  ======
+test                    examples  time
+======================  ========  ======
+warm-up (module setup)  9 runs    ~2 s
 leg files               150       ~10 s
 file oddities           40        ~2 s
-flags                   200       ~8 s
-reproduce (light)       4         ~12 s
-subprocess subset       7         ~8 s
-======================  ========  ==========================
+flags                   200       ~6 s
+reproduce (light)       6         ~7 s
+subprocess subset       7         ~10 s
+======================  ========  ======
 
-About 400 cases, ~40 s when every run keeps the contract; on the code this
-branch starts from most of these tests fail (issue 9's classes), which is
-expected until the fixes land.  For a longer run outside CI,
+403 cases, about 40 s once every run keeps the contract.  On the code this
+branch starts from, the in-process tests fail at their first bad case (issue
+9's classes; expected until the fixes land) and four subprocess cases run into
+their 10 s timeout: about 60 s.  For a longer run outside CI,
 ``PAMLEG_FUZZ_EXAMPLES=N`` multiplies the example counts by N and
 ``PAMLEG_FUZZ_COLLECT=cases.jsonl`` records every case with its problems
-instead of failing at the first (FUZZ_FINDINGS.md was made so).
+instead of failing at the first (FUZZ_FINDINGS.md, not committed, was made so
+with N = 10: 3940 cases in about 5 min).
 
 New commands join by adding one entry to :data:`fuzz_cases.COMMANDS`.
 """
@@ -105,6 +111,10 @@ def _check(command: str, leg: fc.LegCase, argv: list[str], tmp: Path) -> None:
     # The limits are known for a shipped leg as shipped (a perturbed one may have new ones).
     limits = fc.leg_info(leg.base) if leg.data is None else None
     found = fc.problems(command, outcome, tmp / "out", limits)
+    if leg.what == "file oddity bom" and outcome.code == 2 and "BOM" not in outcome.stderr \
+            and "byte order mark" not in outcome.stderr:
+        # issue 9, class 7: accept a UTF-8 BOM or say what it is
+        found.append(f"a UTF-8 BOM is neither accepted nor named: {outcome.stderr.strip()}")
     if _COLLECT:  # a long run outside CI: record every case, fail none
         with open(_COLLECT, "a", encoding="utf-8") as f:
             f.write(json.dumps({"command": command, "leg": str(leg), "argv": outcome.argv,
@@ -152,11 +162,16 @@ def test_fuzz_flags(data):
         _check(command, leg, argv, Path(tmp))
 
 
-@_settings(4)
+@_settings(6)
 @given(data=st.data())
 def test_fuzz_reproduce(data):
-    """``reproduce`` (light build) on a perturbed reference leg."""
-    leg = data.draw(fc.perturbed_legs(bases=("reference",)), label="leg")
+    """``reproduce`` (light build) on a perturbed reference leg.
+
+    Mostly scaled values (plausible-looking, so they pass more checks and reach
+    the report); the long run and the other tests cover the rest.
+    """
+    leg = data.draw(fc.perturbed_legs(bases=("reference",),
+                                      kinds=("scale", "scale", "extreme")), label="leg")
     with tempfile.TemporaryDirectory() as tmp:
         argv = data.draw(fc.argvs("reproduce", leg, Path(tmp), typical=True), label="argv")
         _check("reproduce", leg, argv, Path(tmp))
@@ -203,7 +218,7 @@ def test_toml_writer_round_trips():
 
 # ----------------------------------------------------------- subprocess, memory-bounded
 
-_SUBPROCESS_SECONDS = 15
+_SUBPROCESS_SECONDS = 10
 
 
 def _limit_memory() -> None:  # pragma: no cover - runs in the child
@@ -257,5 +272,6 @@ def test_unbounded_work_is_refused(case, tmp_path):
         pytest.fail(f"{case}: no answer within {_SUBPROCESS_SECONDS} s: {' '.join(argv[3:])}")
     lines = proc.stderr.splitlines()
     assert proc.returncode == 2 and len(lines) == 1 and lines[0].startswith("pamleg: error:"), (
-        f"{case}: exit {proc.returncode}, stderr tail {proc.stderr[-400:]!r}")
+        f"{case}: exit {proc.returncode}, {len(lines)} stderr lines, the last: "
+        f"{lines[-1][:300] if lines else ''!r}")
     assert proc.stdout == ""
