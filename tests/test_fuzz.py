@@ -40,7 +40,7 @@ subprocess subset       7         ~10 s
 403 cases, about 40 s once every run keeps the contract.  On the code this
 branch starts from, the in-process tests fail at their first bad case (issue
 9's classes; expected until the fixes land) and four subprocess cases run into
-their 10 s timeout: about 60 s.  For a longer run outside CI,
+their 10 s timeout: about 50 s.  For a longer run outside CI,
 ``PAMLEG_FUZZ_EXAMPLES=N`` multiplies the example counts by N and
 ``PAMLEG_FUZZ_COLLECT=cases.jsonl`` records every case with its problems
 instead of failing at the first (FUZZ_FINDINGS.md, not committed, was made so
