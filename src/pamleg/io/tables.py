@@ -35,7 +35,11 @@ class Table:
     def _check_number(self, key: str, value: Any) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise self.fail(key, f"must be a number, got {_short(value)}")
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:  # a TOML integer beyond the range of doubles
+            raise self.fail(key, f"must be finite, got an integer of {len(str(value))} "
+                            "digits") from None
         if not math.isfinite(value):
             raise self.fail(key, f"must be finite, got {value}")
         return value
