@@ -180,3 +180,16 @@ def test_docs_list_every_range():
         r = getattr(ranges, name)
         row = next(line for line in doc.splitlines() if line.startswith(f"| `{name}`"))
         assert r.text() in row, (name, row)
+
+
+def test_negative_numbers_in_exponent_form_are_values(run_main):
+    # fuzz finding A2: "-1.9e114" was taken for an option ("expected one argument")
+    r = run_main("plan", "--a", "0.15", "--b", "0.09", "--theta-e-deg", "-1.9e114")
+    _one_error_line(r, "--theta-e-deg", "must be within")
+    r = run_main("ellipse-to-joint", "--a", "0.15", "--b", "0.09", "--theta-e-deg", "-.5e1",
+                 *POSTURE, "--json")
+    assert r.returncode == 0, r.stderr
+
+
+def test_text_table_prints_a_missing_value_as_dash():
+    assert text_table([[1.0, math.nan]], ["t", "p"]).splitlines()[2].split() == ["1", "-"]

@@ -13,9 +13,10 @@ The subcommands come from an explicit table of command modules
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from collections.abc import Sequence
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from .. import __version__
 from ..errors import PamlegError
@@ -33,8 +34,18 @@ _ERRATA_NOTE = ("ERRATA n (in these help texts, the leg files and the report) me
                 "the report of `pamleg reproduce` quotes every item it cites.")
 
 
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)(e[+-]?\d+)?$", re.IGNORECASE)
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse with pamleg's one-line errors: ``pamleg: error: COMMAND: what``, exit 2."""
+    """argparse with pamleg's one-line errors: ``pamleg: error: COMMAND: what``, exit 2.
+
+    A value such as ``-1.9e114`` or ``-.5e-3`` is a negative number, not an option.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message: str) -> NoReturn:
         where = self.prog.removeprefix("pamleg").strip()

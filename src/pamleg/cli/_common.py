@@ -285,8 +285,9 @@ def text_table(rows: Sequence[Sequence[Any]], header: Sequence[str], *,
     """A plain-text table with a header rule; numbers to 6 significant digits.
 
     A number below :data:`NOISE` times its column's largest magnitude prints
-    as ``0``.  A table wider than `width` is split into blocks of columns, one
-    under the other, each repeating the first `key_columns` columns.
+    as ``0``, a NaN (a quantity that does not exist there) as ``-``.  A table
+    wider than `width` is split into blocks of columns, one under the other,
+    each repeating the first `key_columns` columns.
 
     Parameters
     ----------
@@ -335,6 +336,8 @@ def _fmt(v: Any, scale: float = 0.0) -> str:
         v = v.item()
     if isinstance(v, float | np.floating):
         v = float(v)
+        if math.isnan(v):
+            return "-"  # a quantity that does not exist here (a slack muscle's pressure)
         if math.isfinite(v) and abs(v) <= NOISE * scale:
             return "0"
         return f"{v:.6g}"
