@@ -3,7 +3,9 @@
 ``main(argv) -> int``.  Every subcommand takes ``--leg FILE`` (default: the
 reference leg) and, where it prints results, ``--json`` for exactly one JSON
 object on stdout (SI units, angles in radians; non-finite numbers are
-``null``).  Bad input: one line on stderr, exit status 2.
+``null``).  Bad input, or a file that cannot be read or written: one line on
+stderr, exit status 2.  Interrupted (SIGINT, SIGTERM): one line, exit status
+130 or 143 (128 + the signal), and an output folder keeps its previous set.
 
 The subcommands come from an explicit table of command modules
 (:data:`MODULES`), one per family; shared helpers live in
@@ -13,14 +15,16 @@ The subcommands come from an explicit table of command modules
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 
 from ..errors import PamlegError
 from . import core, plan, realisable, reproduce, takeoff
 from ._common import to_jsonable
 
-__all__ = ["MODULES", "build_parser", "main", "to_jsonable"]
+__all__ = ["MODULES", "Terminated", "build_parser", "main", "to_jsonable"]
 
 #: The command modules, in the order their subcommands are listed.
 MODULES = (core, takeoff, plan, realisable, reproduce)
@@ -51,6 +55,15 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(BaseException):
+    """SIGTERM arrived while :func:`main` ran: raised by its handler and unwinds like
+    ``KeyboardInterrupt`` (``finally`` blocks run: an output step removes its staging)."""
+
+
+def _raise_terminated(signum: int, frame: object) -> None:
+    raise Terminated
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``pamleg`` command line.
 
@@ -62,13 +75,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        Exit status: 0 success, 2 bad input, 3 a ``--strict`` check failed.
+        Exit status: 0 success, 2 bad input (or a file that cannot be read or
+        written), 3 a ``--strict`` check failed, 130 interrupted by SIGINT
+        (Ctrl-C), 143 by SIGTERM.
     """
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
     try:
         return args.func(args)
     except PamlegError as exc:
@@ -76,6 +93,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except BrokenPipeError:  # pragma: no cover - e.g. `pamleg takeoff | head`
         return 0
+    except OSError as exc:  # e.g. a full disk: the output step has already cleaned up
+        where = f"{exc.filename}: " if exc.filename else ""
+        sys.stderr.write(f"pamleg: error: {where}{exc.strerror or exc}\n")
+        return 2
+    except KeyboardInterrupt:
+        sys.stderr.write("pamleg: interrupted\n")
+        return 128 + signal.SIGINT
+    except Terminated:
+        sys.stderr.write("pamleg: interrupted\n")
+        return 128 + signal.SIGTERM
+    finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

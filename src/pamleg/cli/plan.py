@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..output import OutputError, check_output_dir, render_artifact, write_atomic
+from ..output import OutputError, check_output_dir, render_artifact, write_output
 from ..plan import PlanError, StiffnessPlan, load_schedule_csv, plan_takeoff_stiffness
 from ..planning import PressurePlan, plan_takeoff_pressures
 from ._common import CommandTable, emit_json, leg_from_args, text_table
@@ -74,7 +74,9 @@ def _cfg_plan(p: argparse.ArgumentParser) -> None:
                         "of foot-stiffness error, 1/m (default 1)")
     p.add_argument("--strict", action="store_true",
                    help="exit with status 3 if any sample is infeasible")
-    p.add_argument("--out", metavar="DIR", help="write plan.csv and the figures to DIR")
+    p.add_argument("--out", metavar="DIR",
+                   help="write plan.csv and the figures to DIR: a new or empty folder, or one "
+                        "pamleg wrote, whose whole content the new set replaces at once")
 
 
 def _number(flag: str, text: str | None, *, positive: bool) -> float | None:
@@ -150,18 +152,21 @@ def _muscle_plan_csv(plan: PressurePlan) -> bytes:
     return _csv(cols)
 
 
-def _write_files(out: Path, table: bytes, figures: list) -> list[Path]:
-    """plan.csv and the figures, all rendered first, then written atomically."""
+def _write_files(out: Path, table: bytes, figures: list, leg: str) -> list[Path]:
+    """plan.csv and the figures, all rendered first, then swapped in as one set."""
     files: dict[str, bytes] = {"plan.csv": table}
     for art in figures:
         files.update(render_artifact(art))
-    return write_atomic(out, files)
+    try:
+        return write_output(out, files, command="plan", leg=leg)
+    except OutputError as exc:
+        raise PlanError(f"--out: {exc}") from None
 
 
-def _write_muscle_out(out: Path, plan: PressurePlan) -> list[Path]:
+def _write_muscle_out(out: Path, plan: PressurePlan, leg: str) -> list[Path]:
     from ..report.muscleset import muscle_plan_figures
 
-    return _write_files(out, _muscle_plan_csv(plan), muscle_plan_figures(plan))
+    return _write_files(out, _muscle_plan_csv(plan), muscle_plan_figures(plan), leg)
 
 
 def _report_muscle_runs(plan: PressurePlan) -> None:
@@ -213,10 +218,10 @@ def _legacy_contract(plan: StiffnessPlan) -> dict:
             "K_q_realised": D}
 
 
-def _write_out(out: Path, plan: StiffnessPlan) -> list[Path]:
+def _write_out(out: Path, plan: StiffnessPlan, leg: str) -> list[Path]:
     from ..report.planner import plan_figures
 
-    return _write_files(out, _plan_csv(plan), plan_figures(plan))
+    return _write_files(out, _plan_csv(plan), plan_figures(plan), leg)
 
 
 def _report_infeasible(plan: StiffnessPlan) -> None:
@@ -319,7 +324,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         else:
             _print_muscle_table(mplan)
         if out is not None:
-            written = _write_muscle_out(out, mplan)
+            written = _write_muscle_out(out, mplan, leg.source)
             sys.stderr.write(f"pamleg: wrote {len(written)} files to {out}\n")
         _report_muscle_runs(mplan)
         return 3 if args.strict and not np.all(mplan.feasible) else 0
@@ -333,7 +338,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     else:
         _print_table(plan)
     if out is not None:
-        written = _write_out(out, plan)
+        written = _write_out(out, plan, leg.source)
         sys.stderr.write(f"pamleg: wrote {len(written)} files to {out}\n")
     _report_infeasible(plan)
     if args.strict and not np.all(plan.feasible):

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 
 from ..errors import PamlegError
-from ..output import OutputError, check_output_dir, render_artifact, write_atomic
+from ..output import OutputError, check_output_dir, render_artifact, write_output
 from ..studies.realisable import ENTRY_NAMES, realisable_set
 from ._common import CommandTable, emit_json, leg_from_args, posture_args
 
@@ -38,7 +38,9 @@ def _cfg(p: argparse.ArgumentParser) -> None:
                    "(default: the [study] held ellipse's)")
     p.add_argument("--max-ratio", metavar="R", default="5",
                    help="largest a/b of the grid (default 5; the grid runs from 1)")
-    p.add_argument("--out", metavar="DIR", help="write the region figure (PNG, SVG, CSV) to DIR")
+    p.add_argument("--out", metavar="DIR",
+                   help="write the region figure (PNG, SVG, CSV) to DIR: a new or empty folder, "
+                        "or one pamleg wrote, whose whole content the new set replaces at once")
 
 
 @command("realisable", "the joint stiffness set the muscles produce over 0..p_max (a zonotope "
@@ -71,7 +73,10 @@ def _cmd_realisable(args: argparse.Namespace) -> int:
         from ..report.realisable import realisable_figure
 
         files = render_artifact(realisable_figure(r, leg.muscle_names))
-        written = write_atomic(out, files)
+        try:
+            written = write_output(out, files, command="realisable", leg=leg.source)
+        except OutputError as exc:
+            raise PamlegError(f"--out: {exc}") from None
         sys.stderr.write(f"pamleg: wrote {len(written)} files to {out}\n")
     z = r.zonotope
     result = {

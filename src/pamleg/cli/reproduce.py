@@ -16,7 +16,9 @@ command = COMMANDS.command
 
 def _cfg(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", metavar="DIR", default="pamleg-out",
-                   help="output folder, created if needed (default: ./pamleg-out)")
+                   help="output folder (default: ./pamleg-out): a new or empty folder, or one "
+                        "pamleg wrote, whose whole content the new set replaces at once; an "
+                        "interrupted or failed run leaves the previous set")
 
 
 @command("reproduce", "reproduce the paper: figures, Table 1, claims and report.html", _cfg)

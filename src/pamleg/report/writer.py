@@ -1,4 +1,4 @@
-"""``pamleg reproduce``: compute, draw, render in memory, then write every file atomically."""
+"""``pamleg reproduce``: compute, draw, render in memory, then swap the whole set in at once."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from typing import TextIO
 from ..artifacts import Claim, FigureArtifact
 from ..errors import LegError
 from ..leg import SHIPPED_LEGS, Leg, shipped_leg
-from ..output import OutputError, check_output_dir, csv_bytes, render_artifact, write_atomic
+from ..output import OutputError, check_output_dir, csv_bytes, render_artifact, write_output
 from ..studies.muscle_sets import MuscleSetComparison, compare_muscle_sets
 from . import figures as _figures
 from . import planner
@@ -110,15 +110,17 @@ def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = Fal
     """Compute and write every figure, table and claim of the paper, and ``report.html``.
 
     Nothing is written until everything has been computed and rendered in
-    memory; then each file is written to a temporary name in `out` and renamed
-    into place, so a failure leaves no half-written file.
+    memory; then the whole set replaces `out` at once
+    (:func:`pamleg.output.write_output`): after a failure or an interruption
+    `out` holds its previous complete set, never a mix (``docs/output.md``).
 
     Parameters
     ----------
     leg : Leg
         Needs ``[takeoff]``, ``[landing]`` and ``[study]``.
     out : str or path-like
-        Output folder (created if needed).
+        Output folder: new, empty, or one pamleg wrote before (its manifest
+        lists every file in it); created only when the set is complete.
     progress : bool or text stream
         True: a progress bar on stderr when stderr is a terminal; a stream:
         always draw on it.
@@ -134,7 +136,8 @@ def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = Fal
     Raises
     ------
     OutputError
-        If `out` cannot be written (checked before any work).
+        If `out` cannot be written or holds files pamleg did not write (checked
+        before any work), or if writing fails (a full disk, say).
     LegError
         If `leg` has ``[[muscle]]`` tables instead of the paper's layout.
     """
@@ -174,7 +177,7 @@ def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = Fal
             c, cls, arts + plan_figs, pngs, note,
             plan_names=[a.name for a in plan_figs if a not in beyond_figs],
             beyond=beyond, beyond_names=[a.name for a in beyond_figs]).encode("utf-8")
-        written = write_atomic(out, files)
+        written = write_output(out, files, command="reproduce", leg=leg.source)
         bar.step("writing")
     finally:
         bar.close()
