@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import pamleg
+from pamleg.output import MANIFEST
 from pamleg.plan import plan_takeoff_stiffness
 from pamleg.report.planner import claims, figures, plan_figures, report_plan
 from pamleg.style import COLORS
@@ -208,7 +209,7 @@ def test_out_writes_the_plan_and_figures_atomically(run_main, tmp_path):
     r = run_main("plan", *ELLIPSE, "--out", out, "--json")
     assert r.returncode == 0
     names = sorted(os.listdir(out))
-    assert "plan.csv" in names and not [n for n in names if n.startswith(".")]
+    assert "plan.csv" in names and [n for n in names if n.startswith(".")] == [MANIFEST]
     for stem in ("plan_pressures", "plan_ellipses", "plan_torque_gap"):
         for ext in ("png", "svg", "csv"):
             assert (out / f"{stem}.{ext}").stat().st_size > 0

@@ -24,6 +24,7 @@ from conftest import FIXTURE_LEG
 from pamleg.ellipse import ellipse_to_joint
 from pamleg.kinematics import jacobian
 from pamleg.muscle import MuscleState
+from pamleg.output import MANIFEST
 from pamleg.planning import solve_pressures
 from pamleg.stiffness import evaluate_muscles, leg_stiffness
 from pamleg.studies.realisable import realisable_set
@@ -305,8 +306,8 @@ def test_cli_out_writes_the_figure(run_main, tmp_path):
     r = run_main("realisable", "--leg", FIVE, "--knee-deg", "-70", "--hip-deg", "30",
                  "--scale", "0.116", "--out", out)
     assert r.returncode == 0, r.stderr
-    assert sorted(p.name for p in out.iterdir()) == ["realisable.csv", "realisable.png",
-                                                    "realisable.svg"]
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "realisable.csv",
+                                                    "realisable.png", "realisable.svg"]
     assert (out / "realisable.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert b"<svg" in (out / "realisable.svg").read_bytes()[:2000]
     assert (out / "realisable.csv").read_text().count("\n") >= 2

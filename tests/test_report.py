@@ -17,7 +17,7 @@ import pytest
 import pamleg
 from pamleg.artifacts import Claim, FigureArtifact
 from pamleg.errors import LegError
-from pamleg.output import _TMP_PREFIX
+from pamleg.output import MANIFEST
 from pamleg.report import OutputError, check_output_dir, reproduce
 from pamleg.report import claims as claims_mod
 from pamleg.report import compute as compute_mod
@@ -61,7 +61,7 @@ def test_every_artifact_is_written_and_non_empty(built):
     assert {"table1.csv", "report.html", "claims.csv"} <= names
     for p in built.out.iterdir():
         assert p.stat().st_size > 0, p
-    assert set(built.files) == set(built.out.iterdir())
+    assert set(built.files) == set(built.out.iterdir()) - {built.out / MANIFEST}
 
 
 def test_file_formats(built):
@@ -82,11 +82,12 @@ def test_table1_csv(built):
 
 
 def test_no_temporary_files_left(built):
-    assert not [p for p in built.out.iterdir() if p.name.startswith(_TMP_PREFIX)]
+    assert [p.name for p in built.out.iterdir() if p.name.startswith(".")] == [MANIFEST]
+    assert not [p for p in built.out.parent.iterdir() if ".pamleg-" in p.name]
 
 
 def test_files_are_not_private(built):
-    """Atomic writes go through mkstemp (0600); the files get the usual umask mode."""
+    """The staging folder comes from mkdtemp (0700); the files get the usual umask mode."""
     import os
 
     mask = os.umask(0)
@@ -248,28 +249,10 @@ def test_failure_half_way_leaves_nothing(tmp_path, monkeypatch):
     out = tmp_path / "out"
     with pytest.raises(RuntimeError, match="figure builder failed"):
         reproduce(pamleg.reference_leg(), out, **LOW)
-    assert out.is_dir() and list(out.iterdir()) == []
+    assert list(tmp_path.iterdir()) == []  # not even an empty folder (issue 9, class 5)
 
 
-def test_failure_while_writing_leaves_no_partial_file(tmp_path, monkeypatch, quick):
-    import os
-
-    real = os.replace
-    calls = {"n": 0}
-
-    def flaky(src, dst):
-        calls["n"] += 1
-        if calls["n"] == 4:
-            raise OSError(28, "No space left on device")
-        return real(src, dst)
-
-    monkeypatch.setattr(os, "replace", flaky)
-    out = tmp_path / "out"
-    with pytest.raises(OSError, match="No space"):
-        reproduce(pamleg.reference_leg(), out, **TINY)
-    left = sorted(p.name for p in out.iterdir())
-    assert len(left) == 3  # the three complete files before the failure, nothing else
-    assert not [n for n in left if n.startswith(_TMP_PREFIX)]
+# A failure while writing (a full disk): tests/test_output_atomic.py.
 
 
 def test_output_folder_under_a_file(tmp_path):
