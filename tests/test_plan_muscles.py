@@ -37,6 +37,7 @@ from pamleg.ellipse import (
 from pamleg.kinematics import jacobian
 from pamleg.leg import StiffnessSchedule
 from pamleg.muscle import MuscleState
+from pamleg.output import MANIFEST, write_output
 from pamleg.plan import _pressure, load_schedule_csv, plan_stiffness, schedule_on_samples
 from pamleg.planning import (
     EXACT_RTOL,
@@ -614,7 +615,7 @@ def test_cli_plan_out_writes_every_file(run_main, leg3_file, tmp_path):
     out = tmp_path / "out"
     r = run_main("plan", "--leg", leg3_file, *ELLIPSE, "--out", out)
     assert r.returncode == 0, r.stderr
-    files = sorted(p.name for p in out.iterdir())
+    files = sorted(p.name for p in out.iterdir() if p.name != MANIFEST)
     assert "plan.csv" in files
     assert not [f for f in files if f.startswith(".")]  # no temporary file left
     stems = {f.rsplit(".", 1)[0] for f in files if f != "plan.csv"}
@@ -636,8 +637,7 @@ def test_cli_plan_out_writes_nothing_when_a_figure_fails(run_main, leg3_file, tm
     import pamleg.cli.plan as cli_plan
 
     out = tmp_path / "out"
-    out.mkdir()
-    (out / "plan.csv").write_text("old\n")
+    write_output(out, {"plan.csv": b"old\n"}, command="plan")  # a previous set
     calls = []
     real = cli_plan.render_artifact
 
@@ -651,7 +651,7 @@ def test_cli_plan_out_writes_nothing_when_a_figure_fails(run_main, leg3_file, tm
     with pytest.raises(RuntimeError, match="renderer broke"):
         run_main("plan", "--leg", leg3_file, *ELLIPSE, "--out", out)
     assert len(calls) == 2
-    assert sorted(p.name for p in out.iterdir()) == ["plan.csv"]
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "plan.csv"]
     assert (out / "plan.csv").read_text() == "old\n"
 
 

@@ -84,7 +84,7 @@ def _sibling(target: Path, kind: str) -> str:
 
 
 def _alive(pid: int) -> bool:
-    if pid == os.getpid():
+    if pid == os.getpid() or os.name != "posix":  # Windows: os.kill(pid, 0) is CTRL_C_EVENT
         return True
     try:
         os.kill(pid, 0)
