@@ -24,9 +24,9 @@ from ..errors import LegError, PamlegError
 from ..leg import SHIPPED_LEGS, Leg, load_leg, reference_leg, shipped_leg
 from ..model.ranges import ANGLE_DEG, POSTURE_DEG, SEMI_AXIS, Range
 
-__all__ = ["CommandTable", "NonFiniteResult", "check_range", "ellipse_args", "emit_json",
-           "finite_float", "leg_from_args", "matrix_text", "positive_float", "posture_args",
-           "posture_from_args", "ranged", "say", "text_table", "to_jsonable"]
+__all__ = ["CommandTable", "NonFiniteResult", "ellipse_args", "emit_json", "leg_from_args",
+           "matrix_text", "posture_args", "posture_from_args", "ranged", "say", "text_table",
+           "to_jsonable"]
 
 
 @dataclass
@@ -151,26 +151,6 @@ def emit_json(obj: Any, nullable: Sequence[str] = ()) -> None:
     sys.stdout.write(json.dumps(to_jsonable(obj, tuple(nullable)), allow_nan=False) + "\n")
 
 
-def finite_float(text: str) -> float:
-    """argparse type: a finite number.
-
-    Parameters
-    ----------
-    text : str
-
-    Returns
-    -------
-    float
-    """
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be finite: {text!r}")
-    return value
-
-
 def ranged(r: Range) -> Callable[[str], float]:
     """argparse type: a finite number inside the range `r` (:mod:`pamleg.model.ranges`).
 
@@ -196,52 +176,6 @@ def ranged(r: Range) -> Callable[[str], float]:
 
     parse.__name__ = "number"  # argparse names the type in its messages
     return parse
-
-
-def check_range(flag: str, text: str | None, r: Range) -> float | None:
-    """The number `text` of `flag` checked against `r`, or None if not given.
-
-    For flags parsed after the leg is known; the message is the same as
-    :func:`ranged`'s.
-
-    Parameters
-    ----------
-    flag : str
-        E.g. ``'--scale'``.
-    text : str or None
-    r : Range
-
-    Returns
-    -------
-    float or None
-
-    Raises
-    ------
-    PamlegError
-    """
-    if text is None:
-        return None
-    try:
-        return ranged(r)(text)
-    except argparse.ArgumentTypeError as exc:
-        raise PamlegError(f"argument {flag}: {exc}") from None
-
-
-def positive_float(text: str) -> float:
-    """argparse type: a positive finite number.
-
-    Parameters
-    ----------
-    text : str
-
-    Returns
-    -------
-    float
-    """
-    value = finite_float(text)
-    if value <= 0.0:
-        raise argparse.ArgumentTypeError(f"must be positive: {text!r}")
-    return value
 
 
 def leg_from_args(args: argparse.Namespace) -> Leg:
