@@ -116,6 +116,12 @@ def csv_bytes(columns: Sequence[str], data: np.ndarray) -> bytes:
     return buf.getvalue().encode("utf-8")
 
 
+#: Resolution of every PNG pamleg writes (dots per inch; written into the PNG's
+#: pHYs chunk).  The report shows a figure at 96 CSS px per inch of its size, so
+#: a PNG carries two device pixels per CSS pixel: sharp on high-density screens.
+PNG_DPI = 192
+
+
 def render_artifact(art: FigureArtifact) -> dict[str, bytes]:
     """PNG, SVG and CSV of one artifact, deterministic (no dates, fixed SVG ids).
 
@@ -135,6 +141,7 @@ def render_artifact(art: FigureArtifact) -> dict[str, bytes]:
     """
     out = {}
     fig = art.figure
+    fig.set_dpi(PNG_DPI)  # lay out at the resolution it is drawn at
     if fig.get_layout_engine() is not None:
         # Settle the layout once and freeze it, rounding the axes boxes: the
         # layout solver's last digits vary from run to run (with Python's hash
@@ -146,7 +153,7 @@ def render_artifact(art: FigureArtifact) -> dict[str, bytes]:
             ax.set_position(np.round(ax.get_position().bounds, 9))
     for fmt in ("png", "svg"):
         buf = io.BytesIO()
-        fig.savefig(buf, format=fmt, metadata={"Date": None})
+        fig.savefig(buf, format=fmt, dpi=PNG_DPI, metadata={"Date": None})
         out[f"{art.name}.{fmt}"] = buf.getvalue()
     out[f"{art.name}.csv"] = csv_bytes(art.columns, art.data)
     return out

@@ -53,15 +53,17 @@ def format_interval(family: Family, iv: Interval) -> str:
     Returns
     -------
     str
-        e.g. ``'0.0686–0.1356 m'`` or ``'84.02–95.61° (14.94–17.00 π/32)'``.
+        e.g. ``'0.0686 to 0.1356 m'``, ``'0.0400 (sweep start) to 0.3600 m (sweep
+        end)'`` or ``'84.02° to 95.61° (14.94 to 17.00 π/32)'``: "to" rather than a
+        dash, so that a marked end never reads as a bound on the whole interval.
     """
-    lo = ("≤ " if iv.clipped_lo else "")
-    hi = (" (sweep end)" if iv.clipped_hi else "")
+    lo = " (sweep start)" if iv.clipped_lo else ""
+    hi = " (sweep end)" if iv.clipped_hi else ""
     if family.parameter == "theta_e":
         step = math.pi / 32
-        return (f"{lo}{math.degrees(iv.lo):.2f}–{math.degrees(iv.hi):.2f}°{hi} "
-                f"({iv.lo / step:.2f}–{iv.hi / step:.2f} π/32)")
-    return f"{lo}{iv.lo:.4f}–{iv.hi:.4f} m{hi}"
+        return (f"{math.degrees(iv.lo):.2f}°{lo} to {math.degrees(iv.hi):.2f}°{hi} "
+                f"({iv.lo / step:.2f} to {iv.hi / step:.2f} π/32)")
+    return f"{iv.lo:.4f}{lo} to {iv.hi:.4f} m{hi}"
 
 
 def format_intervals(feas: Feasibility, which: str) -> str:
@@ -81,8 +83,8 @@ def format_intervals(feas: Feasibility, which: str) -> str:
         return "; ".join(format_interval(feas.family, iv) for iv in ivs)
     lo, hi = feas.family.span
     if feas.family.parameter == "theta_e":
-        return f"none in {math.degrees(lo):g}–{math.degrees(hi):g}°"
-    return f"none in {lo:g}–{hi:g} m"
+        return f"none in {math.degrees(lo):g}° to {math.degrees(hi):g}°"
+    return f"none in {lo:g} to {hi:g} m"
 
 
 def _paper_interval(param: str, lo: float, hi: float) -> str:

@@ -21,10 +21,18 @@ from ..studies import JOINTS
 from ..style import COLORS
 from .compute import Computation
 
-__all__ = ["BUILDERS", "ellipse_outline", "figures"]
+__all__ = ["BUILDERS", "COLUMN_WIDTH_IN", "CSS_PX_PER_IN", "ellipse_outline", "figures"]
 
 _PANEL = "abcdefgh"
-_PANEL_SIZE = (3.7, 3.4)  # in, per panel
+_PANEL_HEIGHT = 3.6  # in, per row of panels
+
+#: Width of the report's text column in inches of figure; a figure is never
+#: wider, and the page shows it at :data:`CSS_PX_PER_IN` CSS pixels per inch,
+#: so its fonts appear at their point size (10 pt text = 13.3 CSS px).
+COLUMN_WIDTH_IN = 11.5
+#: CSS pixels per inch of figure on the report page (the CSS reference inch).
+CSS_PX_PER_IN = 96
+_LEGEND_FONTSIZE = 9
 
 
 def ellipse_outline(a: ArrayLike, b: ArrayLike, theta_e: ArrayLike, center: ArrayLike = (0, 0),
@@ -57,11 +65,12 @@ def ellipse_outline(a: ArrayLike, b: ArrayLike, theta_e: ArrayLike, center: Arra
     return np.stack([x, y], axis=-1) + np.asarray(center, float)[..., None, :]
 
 
-def _figure(ncols: int, nrows: int = 1, width: float | None = None):
+def _figure(nrows: int = 1, width: float = COLUMN_WIDTH_IN, height: float | None = None):
+    """A constrained-layout figure, by default as wide as the report's column."""
     from matplotlib.figure import Figure
 
-    w = width if width is not None else _PANEL_SIZE[0] * ncols
-    return Figure(figsize=(w, _PANEL_SIZE[1] * nrows), layout="constrained")
+    h = height if height is not None else _PANEL_HEIGHT * nrows
+    return Figure(figsize=(min(width, COLUMN_WIDTH_IN), h), layout="constrained")
 
 
 def _pad(*cols: ArrayLike) -> NDArray:
@@ -79,7 +88,8 @@ def _legend(ax, **kw) -> None:
     seen: dict[str, object] = {}
     for h, lab in zip(handles, labels, strict=True):
         seen.setdefault(lab, h)
-    ax.legend(list(seen.values()), list(seen), **{"loc": "best", "fontsize": 8, **kw})
+    ax.legend(list(seen.values()), list(seen),
+              **{"loc": "best", "fontsize": _LEGEND_FONTSIZE, **kw})
 
 
 def _fig_legend(fig, ncols: int = 4) -> None:
@@ -89,7 +99,7 @@ def _fig_legend(fig, ncols: int = 4) -> None:
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
             seen.setdefault(lab, h)
     fig.legend(list(seen.values()), list(seen), loc="outside lower center", ncols=ncols,
-               fontsize=8, frameon=False)
+               fontsize=_LEGEND_FONTSIZE, frameon=False)
 
 
 # --------------------------------------------------------------------------- take-off
@@ -97,7 +107,7 @@ def _fig_legend(fig, ncols: int = 4) -> None:
 
 def _fig02_03_takeoff(c: Computation) -> list[FigureArtifact]:
     plan = c.studies.plan
-    f2, f3 = _figure(1, width=5.2), _figure(1, width=6.0)
+    f2, f3 = _figure(width=5.6, height=4.2), _figure(width=6.4, height=3.8)
     ax2, ax3 = f2.subplots(), f3.subplots()
     plan.plot((ax2, ax3))  # TakeoffPlan.plot draws Figs. 2 and 3
     ax2.set_title("Centroid path in its motion space")
@@ -121,16 +131,23 @@ def _fig02_03_takeoff(c: Computation) -> list[FigureArtifact]:
 
 
 def _fig06_stiffness_pressure(c: Computation) -> list[FigureArtifact]:
+    from matplotlib.colors import to_rgb
+
     rng = c.studies.range
     p = rng.pressure
-    fig = _figure(2)
+    fig = _figure(width=9.0, height=4.0)
     cols, data = ["pressure (Pa)"], [p]
     for i, (ax, joint) in enumerate(zip(fig.subplots(1, 2), JOINTS, strict=True)):
         part = getattr(rng, joint)
         for form in ("exact", "paper"):
             K = np.where(part["state"] == 0, part[form], np.nan)  # (samples, pressures)
             lo, hi = np.nanmin(K, axis=0), np.nanmax(K, axis=0)
-            ax.fill_between(p / 1e6, lo, hi, color=COLORS[form], alpha=0.25, lw=0,
+            # The bands overlap: exact filled, paper hatched over it, so that the
+            # overlap shows both looks of the legend instead of a third colour.
+            rgb = to_rgb(COLORS[form])
+            look = ({"facecolor": (*rgb, 0.25)} if form == "exact" else
+                    {"facecolor": "none", "hatch": "\\\\\\\\", "edgecolor": (*rgb, 0.7), "lw": 0.8})
+            ax.fill_between(p / 1e6, lo, hi, **{"lw": 0, **look},
                             label=f"{form} form over the take-off")
             blo, bhi = rng.bounds(joint, form)
             ax.axhline(bhi, color=COLORS[form], ls="--", lw=1,
@@ -140,12 +157,12 @@ def _fig06_stiffness_pressure(c: Computation) -> list[FigureArtifact]:
             data += [lo, hi]
         ax.set(xlabel="PAM pressure p (MPa)", ylabel=f"{joint} stiffness K (N·m/rad)",
                title=f"({_PANEL[i]}) {joint}")
-        _legend(ax, loc="upper left")
+        _legend(ax, loc="lower right")  # below the bands, clear of the range lines
     art = FigureArtifact(
         "fig06_stiffness_pressure", "Fig. 6: joint stiffness against PAM pressure",
         "Knee and hip stiffness over every take-off sample (band: min to max) at each pressure "
-        "0..p_max, exact form (ERRATA 4) and the paper's constant-arm form of Eqs. (5), (8); "
-        "dashed: the achievable range of each form (Conclusion 1), from "
+        "0..p_max, exact form (ERRATA 4, filled) and the paper's constant-arm form of "
+        "Eqs. (5), (8) (hatched); dashed: the achievable range of each form (Conclusion 1), from "
         "takeoff.stiffness_range.  Only muscle states 'ok' count.",
         fig, tuple(cols), np.column_stack(data))
     return [art]
@@ -158,8 +175,32 @@ def _xs(family, values: NDArray) -> NDArray:
     return np.degrees(values) if family.parameter == "theta_e" else values
 
 
-def _sweep_panel(ax, c: Computation, key: str, joint: str, letter: str, where: str = ""
-                 ) -> list[NDArray]:
+def _spans() -> tuple[dict, dict]:
+    """Keyword arguments of the 'this joint' and the 'both joints' interval shading.
+
+    The 'both' intervals lie inside the joint's own (both joints in range implies
+    this joint in range), so they show as the joint's pink with a red hatch on
+    top: two looks that are told apart, and the overlap is drawn as legended.
+    """
+    from matplotlib.colors import to_rgb
+
+    red = to_rgb(COLORS["paper"])
+    return ({"facecolor": (*red, 0.14), "lw": 0},
+            {"facecolor": "none", "hatch": "//", "lw": 0, "edgecolor": (*red, 0.55)})
+
+
+def _both_proxy(ax) -> None:
+    """Legend entry of the 'both joints' shading as it appears: pink under the hatch."""
+    from matplotlib.patches import Rectangle
+
+    joint, both = _spans()
+    ax.add_artist(Rectangle((0.0, 0.0), 0.0, 0.0, transform=ax.transAxes, **joint,
+                            hatch=both["hatch"], edgecolor=both["edgecolor"],
+                            label="both joints in paper-form range"))
+
+
+def _sweep_panel(ax, c: Computation, key: str, joint: str, letter: str, where: str = "",
+                 joint_label: str | None = None) -> list[NDArray]:
     s = c.studies
     sw = s.sweeps[key]
     fam = sw.family
@@ -168,20 +209,21 @@ def _sweep_panel(ax, c: Computation, key: str, joint: str, letter: str, where: s
     lo, hi = k.min(axis=-1), k.max(axis=-1)
     ax.fill_between(x, lo, hi, color=COLORS[joint], alpha=0.3, lw=0,
                     label=f"{joint}, min–max over take-off")
-    ax.plot(x, k[:, 0], color=COLORS[joint], ls="--", lw=1.2, label="at start")
-    ax.plot(x, k[:, -1], color=COLORS[joint], ls=":", lw=1.5, label="at lift-off")
+    ax.plot(x, k[:, 0], color=COLORS[joint], ls="--", lw=1.2, label=f"{joint} at start")
+    ax.plot(x, k[:, -1], color=COLORS[joint], ls=":", lw=1.5, label=f"{joint} at lift-off")
     top = 0.0
     for form in ("exact", "paper"):
         blo, bhi = s.range.bounds(joint, form)
         ax.axhline(blo, color=COLORS[form], ls="-.", lw=1, label=f"{form}-form range")
         ax.axhline(bhi, color=COLORS[form], ls="-.", lw=1)
         top = max(top, bhi)
+    joint_span, both_span = _spans()
     for iv in s.feasibility[(key, "paper")].intervals[joint]:
-        ax.axvspan(*_xs(fam, np.array([iv.lo, iv.hi])), color=COLORS["paper"], alpha=0.12,
-                   lw=0, label=f"{joint} in paper-form range")
+        ax.axvspan(*_xs(fam, np.array([iv.lo, iv.hi])), **joint_span,
+                   label=joint_label or f"{joint} in paper-form range")
     for iv in s.feasibility[(key, "paper")].intervals["both"]:
-        ax.axvspan(*_xs(fam, np.array([iv.lo, iv.hi])), color=COLORS["exact"], alpha=0.15,
-                   lw=0, label="both joints in paper-form range")
+        ax.axvspan(*_xs(fam, np.array([iv.lo, iv.hi])), **both_span)
+    _both_proxy(ax)
     ax.axvline(_xs(fam, np.array(fam.held_value)), color=COLORS["limit"], ls=":", lw=1,
                label="held value")
     ax.set_ylim(0.0, 2.0 * top)
@@ -201,7 +243,7 @@ def _held_text(c: Computation) -> str:
 
 
 def _fig_sweeps(c: Computation, joint: str, name: str, number: int) -> FigureArtifact:
-    fig = _figure(3)
+    fig = _figure(height=4.2)
     cols, data = [], []
     for i, (ax, key) in enumerate(zip(fig.subplots(1, 3), ("a", "b", "theta_e"), strict=True)):
         data += _sweep_panel(ax, c, key, joint, _PANEL[i])
@@ -212,9 +254,9 @@ def _fig_sweeps(c: Computation, joint: str, name: str, number: int) -> FigureArt
         f"{joint.capitalize()} stiffness K_q[{JOINTS.index(joint)},{JOINTS.index(joint)}] of the "
         f"full Jᵀ K_F J (Eq. 20-22, ERRATA 6) over the take-off against a, b and θe, the other "
         f"two held at {_held_text(c)} (Section 5.2).  Band: min to max over the take-off; "
-        "dash-dotted: the achievable ranges; shaded: the values that keep this joint (red) and "
-        "both joints (blue) inside the paper-form range at every take-off sample, found by "
-        "search.  a, b are Eq. (20)'s semi-axes in m (ERRATA 5).",
+        "dash-dotted: the achievable ranges; shaded pink: the values that keep this joint, "
+        "hatched: those that keep both joints, inside the paper-form range at every take-off "
+        "sample, found by search.  a, b are Eq. (20)'s semi-axes in m (ERRATA 5).",
         fig, tuple(cols), np.column_stack(data))
 
 
@@ -230,7 +272,7 @@ def _fig10_ratios(c: Computation) -> list[FigureArtifact]:
     s = c.studies
     keys = [k for k in s.families if k.startswith("ratio")]
     st = c.leg.study
-    fig = _figure(len(keys) + 1, 2, width=3.7 * len(keys) + 2.6)
+    fig = _figure(height=8.0)
     mosaic = [["ell"] + [f"{k}:{j}" for k in keys] for j in JOINTS]
     ax = fig.subplot_mosaic(mosaic, width_ratios=[0.6] + [1.0] * len(keys))
     styles = ("-", "--", ":", "-.")
@@ -252,9 +294,10 @@ def _fig10_ratios(c: Computation) -> list[FigureArtifact]:
     for j in JOINTS:
         for k in keys:
             data += _sweep_panel(ax[f"{k}:{j}"], c, k, j, next(letter),
-                                 f" at a/b = {s.families[k].ratio:g}")
+                                 f" at a/b = {s.families[k].ratio:g}",
+                                 "that joint in paper-form range")
             cols += _sweep_columns(s.families[k].label, j)
-    _fig_legend(fig, ncols=5)
+    _fig_legend(fig, ncols=4)
     return [FigureArtifact(
         "fig10_ratio_sweeps", "Fig. 10: joint stiffness at fixed a/b",
         f"(a) the foot stiffness ellipses of Eq. (20) for a/b = "
@@ -286,21 +329,39 @@ def _draw_legs(ax, c: Computation, pts: NDArray, shift: NDArray, alpha: float = 
         ax.plot([shift[i], pts[i, 0, 0]], [0.0, pts[i, 0, 1]], color=COLORS["centroid"],
                 ls=":", lw=1, alpha=alpha, label="centroid–foot line")
         ax.plot(*pts[i, 0], "s", color=COLORS["centroid"], ms=5, alpha=alpha, label="centroid")
-        ax.annotate(f"{i + 1}", (pts[i, 0, 0], pts[i, 0, 1]), xytext=(0, 8),
-                    textcoords="offset points", ha="center", fontsize=9)
+        # State number above the centroid, in data units so that the limits hold it.
+        ax.text(pts[i, 0, 0], pts[i, 0, 1] + _LABEL_GAP, f"{i + 1}", ha="center",
+                va="bottom", fontsize=10, fontweight="bold")
     lo, hi = pts[..., 0].min() - 0.1, pts[..., 0].max() + 0.1
     ax.plot([lo, hi], [0, 0], color=COLORS["limit"], lw=1.5, label="ground")
+
+
+_LABEL_GAP = 0.025  # m, from a centroid to its state number
+
+
+def _frame_legs(ax, pts: NDArray, bottom: float) -> None:
+    """Limits that hold every leg, its state number and the ellipses, at equal scale.
+
+    ``adjustable='datalim'`` widens the limits to the axes box instead of
+    shrinking the box, so constrained layout keeps the title inside the figure.
+    """
+    top = pts[..., 1].max() + _LABEL_GAP + 0.06  # room for the state number (~10 pt)
+    x0 = float(pts[..., 0].min())
+    # Autoscaled limits (fixed ones would be overridden by the aspect, with a warning).
+    ax.update_datalim([(x0, min(bottom, -0.05)), (x0, top)])
+    ax.autoscale_view()
+    ax.set_aspect("equal", adjustable="datalim")
 
 
 def _fig11_landing_postures(c: Computation) -> list[FigureArtifact]:
     L = c.landing
     pts, shift = _landing_geometry(c)
-    fig = _figure(1, width=9.0)
+    fig = _figure(height=4.4)  # tall enough that the equal-aspect limits fit the legs
     ax = fig.subplots()
     _draw_legs(ax, c, pts, shift)
+    _frame_legs(ax, pts, -0.05)
     ax.set(xlabel="x (m), each state's foot frame shifted right", ylabel="y (m)",
-           aspect="equal", title="Five landing states (knee increasing, hip decreasing)")
-    ax.margins(y=0.12)  # room for the state numbers under the title
+           title="Five landing states (knee increasing, hip decreasing)")
     _fig_legend(fig)
     n = L.n
     return [FigureArtifact(
@@ -314,14 +375,15 @@ def _fig11_landing_postures(c: Computation) -> list[FigureArtifact]:
                          pts.reshape(n, 8)]))]
 
 
-def _draw_ellipses(ax, a, b, th, centers, color: str, label: str, ls: str = "-") -> NDArray:
+def _draw_ellipses(ax, a, b, th, centers, color: str, label: str, ls: str = "-",
+                   axis_ls: str = ":") -> NDArray:
     pts = ellipse_outline(a, b, th, centers)  # (n, m, 2)
     c, s = np.cos(th), np.sin(th)
     for i in range(pts.shape[0]):
         ax.plot(pts[i, :, 0], pts[i, :, 1], color=color, ls=ls, lw=1.5, label=label)
         axis = np.array([-1.0, 1.0])[:, None] * a[i] * np.array([c[i], -s[i]])
-        ax.plot(centers[i, 0] + axis[:, 0], centers[i, 1] + axis[:, 1], color=color, ls=ls,
-                lw=0.8, label=f"{label}: a-axis (at −θe)")
+        ax.plot(centers[i, 0] + axis[:, 0], centers[i, 1] + axis[:, 1], color=color,
+                ls=axis_ls, lw=1.0, label=f"{label}: a-axis (at −θe)")
     return pts
 
 
@@ -329,14 +391,15 @@ def _fig12_landing_ellipses(c: Computation) -> list[FigureArtifact]:
     L = c.landing
     e = L.ellipse
     pts, shift = _landing_geometry(c)
-    fig = _figure(1, width=9.0)
+    fig = _figure(height=4.8)
     ax = fig.subplots()
     _draw_legs(ax, c, pts, shift, alpha=0.45)
     centers = np.stack([shift, np.zeros_like(shift)], -1)
-    _draw_ellipses(ax, e.a, e.b, e.theta_e, centers, COLORS["realised"], "foot stiffness ellipse")
+    ell = _draw_ellipses(ax, e.a, e.b, e.theta_e, centers, COLORS["realised"],
+                         "foot stiffness ellipse")
+    _frame_legs(ax, np.concatenate([pts, ell], axis=1), ell[..., 1].min() - 0.03)
     ax.set(xlabel="x (m), each state's foot frame shifted right", ylabel="y (m)",
-           aspect="equal", title="Foot stiffness ellipses of the landing states")
-    ax.margins(y=0.12)  # room for the state numbers under the title
+           title="Foot stiffness ellipses of the landing states")
     _fig_legend(fig, ncols=3)
     cols, rows = L.table()
     return [FigureArtifact(
@@ -352,8 +415,10 @@ def _fig12_landing_ellipses(c: Computation) -> list[FigureArtifact]:
 
 
 def _fig13_coupling(c: Computation) -> list[FigureArtifact]:
+    from matplotlib.colors import to_rgb
+
     s = c.studies
-    fig = _figure(3, 2)
+    fig = _figure(2, height=7.6)
     axes = fig.subplots(2, 3)
     cols, data = [], []
     for i, key in enumerate(("a", "b", "theta_e")):
@@ -368,8 +433,11 @@ def _fig13_coupling(c: Computation) -> list[FigureArtifact]:
             cols += [f"{fam.label} [{q}]", f"{q} min (N m/rad)", f"{q} max (N m/rad)"]
             data += [x, lo, hi]
         lo, hi = sw.envelope("coupling_ratio")
-        bot.fill_between(x, lo, hi, color=COLORS["coupling"], alpha=0.5, lw=0,
-                         label="|K12| / √(K11 K22)")
+        # Same quantity family as K12 but another unit: hatched, so the two
+        # legend entries differ.
+        purple = to_rgb(COLORS["coupling"])
+        bot.fill_between(x, lo, hi, facecolor=(*purple, 0.12), edgecolor=(*purple, 0.9),
+                         hatch="\\\\", lw=0, label="coupling ratio |K12| / √(K11 K22)")
         cols += [f"{fam.label} [ratio]", "coupling ratio min (-)", "coupling ratio max (-)"]
         data += [x, lo, hi]
         for ax in (top, bot):
@@ -394,16 +462,19 @@ def _fig13_coupling(c: Computation) -> list[FigureArtifact]:
 def _fig14_landing_realised(c: Computation) -> list[FigureArtifact]:
     L, rq = c.landing, c.landing_request
     pts, shift = _landing_geometry(c)
-    fig = _figure(1, width=9.0)
+    fig = _figure(height=5.3)
     ax = fig.subplots()
     _draw_legs(ax, c, pts, shift, alpha=0.45)
     centers = np.stack([shift, np.zeros_like(shift)], -1)
     q, r = rq.requested, rq.realised
-    _draw_ellipses(ax, q.a, q.b, q.theta_e, centers, COLORS["requested"], "requested", "--")
-    _draw_ellipses(ax, r.a, r.b, r.theta_e, centers, COLORS["realised"],
-                   "realised by diagonal K_q")
+    e1 = _draw_ellipses(ax, q.a, q.b, q.theta_e, centers, COLORS["requested"], "requested",
+                        "--", "-.")
+    e2 = _draw_ellipses(ax, r.a, r.b, r.theta_e, centers, COLORS["realised"],
+                        "realised by diagonal K_q")
+    allpts = np.concatenate([pts, e1, e2], axis=1)
+    _frame_legs(ax, allpts, allpts[..., 1].min() - 0.03)
     ax.set(xlabel="x (m), each state's foot frame shifted right", ylabel="y (m)",
-           aspect="equal", title="Requested vs realised foot ellipse at the landing states")
+           title="Requested vs realised foot ellipse at the landing states")
     _fig_legend(fig, ncols=3)
     n = L.n
     return [FigureArtifact(

@@ -13,21 +13,32 @@ from ..artifacts import Claim, FigureArtifact
 from ..studies import CRITERIA
 from .claims import format_intervals
 from .compute import Computation
+from .figures import COLUMN_WIDTH_IN, CSS_PX_PER_IN
 from .paper import PAPER
 
 __all__ = ["findings", "render_html"]
 
-_CSS = """
-body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;max-width:1180px;
-margin:2em auto;padding:0 1em;color:#222;line-height:1.45}
+#: Width of the text column in CSS px: a figure as wide as the column is shown at
+#: its natural size (CSS_PX_PER_IN per inch), never scaled down on a wide screen.
+COLUMN_PX = round(COLUMN_WIDTH_IN * CSS_PX_PER_IN)
+#: Below this fraction of its natural size a figure scrolls sideways rather than
+#: shrinking further, so its smallest text (9 pt legends) stays about 10 CSS px.
+MIN_FIGURE_SCALE = 0.8
+
+_CSS = f"""
+body{{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;max-width:{COLUMN_PX}px;
+margin:2em auto;padding:0 1em;color:#222;line-height:1.45}}""" + """
 h1{font-size:1.5em}h2{font-size:1.25em;border-bottom:1px solid #ccc;padding-bottom:.2em;
 margin-top:2em}h3{font-size:1.05em}
 table{border-collapse:collapse;margin:.6em 0;font-size:.86em}
 th,td{border:1px solid #ccc;padding:.3em .5em;vertical-align:top;text-align:left}
 th{background:#f2f2f2}td.num{text-align:right;font-variant-numeric:tabular-nums}
 .yes{background:#e5f5e0}.no{background:#fde0dd}.na{background:#eee}
-figure{margin:1.2em 0}figure img{max-width:100%;border:1px solid #ddd}
+.wide{overflow-x:auto;max-width:100%}.wide table{margin:0}.wide{margin:.6em 0}
+figure{margin:1.2em 0}figure img{max-width:100%;height:auto;border:1px solid #ddd;
+display:block;box-sizing:border-box}
 figcaption{font-size:.9em;color:#444}.small{font-size:.85em;color:#555}
+code{overflow-wrap:anywhere}
 """
 
 #: Criteria in the order of the interval table's columns.
@@ -46,7 +57,12 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]], num: Sequence[b
             f'<td class="num">{escape(v)}</td>' if (i < len(num) and num[i])
             else f"<td>{escape(v)}</td>" for i, v in enumerate(r))
         body.append(f"<tr>{cells}</tr>")
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+    return _wide(f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>")
+
+
+def _wide(inner: str) -> str:
+    """A block that scrolls sideways when its content is wider than the page."""
+    return f'<div class="wide">{inner}</div>'
 
 
 def _claims_table(claims: Sequence[Claim]) -> str:
@@ -58,7 +74,7 @@ def _claims_table(claims: Sequence[Claim]) -> str:
                     f"<td class=\"small\">{escape(cl.note)}</td></tr>")
     head = "".join(f"<th>{h}</th>" for h in
                    ("where", "paper says", "pamleg computes", "agrees?", "how checked"))
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>"
+    return _wide(f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>")
 
 
 def _interval_table(c: Computation) -> str:
@@ -91,7 +107,7 @@ def _table1(c: Computation) -> str:
     fmt = ("{:.0f}", "{:.2f}", "{:.2f}", "", "", "{:.3f}", "{:.3f}", "{:.4f}", "{:.4f}",
            "{:.2f}", "{:.1f}", "{:.2f}", "{:.1f}", "{:.2f}", "{:.2e}", "{:.3f}")
     rows = [[fmt[j].format(r[j]) for j in keep] for r in data]
-    ours = _table([cols[j] for j in keep], rows, num=[True] * len(keep))
+    ours = _table([_heading(cols[j]) for j in keep], rows, num=[True] * len(keep))
     paper = _table(("state", "a (N/m)", "b (N/m)", "θe (°)"),
                    [[str(i + 1)] + [f"{v:g}" for v in row]
                     for i, row in enumerate(PAPER["table1"])], num=[True] * 4)
@@ -103,6 +119,12 @@ def _table1(c: Computation) -> str:
             "the principal stiffnesses (N/m) and their directions (degrees from the foot X "
             "axis) are the other reading of an ellipse (ERRATA 5).</p>" + ours +
             "<p>The paper's Table 1, quoted (units as printed):</p>" + paper)
+
+
+def _heading(csv_column: str) -> str:
+    """A CSV column name (ASCII) as a table heading: θe, −θe, b², N·m."""
+    out = csv_column.replace("-theta_e", "−θe").replace("theta_e", "θe")
+    return out.replace("^2", "²").replace("N m", "N·m")
 
 
 def _realised_table(c: Computation) -> str:
@@ -192,6 +214,17 @@ def _img(png: bytes) -> str:
     return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
 
 
+def _figure_img(art: FigureArtifact, png: bytes) -> str:
+    """The figure's PNG at its natural size (CSS_PX_PER_IN per inch of figure).
+
+    Narrower pages shrink it down to MIN_FIGURE_SCALE, then it scrolls sideways.
+    """
+    w_in, h_in = art.figure.get_size_inches()
+    w, h = round(w_in * CSS_PX_PER_IN), round(h_in * CSS_PX_PER_IN)
+    return (f'<div class="wide"><img alt="{escape(art.title)}" width="{w}" height="{h}" '
+            f'style="min-width:{round(MIN_FIGURE_SCALE * w)}px" src="{_img(png)}"></div>')
+
+
 def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[FigureArtifact],
                 pngs: dict[str, bytes], extra_note: str | None = None,
                 plan_names: Sequence[str] = (), beyond: Sequence = (),
@@ -226,7 +259,7 @@ def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[Fig
     for art in artifacts:
         figs.append(
             f'<figure id="{escape(art.name)}"><h3>{escape(art.title)}</h3>'
-            f'<img alt="{escape(art.title)}" src="{_img(pngs[art.name])}">'
+            + _figure_img(art, pngs[art.name]) +
             f"<figcaption>{escape(art.caption)} <span class=\"small\">Files: "
             f'<a href="{escape(art.name)}.svg">{escape(art.name)}.svg</a>, '
             f'<a href="{escape(art.name)}.csv">{escape(art.name)}.csv</a></span>'
@@ -251,6 +284,7 @@ def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[Fig
     items = "".join(f"<li>{escape(f)}</li>" for f in findings(c))
     return (
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+        "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
         "<title>pamleg: reproduction of the bionic-leg joint stiffness paper</title>"
         f"<style>{_CSS}</style></head><body>"
         "<h1>Joint stiffness of a musculoskeletal bionic leg: reproduction</h1>"

@@ -12,6 +12,7 @@ import numpy as np
 from .. import style
 from ..artifacts import FigureArtifact
 from ..planning import PressurePlan
+from .figures import COLUMN_WIDTH_IN
 
 __all__ = ["beyond_figures", "muscle_plan_figures"]
 
@@ -20,9 +21,10 @@ _ENTRY_COLORS = ("knee", "coupling", "hip")
 
 
 def _figure(width: float, height: float):
+    """A constrained-layout figure, never wider than the report's column."""
     from matplotlib.figure import Figure
 
-    return Figure(figsize=(width, height), layout="constrained")
+    return Figure(figsize=(min(width, COLUMN_WIDTH_IN), height), layout="constrained")
 
 
 def _prefix(label: str) -> str:
@@ -49,7 +51,7 @@ def muscle_plan_figures(plan: PressurePlan, label: str = "") -> list[FigureArtif
     t = plan.t
     pre, title = _prefix(label), f"{label}: " if label else ""
     out = []
-    fig = _figure(6.4, 3.8)
+    fig = _figure(7.0, 4.2)
     ax = fig.subplots()
     for p_max in np.unique(plan.p_max):
         ax.axhline(p_max / 1e6, color=style.COLORS["limit"], ls="--", lw=1.2,
@@ -63,7 +65,7 @@ def muscle_plan_figures(plan: PressurePlan, label: str = "") -> list[FigureArtif
     ax.set(xlabel="time t (s)", ylabel="planned pressure p (MPa)",
            title=f"{title}pressures for the full K_q" + (" and torque" if plan.with_torque
                                                         else ""))
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(loc="best", fontsize=9)
     out.append(FigureArtifact(
         f"{pre}plan_muscle_pressures", f"{title}planned muscle pressures over take-off",
         f"Pressures in 0..p_max that realise K_q = Jᵀ K_F J in all three entries "
@@ -72,7 +74,7 @@ def muscle_plan_figures(plan: PressurePlan, label: str = "") -> list[FigureArtif
         fig, ("t (s)", *[f"p_{n} (Pa)" for n in plan.names], "exact"),
         np.column_stack([t, plan.pressures, plan.feasible])))
 
-    fig = _figure(6.4, 3.8)
+    fig = _figure(7.0, 4.2)
     ax = fig.subplots()
     cols, data = ["t (s)"], [t]
     for ((i, j), name), c in zip(_ENTRIES, _ENTRY_COLORS, strict=True):
@@ -85,7 +87,7 @@ def muscle_plan_figures(plan: PressurePlan, label: str = "") -> list[FigureArtif
         data += [plan.K_q_target[:, i, j], plan.K_q_realised[:, i, j]]
     ax.set(xlabel="time t (s)", ylabel="joint stiffness (N m/rad)",
            title=f"{title}requested and realised K_q")
-    ax.legend(loc="best", fontsize=7, ncol=2)
+    ax.legend(loc="best", fontsize=8.5, ncol=2)
     out.append(FigureArtifact(
         f"{pre}plan_stiffness_entries", f"{title}requested and realised joint stiffness",
         "The three entries of the requested K_q = Jᵀ K_F J (thick) and of the K_q the "
@@ -94,7 +96,7 @@ def muscle_plan_figures(plan: PressurePlan, label: str = "") -> list[FigureArtif
         fig, tuple(cols), np.column_stack(data)))
 
     if plan.torque_needed is not None:
-        fig = _figure(6.4, 3.6)
+        fig = _figure(7.0, 4.0)
         ax = fig.subplots()
         for i, joint in enumerate(("knee", "hip")):
             color = style.COLORS[joint]
@@ -104,7 +106,7 @@ def muscle_plan_figures(plan: PressurePlan, label: str = "") -> list[FigureArtif
                     label=f"{joint} realised")
         ax.set(xlabel="time t (s)", ylabel="joint torque (N m)",
                title=f"{title}torque needed and realised")
-        ax.legend(loc="best", fontsize=8)
+        ax.legend(loc="best", fontsize=9)
         out.append(FigureArtifact(
             f"{pre}plan_torque", f"{title}torque needed and realised",
             "The torque the take-off needs, Jᵀ(−f) with the ground reaction f = m (a + g ŷ), "
@@ -132,7 +134,7 @@ def beyond_figures(comparisons) -> list[FigureArtifact]:  # noqa: ANN001
     """
     style.apply()
     out = []
-    fig = _figure(6.4, 3.8)
+    fig = _figure(7.0, 4.2)
     ax = fig.subplots()
     cols, data = ["t (s)"], [comparisons[0].stiffness_plan.t]
     for c in comparisons:
@@ -144,7 +146,7 @@ def beyond_figures(comparisons) -> list[FigureArtifact]:  # noqa: ANN001
     ax.axhline(1e-9, color=style.COLORS["limit"], ls=":", lw=1, label="exact (1e-9)")
     ax.set(xlabel="time t (s)", ylabel="relative foot-stiffness error",
            title="Realised vs requested foot stiffness over take-off")
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(loc="best", fontsize=9)
     out.append(FigureArtifact(
         "beyond_realised_error", "Requested vs realised ellipse over take-off, per leg",
         "Relative Frobenius error |K_F,real − K_F,req| / |K_F,req| of the foot stiffness the "
@@ -157,7 +159,7 @@ def beyond_figures(comparisons) -> list[FigureArtifact]:  # noqa: ANN001
 
     with_torque = [c for c in comparisons if c.torque_plan is not None]
     if with_torque:
-        fig = _figure(6.4, 4.2)
+        fig = _figure(7.0, 5.0)
         axes = fig.subplots(2, 1, sharex=True)
         cols, data = ["t (s)"], [with_torque[0].torque_plan.t]
         for c in with_torque:
@@ -170,7 +172,8 @@ def beyond_figures(comparisons) -> list[FigureArtifact]:  # noqa: ANN001
         for j, joint in enumerate(("knee", "hip")):
             axes[j].set(ylabel=f"{joint} gap (N m)")
             axes[j].axhline(0.0, color=style.COLORS["limit"], lw=0.8)
-        axes[0].legend(loc="best", fontsize=8)
+        fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center",
+                   ncols=len(with_torque), fontsize=9, frameon=False)
         axes[1].set(xlabel="time t (s)")
         axes[0].set_title("Torque needed minus realised, planning stiffness and torque")
         out.append(FigureArtifact(
@@ -185,7 +188,7 @@ def beyond_figures(comparisons) -> list[FigureArtifact]:  # noqa: ANN001
     with_landing = [c for c in comparisons if c.landing]
     if with_landing:
         n_states = max(len(c.landing) for c in with_landing)
-        fig = _figure(2.2 * n_states, 2.0 * len(with_landing) + 0.6)
+        fig = _figure(COLUMN_WIDTH_IN, 2.3 * len(with_landing) + 0.7)
         axes = np.atleast_2d(fig.subplots(len(with_landing), n_states, sharex=True,
                                           sharey=True, squeeze=False))
         rows = []
@@ -197,7 +200,7 @@ def beyond_figures(comparisons) -> list[FigureArtifact]:  # noqa: ANN001
                     ax.contourf(th, r.ratio, r.realisable.T.astype(float), levels=[0.5, 1.5],
                                 colors=[style.COLORS["realised"]], alpha=0.7)
                 ax.set(xlim=(0.0, 180.0), ylim=(float(r.ratio[0]), float(r.ratio[-1])))
-                ax.set_title(f"{c.name}, state {j + 1}: {r.fraction:.0%}", fontsize=7)
+                ax.set_title(f"{c.name}, state {j + 1}: {r.fraction:.0%}", fontsize=9)
                 T, R = np.meshgrid(th, r.ratio, indexing="ij")
                 rows.append(np.column_stack([np.full(T.size, i), np.full(T.size, j + 1),
                                              T.ravel(), R.ravel(), r.realisable.ravel()]))

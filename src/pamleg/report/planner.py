@@ -25,7 +25,7 @@ from ..artifacts import Claim, FigureArtifact
 from ..errors import LegError
 from ..leg import Leg
 from ..plan import StiffnessPlan, plan_takeoff_stiffness
-from .figures import ellipse_outline  # Eq. (17)'s geometry, drawn in one place
+from .figures import COLUMN_WIDTH_IN, ellipse_outline  # Eq. (17)'s geometry, in one place
 
 __all__ = ["ELLIPSE_SAMPLES", "claims", "figures", "plan_figures", "report_plan"]
 
@@ -65,10 +65,11 @@ def report_plan(leg: Leg, **options: object) -> StiffnessPlan:
     return plan_takeoff_stiffness(leg, s.a, s.b, s.theta_e, **options)  # type: ignore[arg-type]
 
 
-def _figure(ncols: int, nrows: int = 1, width: float = 3.7, height: float = 3.4):
+def _figure(width: float, height: float):
+    """A constrained-layout figure, never wider than the report's column."""
     from matplotlib.figure import Figure
 
-    return Figure(figsize=(width * ncols, height * nrows), layout="constrained")
+    return Figure(figsize=(min(width, COLUMN_WIDTH_IN), height), layout="constrained")
 
 
 def _runs(mask: NDArray) -> list[tuple[int, int]]:
@@ -80,7 +81,7 @@ def _runs(mask: NDArray) -> list[tuple[int, int]]:
 
 def _fig_pressures(plan: StiffnessPlan) -> FigureArtifact:
     t, p_max = plan.t, plan.leg.pam.p_max
-    fig = _figure(1, width=6.4, height=3.8)
+    fig = _figure(7.0, 4.2)
     ax = fig.subplots()
     ax.axhspan(0.0, p_max / 1e6, color=style.COLORS["limit"], alpha=0.08, lw=0)
     ax.axhline(p_max / 1e6, color=style.COLORS["limit"], ls="--", lw=1.2,
@@ -95,7 +96,7 @@ def _fig_pressures(plan: StiffnessPlan) -> FigureArtifact:
                 label=f"{joint}, infeasible")
     ax.set(xlabel="time t (s)", ylabel="planned PAM pressure p (MPa)",
            title=f"Pressures for the planned joint stiffness ({plan.diagonal} diagonal)")
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(loc="best", fontsize=9)
     s = plan.summary()
     return FigureArtifact(
         "plan_pressures", "Planned PAM pressures over the take-off",
@@ -114,7 +115,7 @@ def _fig_ellipses(plan: StiffnessPlan) -> FigureArtifact:
 
     n = plan.t.size  # type: ignore[union-attr]
     idx = sorted({min(n - 1, round(f * (n - 1))) for f in ELLIPSE_SAMPLES})
-    fig = _figure(len(idx), width=2.9, height=3.7)
+    fig = _figure(COLUMN_WIDTH_IN, 3.6)
     axes = np.atleast_1d(fig.subplots(1, len(idx)))
     rows = []
     reach = 0.0
@@ -140,7 +141,9 @@ def _fig_ellipses(plan: StiffnessPlan) -> FigureArtifact:
         ax.set(xlim=(-1.05 * reach, 1.05 * reach), ylim=(-1.05 * reach, 1.05 * reach),
                aspect="equal")
     axes[0].set_ylabel("foot displacement ΔY (m)")
-    axes[0].legend(loc="lower left", fontsize=8)
+    # Below the panels, not over an ellipse.
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=2,
+               fontsize=9, frameon=False)
     return FigureArtifact(
         "plan_ellipses", "Requested and realised foot stiffness ellipses",
         "Unit-energy displacement ellipses ΔXᵀ K_F ΔX = 1 (ERRATA 5) at a few take-off "
@@ -155,7 +158,7 @@ def _fig_torque(plan: StiffnessPlan) -> FigureArtifact | None:
     if plan.torque_needed is None:
         return None
     gap, pre = plan.torque_gap, plan.preload()
-    fig = _figure(2, width=3.9, height=3.6)
+    fig = _figure(9.0, 4.6)
     cols, data = ["t (s)"], [plan.t]
     for i, (ax, joint) in enumerate(zip(fig.subplots(1, 2, sharex=True), ("knee", "hip"),
                                         strict=True)):
@@ -163,7 +166,7 @@ def _fig_torque(plan: StiffnessPlan) -> FigureArtifact | None:
         ax.plot(plan.t, plan.torque_needed[:, i], color=style.COLORS["requested"], lw=1.6,
                 label="needed, Jᵀ(−f)")
         ax.plot(plan.t, produced, color=style.COLORS[joint], lw=1.8,
-                label="produced at the planned pressure")
+                label=f"{joint} produced at the planned pressure")
         ax.plot(plan.t, gap[:, i], color=style.COLORS["torque_gap"], lw=1.2,  # type: ignore
                 ls="--", label="gap (needed − produced)")
         ax.axhline(0.0, color=style.COLORS["limit"], lw=0.8)
@@ -172,9 +175,14 @@ def _fig_torque(plan: StiffnessPlan) -> FigureArtifact | None:
                 if math.isfinite(p.shift) else "no feasible sample")
         ax.set(xlabel="time t (s)", ylabel=f"{joint} torque τ (N·m)",
                title=f"{joint}: {note}")
-        ax.legend(loc="best", fontsize=7)
         cols += [f"{joint} needed (N m)", f"{joint} produced (N m)", f"{joint} gap (N m)"]
         data += [plan.torque_needed[:, i], produced, gap[:, i]]  # type: ignore[index]
+    seen: dict[str, object] = {}  # one legend below both panels, each label once
+    for ax in fig.axes:
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            seen.setdefault(lab, h)
+    fig.legend(list(seen.values()), list(seen), loc="outside lower center", ncols=2,
+               fontsize=9, frameon=False)
     return FigureArtifact(
         "plan_torque_gap", "Torque the planned pressures produce vs the torque the take-off needs",
         "With one PAM and one spring per joint one pressure sets both stiffness and torque.  "

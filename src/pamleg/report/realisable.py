@@ -30,7 +30,7 @@ def realisable_figure(r: RealisableSet, names: tuple[str, ...], stem: str = "rea
     from matplotlib.figure import Figure
 
     style.apply()
-    fig = Figure(figsize=(6.4, 4.0), layout="constrained")
+    fig = Figure(figsize=(7.0, 4.4), layout="constrained")
     ax = fig.subplots()
     th = np.degrees(r.theta_e)
     ax.contourf(th, r.ratio, r.realisable.T.astype(float), levels=[0.5, 1.5],

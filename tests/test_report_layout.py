@@ -1,0 +1,366 @@
+"""Layout of the report's figures and page (issue 9, class 8: report and figures).
+
+Every figure pamleg draws (the reproduction's, the planner's, the muscle-set
+plans', the realisable set's) is built once at a low resolution and checked for
+what a reader sees: resolution and width of the PNG, text inside the canvas and
+its axes, legible fonts, legend entries that can be told apart, the overlap of
+two shadings drawn as legended.  The page is rendered from the same figures and
+checked for a viewport, scroll wrappers and figure sizes.  No browser: geometry
+comes from Matplotlib's renderer, markup from the HTML string.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import struct
+import zlib
+
+import numpy as np
+import pytest
+from matplotlib.colors import to_rgb
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+from matplotlib.text import Text
+
+import pamleg
+from pamleg.output import PNG_DPI, render_artifact
+from pamleg.report import compute as compute_mod
+from pamleg.report import figures as figures_mod
+from pamleg.report import html as html_mod
+from pamleg.report import planner
+from pamleg.report import writer as writer_mod
+from pamleg.report.claims import format_interval
+from pamleg.report.muscleset import muscle_plan_figures
+from pamleg.report.realisable import realisable_figure
+from pamleg.studies import Interval
+from pamleg.studies.realisable import realisable_set
+
+TINY = {"n_values": 11, "n_grid": 101}
+#: Smallest font anywhere in a figure, pt.  Shown at 96 CSS px per inch and at
+#: most MIN_FIGURE_SCALE smaller, 8 pt is 8.5 CSS px or more.
+MIN_FONT_PT = 8.0
+_TOL_IN = 1.5 / PNG_DPI  # a pixel and a half of slack at the PNG's resolution
+
+
+@pytest.fixture(scope="module")
+def computation():
+    return compute_mod.compute(pamleg.reference_leg(), **TINY)
+
+
+@pytest.fixture(scope="module")
+def artifacts(computation):
+    """Every figure of the report and of the plan/realisable commands, laid out as written."""
+    arts = list(figures_mod.figures(computation))
+    arts += planner.figures(computation.leg)
+    beyond, comparisons = writer_mod._beyond_parts(computation.leg)
+    arts += beyond
+    last = comparisons[-1]
+    arts += muscle_plan_figures(last.torque_plan or last.stiffness_plan, last.name)
+    leg = pamleg.shipped_leg("biarticular")
+    knee, hip = (float(np.mean(lim)) for lim in (leg.limits.knee, leg.limits.hip))
+    r = realisable_set(leg, knee, hip, scale=math.sqrt(leg.study.a * leg.study.b),
+                       ratio=np.linspace(1.0, 5.0, 9))
+    arts.append(realisable_figure(r, leg.muscle_names))
+    for art in arts:
+        _settle(art.figure)
+    return {a.name: a for a in arts}
+
+
+def _settle(fig) -> None:
+    """Settle and freeze the layout as render_artifact does before it draws the files.
+
+    One layout pass, as in render_artifact: a second pass would move a title that
+    the first put outside the canvas back in, and hide what the files show.
+    """
+    fig.set_dpi(PNG_DPI)
+    if fig.get_layout_engine() is not None:
+        fig.draw_without_rendering()
+        fig.set_layout_engine("none")
+        for ax in fig.axes:
+            ax.set_position(np.round(ax.get_position().bounds, 9))
+    fig.draw_without_rendering()
+
+
+def _renderer(fig):
+    return fig._get_renderer()  # the renderer draw_without_rendering used
+
+
+def _png_info(png: bytes) -> tuple[int, int, float]:
+    """Width and height in pixels and the dpi of the pHYs chunk (0 without one)."""
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    pos, dpi, size = 8, 0.0, (0, 0)
+    while pos < len(png):
+        n, kind = struct.unpack(">I4s", png[pos:pos + 8])
+        body = png[pos + 8:pos + 8 + n]
+        if kind == b"IHDR":
+            size = struct.unpack(">II", body[:8])
+        elif kind == b"pHYs":
+            ppx, ppy, unit = struct.unpack(">IIB", body)
+            assert unit == 1 and ppx == ppy  # pixels per metre, square pixels
+            dpi = ppx * 0.0254
+        pos += 12 + n
+    return size[0], size[1], dpi
+
+
+def _visible_texts(fig, ticks: bool = True) -> list[Text]:
+    """Visible, non-empty texts; without tick labels if not `ticks`.
+
+    A tick label of a tick outside the view is kept as an (undrawn) Text at its
+    position, so positions of tick labels are checked through the drawn extent
+    that ``get_tightbbox`` gives instead.
+    """
+    tick_labels = set()
+    if not ticks:
+        for ax in fig.axes:
+            for axis in (ax.xaxis, ax.yaxis):
+                for tick in axis.get_major_ticks() + axis.get_minor_ticks():
+                    tick_labels |= {id(tick.label1), id(tick.label2)}
+    return [t for t in fig.findobj(Text) if t.get_visible() and t.get_text().strip()
+            and id(t) not in tick_labels]
+
+
+# --------------------------------------------------------------------------- PNG
+
+
+@pytest.mark.parametrize("name", ["fig02_centroid_path", "fig10_ratio_sweeps",
+                                  "fig11_landing_postures", "plan_ellipses"])
+def test_png_is_high_resolution_and_column_sized(artifacts, name):
+    """Regression (class 8): PNGs were 110 dpi (fig02 572 x 374 px), fig10 wider than the page."""
+    art = artifacts[name]
+    before = art.figure.get_tightbbox(_renderer(art.figure)).bounds
+    w, h, dpi = _png_info(render_artifact(art)[f"{name}.png"])
+    # render_artifact draws the layout the other tests check (_settle mirrors it)
+    assert art.figure.get_tightbbox(_renderer(art.figure)).bounds == pytest.approx(before)
+    w_in, h_in = art.figure.get_size_inches()
+    assert dpi >= 150 and dpi == pytest.approx(PNG_DPI, rel=1e-3)
+    assert abs(w - w_in * PNG_DPI) < 1 and abs(h - h_in * PNG_DPI) < 1  # Agg truncates
+    assert w_in <= figures_mod.COLUMN_WIDTH_IN
+    if name == "fig02_centroid_path":
+        assert w >= 1.5 * 572
+    if name in ("fig10_ratio_sweeps", "fig11_landing_postures", "plan_ellipses"):
+        assert w == round(figures_mod.COLUMN_WIDTH_IN * PNG_DPI)  # full column, not shrunk
+
+
+def test_every_figure_fits_the_column_and_wide_ones_fill_it(artifacts):
+    for name, art in artifacts.items():
+        w_in = art.figure.get_size_inches()[0]
+        assert w_in <= figures_mod.COLUMN_WIDTH_IN + 1e-9, name
+        panels = [ax for ax in art.figure.axes if ax.get_visible()]
+        if len(panels) >= 3:
+            assert w_in == pytest.approx(figures_mod.COLUMN_WIDTH_IN), name
+
+
+def test_fonts_are_legible_at_the_column_width(artifacts):
+    """Regression (class 8): fig10 was shrunk until its tick labels were about 7 px."""
+    for name, art in artifacts.items():
+        small = [(t.get_text(), t.get_fontsize()) for t in _visible_texts(art.figure)
+                 if t.get_fontsize() < MIN_FONT_PT]
+        assert not small, (name, small[:3])
+
+
+# --------------------------------------------------------------------------- text
+
+
+def test_all_text_is_inside_the_figure(artifacts):
+    """Regression (class 8): fig11's title was clipped at the top of the canvas; a figure
+    legend wider than its figure loses its ends."""
+    for name, art in artifacts.items():
+        fig = art.figure
+        r = _renderer(fig)
+        w, h = fig.get_size_inches()
+        box = fig.get_tightbbox(r)  # inches
+        assert box.x0 >= -_TOL_IN and box.y0 >= -_TOL_IN, (name, box)
+        assert box.x1 <= w + _TOL_IN and box.y1 <= h + _TOL_IN, (name, box)
+        W, H = w * fig.dpi, h * fig.dpi
+        for t in _visible_texts(fig, ticks=False):
+            e = t.get_window_extent(r)
+            assert e.x0 >= -1.5 and e.y0 >= -1.5 and e.x1 <= W + 1.5 and e.y1 <= H + 1.5, \
+                (name, t.get_text(), e)
+
+
+def test_titles_are_inside_the_figure(artifacts):
+    for name, art in artifacts.items():
+        fig = art.figure
+        r = _renderer(fig)
+        H = fig.get_size_inches()[1] * fig.dpi
+        for ax in fig.axes:
+            for title in (ax.title, ax._left_title, ax._right_title):
+                if title.get_text():
+                    assert title.get_window_extent(r).y1 <= H + 1.5, (name, title.get_text())
+
+
+def test_text_in_axes_stays_inside_the_axes(artifacts):
+    """Regression (class 8): fig14's state labels 4 and 5 sat on and above the axes' top."""
+    for name, art in artifacts.items():
+        r = _renderer(art.figure)
+        for ax in art.figure.axes:
+            frame = ax.get_window_extent(r)
+            for t in ax.texts:
+                if not (t.get_visible() and t.get_text().strip()):
+                    continue
+                e = t.get_window_extent(r)
+                assert (e.x0 >= frame.x0 - 1 and e.x1 <= frame.x1 + 1 and e.y0 >= frame.y0 - 1
+                        and e.y1 <= frame.y1 + 1), (name, t.get_text(), e, frame)
+
+
+@pytest.mark.parametrize("name", ["fig11_landing_postures", "fig12_landing_ellipses",
+                                  "fig14_landing_realised"])
+def test_every_landing_state_is_numbered_inside_its_axes(artifacts, name):
+    ax = artifacts[name].figure.axes[0]
+    labels = sorted(t.get_text() for t in ax.texts)
+    assert labels == ["1", "2", "3", "4", "5"]
+
+
+# --------------------------------------------------------------------------- legends
+
+
+def _legends(fig) -> list:
+    out = list(fig.legends)
+    out += [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    return out
+
+
+def _look(handle) -> tuple:
+    """What tells a legend entry apart: colour and hatch, and for a line its style and marker."""
+    if isinstance(handle, Line2D):
+        marker = handle.get_marker() if handle.get_marker() not in (None, "None", "") else ""
+        return ("line", to_rgb(handle.get_color()), handle.get_linestyle(), marker,
+                to_rgb(handle.get_markerfacecolor()) if marker else ())
+    if isinstance(handle, Patch):
+        face = handle.get_facecolor()
+        hatch = handle.get_hatch() or ""
+        return ("patch", tuple(np.round(face, 2)), hatch,
+                tuple(np.round(handle.get_edgecolor()[:3], 2)) if hatch else ())
+    face = np.asarray(handle.get_facecolor()).reshape(-1, 4)[0]
+    return (type(handle).__name__, tuple(np.round(face, 2)))
+
+
+def test_legend_entries_look_different(artifacts):
+    """Regression (class 8): fig13 used one purple fill for K12 and for the coupling ratio."""
+    for name, art in artifacts.items():
+        for leg in _legends(art.figure):
+            looks: dict[tuple, str] = {}
+            for h, t in zip(leg.legend_handles, leg.get_texts(), strict=True):
+                key = _look(h)
+                assert key not in looks, (name, t.get_text(), looks.get(key))
+                looks[key] = t.get_text()
+
+
+def _entry(fig, label: str):
+    for leg in _legends(fig):
+        for h, t in zip(leg.legend_handles, leg.get_texts(), strict=True):
+            if t.get_text() == label:
+                return h
+    raise AssertionError(f"no legend entry {label!r}")
+
+
+@pytest.mark.parametrize("name,joint", [("fig08_knee_sweeps", "knee"),
+                                        ("fig09_hip_sweeps", "hip"),
+                                        ("fig10_ratio_sweeps", "that joint")])
+def test_both_joints_shading_is_drawn_as_legended(artifacts, name, joint):
+    """Regression (class 8): 'both joints in range' was blue over pink, a grey-purple the
+    legend never showed.  Now the overlap is the joint's pink with a hatch, and the
+    legend swatch is exactly that."""
+    fig = artifacts[name].figure
+    one = _entry(fig, f"{joint} in paper-form range")
+    both = _entry(fig, "both joints in paper-form range")
+    assert not one.get_hatch() and both.get_hatch()
+    assert np.allclose(both.get_facecolor(), one.get_facecolor())  # pink under the hatch
+    hatched = [p for ax in fig.axes for p in ax.patches if p.get_hatch() and p.get_width()]
+    assert hatched  # the reference leg has 'both' intervals in every sweep
+    for p in hatched:
+        assert p.get_hatch() == both.get_hatch()
+        assert np.allclose(p.get_edgecolor(), both.get_edgecolor())
+        assert p.get_facecolor()[3] == 0.0  # only the hatch: the pink below shows through
+        pink = [q for q in p.axes.patches if not q.get_hatch()
+                and np.allclose(q.get_facecolor(), one.get_facecolor())]
+        x0, x1 = sorted((p.get_x(), p.get_x() + p.get_width()))
+        assert any(min(q.get_x(), q.get_x() + q.get_width()) <= x0 + 1e-9
+                   and max(q.get_x(), q.get_x() + q.get_width()) >= x1 - 1e-9 for q in pink)
+
+
+def test_pressure_bands_overlap_as_legended(artifacts):
+    """Fig. 6: the exact and paper bands overlap; one is hatched, so no third colour."""
+    for ax in artifacts["fig06_stiffness_pressure"].figure.axes:
+        bands = [c for c in ax.collections if len(c.get_paths())]
+        filled = [c for c in bands if not c.get_hatch()
+                  and np.asarray(c.get_facecolor()).reshape(-1, 4)[0, 3] > 0]
+        assert len(bands) == 2 and len(filled) == 1
+
+
+def test_plan_ellipses_legend_does_not_cover_the_ellipses(artifacts):
+    """Regression (class 8): plan_ellipses' legend sat on the first panel's ellipses."""
+    fig = artifacts["plan_ellipses"].figure
+    r = _renderer(fig)
+    assert all(ax.get_legend() is None for ax in fig.axes)
+    (leg,) = fig.legends
+    box = leg.get_window_extent(r)
+    assert all(box.y1 <= ax.get_window_extent(r).y0 for ax in fig.axes)
+
+
+# --------------------------------------------------------------------------- page
+
+
+@pytest.fixture(scope="module")
+def page(computation, artifacts):
+    arts = [a for a in artifacts.values() if a.name in
+            {"fig08_knee_sweeps", "fig11_landing_postures", "fig02_centroid_path"}]
+    return html_mod.render_html(computation, [], arts, {a.name: b"png" for a in arts}), arts
+
+
+def test_page_has_a_viewport(page):
+    """Regression (class 8): without it a phone lays the page out at 980 px and shrinks it."""
+    html, _ = page
+    assert re.search(r'<meta name="viewport" content="width=device-width, initial-scale=1">',
+                     html)
+
+
+def test_every_table_scrolls_in_its_own_box(page):
+    """Regression (class 8): at 700 px Table 1 ran off the page."""
+    html, _ = page
+    n = html.count("<table")
+    assert n >= 4
+    assert html.count('<div class="wide"><table') == n
+    assert re.search(r"\.wide\{overflow-x:auto", html)
+
+
+def test_figures_are_shown_at_their_natural_size(page):
+    html, arts = page
+    column = round(figures_mod.COLUMN_WIDTH_IN * figures_mod.CSS_PX_PER_IN)
+    assert html_mod.COLUMN_PX == column
+    assert f"max-width:{column}px" in html  # the text column is the figures' column
+    for art in arts:
+        w_in, h_in = art.figure.get_size_inches()
+        w = round(w_in * figures_mod.CSS_PX_PER_IN)
+        m = re.search(rf'<figure id="{art.name}"><h3>[^<]*</h3><div class="wide"><img [^>]*'
+                      rf'width="(\d+)" height="(\d+)" style="min-width:(\d+)px"', html)
+        assert m, art.name
+        assert int(m[1]) == w <= column
+        assert int(m[2]) == round(h_in * figures_mod.CSS_PX_PER_IN)
+        assert int(m[3]) == round(html_mod.MIN_FIGURE_SCALE * w)
+        # PNG pixels per CSS pixel: 2 at 192 dpi, so the image is never upscaled.
+        assert PNG_DPI / figures_mod.CSS_PX_PER_IN >= 1.5
+
+
+def test_clipped_intervals_read_as_words():
+    """Regression (class 8): '≤ 0.0400–0.3600 m (sweep end)' read as a bound."""
+    fam = type("F", (), {"parameter": "a"})()  # format_interval reads .parameter only
+    text = format_interval(fam, Interval(0.04, 0.36, True, True))
+    assert text == "0.0400 (sweep start) to 0.3600 m (sweep end)"
+    assert "≤" not in text
+    assert format_interval(fam, Interval(0.0686, 0.1356)) == "0.0686 to 0.1356 m"
+    th = type("F", (), {"parameter": "theta_e"})()
+    assert format_interval(th, Interval(0.0, math.pi / 2, True, False)) == \
+        "0.00° (sweep start) to 90.00° (0.00 to 16.00 π/32)"
+
+
+def test_png_chunks_parse():
+    """The PNG reader above reads what zlib and struct write (guards the helper itself)."""
+    def chunk(kind, body):
+        return (struct.pack(">I", len(body)) + kind + body
+                + struct.pack(">I", zlib.crc32(kind + body)))
+    png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 3, 2, 8, 2, 0, 0, 0))
+           + chunk(b"pHYs", struct.pack(">IIB", 7559, 7559, 1)) + chunk(b"IEND", b""))
+    w, h, dpi = _png_info(png)
+    assert (w, h) == (3, 2) and dpi == pytest.approx(192.0, abs=0.01)
