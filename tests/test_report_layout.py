@@ -212,6 +212,18 @@ def test_every_landing_state_is_numbered_inside_its_axes(artifacts, name):
     assert labels == ["1", "2", "3", "4", "5"]
 
 
+@pytest.mark.parametrize("name", ["fig11_landing_postures", "fig12_landing_ellipses",
+                                  "fig14_landing_realised"])
+def test_landing_drawings_are_to_scale(artifacts, name):
+    """Equal metres per inch in x and y (the ellipses are drawn to scale, Eq. 20)."""
+    fig = artifacts[name].figure
+    ax = fig.axes[0]
+    w, h = ax.get_position().size * fig.get_size_inches()
+    per_x = np.ptp(ax.get_xlim()) / w
+    per_y = np.ptp(ax.get_ylim()) / h
+    assert per_x == pytest.approx(per_y, rel=5e-3)
+
+
 # --------------------------------------------------------------------------- legends
 
 

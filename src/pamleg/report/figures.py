@@ -83,15 +83,6 @@ def _pad(*cols: ArrayLike) -> NDArray:
     return out
 
 
-def _legend(ax, **kw) -> None:
-    handles, labels = ax.get_legend_handles_labels()
-    seen: dict[str, object] = {}
-    for h, lab in zip(handles, labels, strict=True):
-        seen.setdefault(lab, h)
-    ax.legend(list(seen.values()), list(seen),
-              **{"loc": "best", "fontsize": _LEGEND_FONTSIZE, **kw})
-
-
 def _fig_legend(fig, ncols: int = 4) -> None:
     """One legend below all panels, each label once."""
     seen: dict[str, object] = {}
@@ -135,10 +126,11 @@ def _fig06_stiffness_pressure(c: Computation) -> list[FigureArtifact]:
 
     rng = c.studies.range
     p = rng.pressure
-    fig = _figure(width=9.0, height=4.0)
+    fig = _figure(width=9.0, height=4.6)
     cols, data = ["pressure (Pa)"], [p]
     for i, (ax, joint) in enumerate(zip(fig.subplots(1, 2), JOINTS, strict=True)):
         part = getattr(rng, joint)
+        ranges = []
         for form in ("exact", "paper"):
             K = np.where(part["state"] == 0, part[form], np.nan)  # (samples, pressures)
             lo, hi = np.nanmin(K, axis=0), np.nanmax(K, axis=0)
@@ -146,18 +138,19 @@ def _fig06_stiffness_pressure(c: Computation) -> list[FigureArtifact]:
             # overlap shows both looks of the legend instead of a third colour.
             rgb = to_rgb(COLORS[form])
             look = ({"facecolor": (*rgb, 0.25)} if form == "exact" else
-                    {"facecolor": "none", "hatch": "\\\\\\\\", "edgecolor": (*rgb, 0.7), "lw": 0.8})
+                    {"facecolor": "none", "hatch": "\\\\\\\\", "edgecolor": (*rgb, 0.7),
+                     "lw": 0.8})
             ax.fill_between(p / 1e6, lo, hi, **{"lw": 0, **look},
                             label=f"{form} form over the take-off")
             blo, bhi = rng.bounds(joint, form)
-            ax.axhline(bhi, color=COLORS[form], ls="--", lw=1,
-                       label=f"{form} range {blo:.2f}–{bhi:.2f} N·m/rad")
+            ax.axhline(bhi, color=COLORS[form], ls="--", lw=1, label=f"{form}-form range")
             ax.axhline(blo, color=COLORS[form], ls="--", lw=1)
+            ranges.append(f"{form} {blo:.2f}–{bhi:.2f}")
             cols += [f"{joint} {form} min (N m/rad)", f"{joint} {form} max (N m/rad)"]
             data += [lo, hi]
         ax.set(xlabel="PAM pressure p (MPa)", ylabel=f"{joint} stiffness K (N·m/rad)",
-               title=f"({_PANEL[i]}) {joint}")
-        _legend(ax, loc="lower right")  # below the bands, clear of the range lines
+               title=f"({_PANEL[i]}) {joint}\nranges: {', '.join(ranges)} N·m/rad")
+    _fig_legend(fig)  # below the panels: inside, it covers the bands or the range lines
     art = FigureArtifact(
         "fig06_stiffness_pressure", "Fig. 6: joint stiffness against PAM pressure",
         "Knee and hip stiffness over every take-off sample (band: min to max) at each pressure "
@@ -340,29 +333,40 @@ _LABEL_GAP = 0.025  # m, from a centroid to its state number
 
 
 def _frame_legs(ax, pts: NDArray, bottom: float) -> None:
-    """Limits that hold every leg, its state number and the ellipses, at equal scale.
+    """Equal-scale limits that hold every leg, its state number and the ellipses.
 
-    ``adjustable='datalim'`` widens the limits to the axes box instead of
-    shrinking the box, so constrained layout keeps the title inside the figure.
+    The limits are fitted to the axes box that constrained layout gives (the
+    box is laid out, the limits widened in x or y to the box's aspect, twice, as
+    tick labels move the box a little), so the drawing fills the panel at one
+    scale in x and y and the title stays inside the figure.  ``set_aspect``
+    would instead shrink the box or widen the limits behind the layout's back.
     """
     top = pts[..., 1].max() + _LABEL_GAP + 0.06  # room for the state number (~10 pt)
-    x0 = float(pts[..., 0].min())
-    # Autoscaled limits (fixed ones would be overridden by the aspect, with a warning).
-    ax.update_datalim([(x0, min(bottom, -0.05)), (x0, top)])
-    ax.autoscale_view()
-    ax.set_aspect("equal", adjustable="datalim")
+    lo = np.array([pts[..., 0].min() - 0.05, min(bottom, -0.05)])
+    hi = np.array([pts[..., 0].max() + 0.05, top])
+    fig = ax.get_figure(root=True)
+    for _ in range(2):
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        fig.draw_without_rendering()
+        box = ax.get_position().size * fig.get_size_inches()  # (w, h), in
+        per_in = np.max((hi - lo) / box)  # m per inch, the larger of x and y
+        mid, half = (lo + hi) / 2, per_in * box / 2
+        lo, hi = np.minimum(lo, mid - half), np.maximum(hi, mid + half)
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
 
 
 def _fig11_landing_postures(c: Computation) -> list[FigureArtifact]:
     L = c.landing
     pts, shift = _landing_geometry(c)
-    fig = _figure(height=4.4)  # tall enough that the equal-aspect limits fit the legs
+    fig = _figure(height=4.6)  # about the legs' aspect: little widening of the limits
     ax = fig.subplots()
     _draw_legs(ax, c, pts, shift)
-    _frame_legs(ax, pts, -0.05)
     ax.set(xlabel="x (m), each state's foot frame shifted right", ylabel="y (m)",
            title="Five landing states (knee increasing, hip decreasing)")
     _fig_legend(fig)
+    _frame_legs(ax, pts, -0.05)  # last: fitted to the laid-out box
     n = L.n
     return [FigureArtifact(
         "fig11_landing_postures", "Fig. 11: the five landing states",
@@ -391,16 +395,16 @@ def _fig12_landing_ellipses(c: Computation) -> list[FigureArtifact]:
     L = c.landing
     e = L.ellipse
     pts, shift = _landing_geometry(c)
-    fig = _figure(height=4.8)
+    fig = _figure(height=5.1)
     ax = fig.subplots()
     _draw_legs(ax, c, pts, shift, alpha=0.45)
     centers = np.stack([shift, np.zeros_like(shift)], -1)
     ell = _draw_ellipses(ax, e.a, e.b, e.theta_e, centers, COLORS["realised"],
                          "foot stiffness ellipse")
-    _frame_legs(ax, np.concatenate([pts, ell], axis=1), ell[..., 1].min() - 0.03)
     ax.set(xlabel="x (m), each state's foot frame shifted right", ylabel="y (m)",
            title="Foot stiffness ellipses of the landing states")
     _fig_legend(fig, ncols=3)
+    _frame_legs(ax, np.concatenate([pts, ell], axis=1), ell[..., 1].min() - 0.03)
     cols, rows = L.table()
     return [FigureArtifact(
         "fig12_landing_ellipses", "Fig. 12: foot stiffness ellipses of the landing states",
@@ -462,7 +466,7 @@ def _fig13_coupling(c: Computation) -> list[FigureArtifact]:
 def _fig14_landing_realised(c: Computation) -> list[FigureArtifact]:
     L, rq = c.landing, c.landing_request
     pts, shift = _landing_geometry(c)
-    fig = _figure(height=5.3)
+    fig = _figure(height=5.6)
     ax = fig.subplots()
     _draw_legs(ax, c, pts, shift, alpha=0.45)
     centers = np.stack([shift, np.zeros_like(shift)], -1)
@@ -471,11 +475,11 @@ def _fig14_landing_realised(c: Computation) -> list[FigureArtifact]:
                         "--", "-.")
     e2 = _draw_ellipses(ax, r.a, r.b, r.theta_e, centers, COLORS["realised"],
                         "realised by diagonal K_q")
-    allpts = np.concatenate([pts, e1, e2], axis=1)
-    _frame_legs(ax, allpts, allpts[..., 1].min() - 0.03)
     ax.set(xlabel="x (m), each state's foot frame shifted right", ylabel="y (m)",
            title="Requested vs realised foot ellipse at the landing states")
     _fig_legend(fig, ncols=3)
+    allpts = np.concatenate([pts, e1, e2], axis=1)
+    _frame_legs(ax, allpts, allpts[..., 1].min() - 0.03)
     n = L.n
     return [FigureArtifact(
         "fig14_landing_realised", "Beyond the paper: the ellipse a diagonal K_q realises",
