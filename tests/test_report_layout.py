@@ -292,13 +292,18 @@ def test_both_joints_shading_is_drawn_as_legended(artifacts, name, joint):
                    and max(q.get_x(), q.get_x() + q.get_width()) >= x1 - 1e-9 for q in pink)
 
 
-def test_pressure_bands_overlap_as_legended(artifacts):
-    """Fig. 6: the exact and paper bands overlap; one is hatched, so no third colour."""
-    for ax in artifacts["fig06_stiffness_pressure"].figure.axes:
+@pytest.mark.parametrize("name", ["fig06_stiffness_pressure", "fig13_coupling"])
+def test_overlapping_bands_are_told_apart(artifacts, name):
+    """Regression (class 8): translucent bands of different colours overlapped into mixed
+    colours no legend shows (Fig. 6: exact over paper; Fig. 13: knee, hip and K12).  At most
+    one band per panel is filled; the others are hatched, so an overlap shows both looks."""
+    for ax in artifacts[name].figure.axes:
         bands = [c for c in ax.collections if len(c.get_paths())]
         filled = [c for c in bands if not c.get_hatch()
                   and np.asarray(c.get_facecolor()).reshape(-1, 4)[0, 3] > 0]
-        assert len(bands) == 2 and len(filled) == 1
+        assert bands and len(filled) <= 1
+        hatches = [c.get_hatch() for c in bands if c.get_hatch()]
+        assert len(set(hatches)) == len(hatches)  # two hatched bands: two directions
 
 
 def test_plan_ellipses_legend_does_not_cover_the_ellipses(artifacts):

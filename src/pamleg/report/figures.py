@@ -98,7 +98,7 @@ def _fig_legend(fig, ncols: int = 4) -> None:
 
 def _fig02_03_takeoff(c: Computation) -> list[FigureArtifact]:
     plan = c.studies.plan
-    f2, f3 = _figure(width=5.6, height=4.2), _figure(width=6.4, height=3.8)
+    f2, f3 = _figure(width=5.6, height=3.9), _figure(width=6.4, height=3.8)
     ax2, ax3 = f2.subplots(), f3.subplots()
     plan.plot((ax2, ax3))  # TakeoffPlan.plot draws Figs. 2 and 3
     ax2.set_title("Centroid path in its motion space")
@@ -430,18 +430,23 @@ def _fig13_coupling(c: Computation) -> list[FigureArtifact]:
         fam = sw.family
         x = _xs(fam, sw.values)
         top, bot = axes[0, i], axes[1, i]
-        for q in ("knee", "hip", "coupling"):
+        # The three bands overlap: hip filled, knee and K12 hatched (opposite
+        # directions) and outlined, so every overlap shows the looks of the
+        # legend entries it combines instead of a mixed colour.
+        for q in ("knee", "hip", "coupling"):  # CSV order
             lo, hi = sw.envelope(q)
-            top.fill_between(x, lo, hi, color=COLORS[q], alpha=0.3 if q != "coupling" else 0.5,
-                             lw=0, label={"coupling": "coupling K12"}.get(q, f"{q} K"))
+            rgb = to_rgb(COLORS[q])
+            look = ({"facecolor": (*rgb, 0.3), "lw": 0} if q == "hip" else
+                    {"facecolor": "none", "edgecolor": (*rgb, 0.85), "lw": 0.8,
+                     "hatch": "//" if q == "coupling" else "\\\\"})
+            top.fill_between(x, lo, hi, **look,
+                             label={"coupling": "coupling K12"}.get(q, f"{q} K"))
             cols += [f"{fam.label} [{q}]", f"{q} min (N m/rad)", f"{q} max (N m/rad)"]
             data += [x, lo, hi]
         lo, hi = sw.envelope("coupling_ratio")
-        # Same quantity family as K12 but another unit: hatched, so the two
-        # legend entries differ.
-        purple = to_rgb(COLORS["coupling"])
-        bot.fill_between(x, lo, hi, facecolor=(*purple, 0.12), edgecolor=(*purple, 0.9),
-                         hatch="\\\\", lw=0, label="coupling ratio |K12| / √(K11 K22)")
+        # Alone in its panel: filled, which also tells it from K12's hatch.
+        bot.fill_between(x, lo, hi, facecolor=(*to_rgb(COLORS["coupling"]), 0.45), lw=0,
+                         label="coupling ratio |K12| / √(K11 K22)")
         cols += [f"{fam.label} [ratio]", "coupling ratio min (-)", "coupling ratio max (-)"]
         data += [x, lo, hi]
         for ax in (top, bot):
@@ -457,7 +462,8 @@ def _fig13_coupling(c: Computation) -> list[FigureArtifact]:
     return [FigureArtifact(
         "fig13_coupling", "Beyond the paper: the coupling term Eq. (21) drops",
         "Along the sweeps of Figs. 8 and 9, the off-diagonal K12 of the full Jᵀ K_F J beside "
-        "the diagonal (bands: min to max over the take-off), and the coupling ratio "
+        "the diagonal (bands: min to max over the take-off; hip filled, knee and K12 hatched), "
+        "and the coupling ratio "
         "|K12|/√(K11 K22) (0: diagonal, 1: singular K_q).  Eq. (21) writes K_q as diagonal "
         "(ERRATA 6).",
         fig, tuple(cols), np.column_stack(data))]
