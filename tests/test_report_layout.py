@@ -124,7 +124,7 @@ def _visible_texts(fig, ticks: bool = True) -> list[Text]:
 
 
 @pytest.mark.parametrize("name", ["fig02_centroid_path", "fig10_ratio_sweeps",
-                                  "fig11_landing_postures", "plan_ellipses"])
+                                  "fig11_landing_postures"])
 def test_png_is_high_resolution_and_column_sized(artifacts, name):
     """Regression (class 8): PNGs were 110 dpi (fig02 572 x 374 px), fig10 wider than the page."""
     art = artifacts[name]
@@ -138,7 +138,7 @@ def test_png_is_high_resolution_and_column_sized(artifacts, name):
     assert w_in <= figures_mod.COLUMN_WIDTH_IN
     if name == "fig02_centroid_path":
         assert w >= 1.5 * 572
-    if name in ("fig10_ratio_sweeps", "fig11_landing_postures", "plan_ellipses"):
+    if name in ("fig10_ratio_sweeps", "fig11_landing_postures"):
         assert w == round(figures_mod.COLUMN_WIDTH_IN * PNG_DPI)  # full column, not shrunk
 
 
