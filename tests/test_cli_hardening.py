@@ -193,3 +193,11 @@ def test_negative_numbers_in_exponent_form_are_values(run_main):
 
 def test_text_table_prints_a_missing_value_as_dash():
     assert text_table([[1.0, math.nan]], ["t", "p"]).splitlines()[2].split() == ["1", "-"]
+
+
+@pytest.mark.parametrize("name", ["bad\x1ename", "two\nlines", "tab\there\u2028"])
+def test_an_error_naming_user_input_stays_one_line(run_main, name):
+    # fuzz finding: a leg name holding U+001E was printed raw; splitlines() broke it in two
+    r = run_main("leg", name)
+    _one_error_line(r, "no shipped leg")
+    assert len(r.stderr.splitlines()) == 1

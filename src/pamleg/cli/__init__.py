@@ -41,6 +41,24 @@ _ERRATA_NOTE = ("ERRATA n (in these help texts, the leg files and the report) me
 _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)(e[+-]?\d+)?$", re.IGNORECASE)
 
 
+def one_line(text: str) -> str:
+    """`text` as one printable line: line breaks and other control characters escaped.
+
+    User input (a file name, a muscle name) may hold characters that a
+    terminal or ``str.splitlines`` would break a line at.
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    str
+    """
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii")
+                   for c in text)
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with pamleg's one-line errors: ``pamleg: error: COMMAND: what``, exit 2.
 
@@ -53,7 +71,7 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         where = self.prog.removeprefix("pamleg").strip()
-        self.exit(2, f"pamleg: error: {where + ': ' if where else ''}{message}\n")
+        self.exit(2, f"pamleg: error: {where + ': ' if where else ''}{one_line(message)}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -119,13 +137,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return args.func(args)
     except PamlegError as exc:
-        sys.stderr.write(f"pamleg: error: {exc}\n")
+        sys.stderr.write(f"pamleg: error: {one_line(str(exc))}\n")
         return 2
     except BrokenPipeError:  # pragma: no cover - e.g. `pamleg takeoff | head`
         return 0
     except OSError as exc:  # e.g. a full disk: the output step has already cleaned up
         where = f"{exc.filename}: " if exc.filename else ""
-        sys.stderr.write(f"pamleg: error: {where}{exc.strerror or exc}\n")
+        sys.stderr.write(f"pamleg: error: {one_line(where + str(exc.strerror or exc))}\n")
         return 2
     except KeyboardInterrupt:
         sys.stderr.write("pamleg: interrupted\n")
