@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import os
+import re
 
 import pytest
 
+from pamleg.artifacts import Claim
 from pamleg.report import figures as figures_mod
+from pamleg.report import writer as writer_mod
 
 
 @pytest.fixture(scope="module")
@@ -22,6 +26,14 @@ def test_reproduce_writes_everything(run_once):
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == ""  # no progress bar when stderr is not a terminal
     assert f"to {out}/" in proc.stdout and "claims:" in proc.stdout
+    # four counts, "consistent by construction" apart from agreement, adding up to the rows
+    m = re.search(r"claims: (\d+) agree, (\d+) disagree, (\d+) cannot be checked, "
+                  r"(\d+) consistent by construction", proc.stdout)
+    assert m, proc.stdout
+    with open(out / "claims.csv", encoding="utf-8") as f:
+        table = list(csv.DictReader(f))
+    assert sum(map(int, m.groups())) == len(table)
+    assert int(m[4]) == sum(r["agrees"] == "consistent by construction" for r in table) > 0
     names = {p.name for p in out.iterdir()}
     for stem in ("fig02_centroid_path", "fig03_joint_angles", "fig06_stiffness_pressure",
                  "fig08_knee_sweeps", "fig09_hip_sweeps", "fig10_ratio_sweeps",
@@ -40,8 +52,32 @@ def test_default_output_folder(tmp_path, run_main, monkeypatch):
     summary = json.loads(res.stdout)
     assert summary["out"] == "pamleg-out"
     assert "report.html" in summary["files"] and "fig11_landing_postures.png" in summary["files"]
-    assert set(summary["claims"]) == {"agree", "disagree", "cannot_check"}
+    assert list(summary["claims"]) == ["agree", "disagree", "cannot_check", "by_construction"]
     assert (tmp_path / "pamleg-out" / "report.html").is_file()
+    rows = (tmp_path / "pamleg-out" / "claims.csv").read_text("utf-8").splitlines()
+    assert sum(summary["claims"].values()) == len(rows) - 1
+    assert summary["claims"]["by_construction"] > 0
+
+
+@pytest.mark.parametrize("json_flag", [False, True])
+def test_claim_counts_by_verdict(tmp_path, run_main, monkeypatch, json_flag):
+    """Each verdict is counted apart; by construction is not agreement (issue 10, item 5)."""
+    rows = (Claim("t", "p", "c", True, "n"), Claim("t", "p", "c", True, "n", True),
+            Claim("t", "p", "c", True, "n", True), Claim("t", "p", "c", False, "n"),
+            Claim("t", "p", "c", None, "n"))
+
+    def fake(leg, out, progress=False):
+        return writer_mod.ReproduceResult(out, (), rows, None)
+
+    monkeypatch.setattr(writer_mod, "reproduce", fake)
+    res = run_main("reproduce", "--out", tmp_path / "o", *(["--json"] if json_flag else []))
+    assert res.returncode == 0, res.stderr
+    if json_flag:
+        assert json.loads(res.stdout)["claims"] == {
+            "agree": 1, "disagree": 1, "cannot_check": 1, "by_construction": 2}
+    else:
+        assert ("claims: 1 agree, 1 disagree, 1 cannot be checked, "
+                "2 consistent by construction") in res.stdout
 
 
 def test_unwritable_output_folder_exits_2_before_any_work(tmp_path, run_pamleg):

@@ -124,6 +124,30 @@ def test_report_has_claims_intervals_table1_and_findings(built):
         assert f'id="{stem}"' in html
 
 
+def test_claims_table_shows_the_four_verdicts(built):
+    """Issue 10, item 5: by construction is shown as such, not as agreement."""
+    import csv
+
+    html = (built.out / "report.html").read_text("utf-8")
+    counts = claims_mod.verdict_counts(built.claims)
+    assert f"claims: {claims_mod.summary(counts)}." in html
+    assert counts["by_construction"] > 0
+    assert html.count('<td class="na">consistent by construction</td>') == \
+        counts["by_construction"]
+    assert html.count('<td class="yes">yes</td>') == counts["agree"]
+    with open(built.out / "claims.csv", encoding="utf-8") as f:
+        table = list(csv.DictReader(f))
+    assert [r["agrees"] for r in table] == [claims_mod.verdict_words(c) for c in built.claims]
+    assert {r["agrees"] for r in table} == {"yes", "no", "cannot check",
+                                            "consistent by construction"}
+
+
+def test_interval_table_says_the_range_is_the_legs(built):
+    html = (built.out / "report.html").read_text("utf-8")
+    assert "<th>pamleg: within the leg&#x27;s computed paper-form range</th>" in html
+    assert "pamleg: paper-form range<" not in html
+
+
 def test_interval_table_columns(built):
     """Regression: the paper-form and exact-form columns were once swapped."""
     from html import escape

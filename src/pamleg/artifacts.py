@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Claim", "FigureArtifact"]
+__all__ = ["CLAIM_VERDICTS", "Claim", "FigureArtifact"]
 
 
 @dataclass(frozen=True)
@@ -68,6 +68,10 @@ class Claim:
         None where pamleg cannot check the claim (``note`` says why).
     note : str
         How it was checked, or why it cannot be.
+    by_construction : bool
+        True where the leg was made to agree (calibrated to the claim, or the
+        claim's number copied into the leg file): agreement there is
+        "consistent by construction", not evidence (``note`` says how).
     """
 
     topic: str
@@ -75,3 +79,21 @@ class Claim:
     computed: str
     agrees: bool | None
     note: str = ""
+    by_construction: bool = False
+
+    @property
+    def verdict(self) -> str:
+        """One of :data:`CLAIM_VERDICTS`.
+
+        ``'by_construction'`` only where the row agrees: a row the leg was
+        made to agree with but that does not is a disagreement.
+        """
+        if self.agrees is None:
+            return "cannot_check"
+        if not self.agrees:
+            return "disagree"
+        return "by_construction" if self.by_construction else "agree"
+
+
+#: The verdicts of a :class:`Claim`, in the order the report counts them.
+CLAIM_VERDICTS = ("agree", "disagree", "cannot_check", "by_construction")

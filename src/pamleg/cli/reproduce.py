@@ -23,21 +23,21 @@ def _cfg(p: argparse.ArgumentParser) -> None:
 
 @command("reproduce", "reproduce the paper: figures, Table 1, claims and report.html", _cfg)
 def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from ..report.claims import summary, verdict_counts
     from ..report.writer import check_output_dir, reproduce
 
     out = check_output_dir(args.out)  # before any work: exit 2 if it cannot be written
     leg = leg_from_args(args)
     leg.require_paper_layout("reproduce")
     result = reproduce(leg, out, progress=True)
-    verdicts = [c.agrees for c in result.claims]
-    counts = {"agree": verdicts.count(True), "disagree": verdicts.count(False),
-              "cannot_check": verdicts.count(None)}
+    # agree, disagree, cannot_check, by_construction (consistent by construction: the
+    # leg was made to agree, not counted as agreement); they add up to the rows
+    counts = verdict_counts(result.claims)
     if args.json:
         emit_json({"out": str(result.out), "files": [p.name for p in result.files],
                     "claims": counts})
         return 0
     say(f"wrote {len(result.files)} files to {result.out}/ (open report.html)")
-    say(f"claims: {counts['agree']} agree, {counts['disagree']} disagree, "
-          f"{counts['cannot_check']} cannot be checked")
+    say(f"claims: {summary(counts)}")
     sys.stdout.flush()
     return 0

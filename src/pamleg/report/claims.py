@@ -4,17 +4,37 @@ Every "pamleg computes" cell and every verdict is formatted from a
 :class:`~pamleg.report.compute.Computation`; the only numbers typed here are
 the paper's, quoted from :data:`pamleg.report.paper.PAPER`, and the stated
 tolerances below.
+
+Verdicts (:attr:`pamleg.artifacts.Claim.verdict`): *agree*, *disagree*,
+*cannot be checked*, and *consistent by construction* for a row the leg was
+made to agree with, which is not counted as agreement.  On the reference leg
+(:func:`calibrated_to_paper`) those are the rows its calibration fitted or
+chose it for (README, "The reference leg and its calibration";
+``examples/calibrate_reference_leg.py --check`` verifies each): Conclusion 1's
+ranges (the springs ``k`` are their lower ends, the levers fit their upper
+ends), the six trends of Sections 5.2.1-5.2.2 and "every a from 0.13 to 0.16
+keeps both joints in range".  On every leg, the rows that compare an input of
+the leg file with the paper's own value (the joint ranges and the take-off
+time of Section 2, the FESTO data of Section 3, the landing postures of
+Section 6) are consistent by construction too.
+
+Conclusion 2's stable jump is a claim about dynamics: its row is "cannot be
+checked" unless the simulation's evidence is passed in
+(:class:`JumpEvidence`, ``claims(c, stable_jump=...)``).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
+from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ..artifacts import Claim
+from ..artifacts import CLAIM_VERDICTS, Claim
 from ..joint import evaluate_joint
 from ..kinematics import jacobian
+from ..leg import Leg, reference_leg
 from ..studies import JOINTS, Family, Feasibility, Interval
 from .compute import Computation
 from .paper import PAPER
@@ -23,9 +43,15 @@ __all__ = [
     "COUPLING_NEGLIGIBLE",
     "MOMENT_ARM_TOLERANCE",
     "RANGE_TOLERANCE",
+    "JumpEvidence",
+    "calibrated_to_paper",
     "claims",
     "format_interval",
     "format_intervals",
+    "stable_jump_claim",
+    "summary",
+    "verdict_counts",
+    "verdict_words",
 ]
 
 #: Relative tolerance on Conclusion 1's ranges: the calibration target of the
@@ -40,6 +66,106 @@ COUPLING_NEGLIGIBLE = 0.01
 
 _TOPIC_TREND = {"knee": "Section 5.2.1", "hip": "Section 5.2.2"}
 _NAMES = {"a": "a", "b": "b", "theta_e": "θe"}
+_OPPOSITE = {"increases": "decreases", "decreases": "increases"}
+
+#: The words of each verdict in the summary line and the claims table.
+_WORDS = {"agree": "agree", "disagree": "disagree", "cannot_check": "cannot be checked",
+          "by_construction": "consistent by construction"}
+
+_CALIBRATION = ("examples/calibrate_reference_leg.py; README, 'The reference leg and its "
+                "calibration'")
+_BY_INPUT = ("Consistent by construction: the leg file takes this from the paper, so "
+             "agreement is not evidence.")
+
+
+def verdict_counts(claims: Iterable[Claim]) -> dict[str, int]:
+    """How many claims have each verdict.
+
+    Parameters
+    ----------
+    claims : iterable of Claim
+
+    Returns
+    -------
+    dict of str to int
+        Keyed by :data:`pamleg.artifacts.CLAIM_VERDICTS`, in that order:
+        ``agree``, ``disagree``, ``cannot_check``, ``by_construction``; the
+        counts add up to the number of claims.
+    """
+    out = dict.fromkeys(CLAIM_VERDICTS, 0)
+    for cl in claims:
+        out[cl.verdict] += 1
+    return out
+
+
+def summary(counts: dict[str, int]) -> str:
+    """The counts in words: ``'3 agree, 2 disagree, 1 cannot be checked, 4 consistent ...'``.
+
+    Parameters
+    ----------
+    counts : dict of str to int
+        From :func:`verdict_counts`.
+
+    Returns
+    -------
+    str
+    """
+    return ", ".join(f"{counts[v]} {_WORDS[v]}" for v in CLAIM_VERDICTS)
+
+
+def verdict_words(claim: Claim) -> str:
+    """The verdict of one claim as the table shows it, e.g. ``'consistent by construction'``.
+
+    Parameters
+    ----------
+    claim : Claim
+
+    Returns
+    -------
+    str
+    """
+    return {"agree": "yes", "disagree": "no", "cannot_check": "cannot check",
+            "by_construction": _WORDS["by_construction"]}[claim.verdict]
+
+
+def calibrated_to_paper(leg: Leg) -> bool:
+    """True if `leg` is the reference leg as far as its calibration goes.
+
+    The reference leg was calibrated to Conclusion 1's ranges and chosen for
+    Section 5.2's trends and a-interval (:mod:`pamleg.report.claims`); a leg
+    with the same segments, limits, muscles, springs, take-off, body and held
+    ellipse inherits that, whatever its ``[landing]``, ``[plan]`` or sweep
+    ranges.  pamleg cannot know how any other leg was made, so on it those
+    rows count as evidence (agree or disagree).
+
+    Parameters
+    ----------
+    leg : Leg
+
+    Returns
+    -------
+    bool
+    """
+    ref = reference_leg()
+    skip = {"landing", "plan", "study", "source"}
+    if any(getattr(leg, f.name) != getattr(ref, f.name) for f in fields(ref)
+           if f.name not in skip):
+        return False
+    s, r = leg.study, ref.study
+    return s is not None and r is not None and (s.a, s.b, s.theta_e) == (r.a, r.b, r.theta_e)
+
+
+def _fraction(x: float) -> str:
+    """A ratio that is below 1, printed with enough decimals (at least 2) to stay below 1.
+
+    ``0.997`` printed to two decimals reads ``1.00``, full coupling, which
+    it is not.
+    """
+    for digits in range(2, 7):
+        text = f"{x:.{digits}f}"
+        if x >= 1.0 or float(text) < 1.0:
+            return text
+    return text
 
 
 def format_interval(family: Family, iv: Interval) -> str:
@@ -94,7 +220,7 @@ def _paper_interval(param: str, lo: float, hi: float) -> str:
     return f"{_NAMES[param]} from {lo:g} to {hi:g} (printed as N/m)"
 
 
-def _range_claims(c: Computation) -> list[Claim]:
+def _range_claims(c: Computation, calibrated: bool) -> list[Claim]:
     rng = c.studies.range
     out = []
     for joint in JOINTS:
@@ -110,7 +236,11 @@ def _range_claims(c: Computation) -> list[Claim]:
             ok,
             f"stiffness_range over {rng.plan.t.size} take-off samples and "
             f"0–{rng.pressure[-1] / 1e6:g} MPa; agreement: paper form within "
-            f"{100 * RANGE_TOLERANCE:g} %.  The exact form (ERRATA 4) is a finding, not a target."))
+            f"{100 * RANGE_TOLERANCE:g} %.  The exact form (ERRATA 4) is a finding, not a target."
+            + (f"  Consistent by construction: the leg's spring k is the paper's lower end "
+               f"and its lever was fitted to the upper end ({_CALIBRATION})."
+               if calibrated else ""),
+            calibrated))
     return out
 
 
@@ -125,12 +255,14 @@ def _leg_claims(c: Computation) -> list[Claim]:
         "Section 2", f"knee rotating range {rom['knee']:g}°, hip {rom['hip']:g}°",
         f"leg limits span knee {spans['knee']:.1f}°, hip {spans['hip']:.1f}°; the take-off "
         f"uses knee {used['knee']:.1f}°, hip {used['hip']:.1f}°", ok,
-        "The limits are an input of the leg file; the take-off's use is computed."))
+        "The limits are an input of the leg file; the take-off's use is computed.  "
+        + _BY_INPUT, True))
     T = float(plan.t[-1] - plan.t[0])
     out.append(Claim("Section 2", f"take-off phase {PAPER['takeoff_duration']:g} s",
                      f"take-off planned over {T:g} s ({plan.t.size} samples)",
                      math.isclose(T, PAPER["takeoff_duration"]),
-                     "An input of the leg file ([takeoff] duration)."))
+                     "An input of the leg file ([takeoff] duration).  " + _BY_INPUT,
+                     True))
     pam = leg.pam
     ok = (math.isclose(math.degrees(pam.alpha0), PAPER["alpha0_deg"])
           and math.isclose(pam.d0, PAPER["d0"]))
@@ -138,7 +270,8 @@ def _leg_claims(c: Computation) -> list[Claim]:
         "Section 3", f"FESTO PAM: α0 = {PAPER['alpha0_deg']:g}°, d0 = "
         f"{1e3 * PAPER['d0']:g} mm, β1 = 3/tan²α0, β2 = 1/sin²α0",
         f"α0 = {math.degrees(pam.alpha0):g}°, d0 = {1e3 * pam.d0:g} mm: β1 = {pam.beta1:.4f}, "
-        f"β2 = {pam.beta2:.4f}", ok, "Inputs of the leg file; β from muscle.beta_coefficients."))
+        f"β2 = {pam.beta2:.4f}", ok,
+        "Inputs of the leg file; β from muscle.beta_coefficients.  " + _BY_INPUT, True))
     # "the change of theta2 has little effect on d1": d1 = t2 in Eqs. (5) and (8).
     for joint, geom, angle, sym in (("knee", leg.knee, plan.knee, "d1 = t2"),
                                     ("hip", leg.hip, plan.hip, "d2 = t4")):
@@ -162,15 +295,16 @@ def _coupling_claim(c: Computation) -> Claim:
              if k in ("a", "b", "theta_e"))
     return Claim(
         "Section 5.1, Eq. (21)", "K_q = Jᵀ K_F J is diagonal, diag(A1, A2)/(a²b²)",
-        f"coupling |K12|/√(K11 K22) at the held ellipse {ratio.min():.2f}–{ratio.max():.2f} "
-        f"over the take-off (K12 {held.coupling.min():.2f}–{held.coupling.max():.2f} N·m/rad); "
-        f"up to {sw:.2f} along the sweeps",
+        f"coupling |K12|/√(K11 K22) at the held ellipse {_fraction(ratio.min())}–"
+        f"{_fraction(ratio.max())} over the take-off (K12 {held.coupling.min():.2f}–"
+        f"{held.coupling.max():.2f} N·m/rad); up to {_fraction(sw)} along the sweeps",
         bool(np.nanmax(ratio) < COUPLING_NEGLIGIBLE),
         f"ERRATA 6: Eq. (21) drops K12; 'diagonal' would need it below "
         f"{100 * COUPLING_NEGLIGIBLE:g} % of √(K11 K22).")
 
 
-def _trend_claims(c: Computation) -> list[Claim]:
+def _trend_claims(c: Computation, calibrated: bool) -> list[Claim]:
+    verb = {"increases": "rises", "decreases": "falls"}
     out = []
     for joint in JOINTS:
         for param in ("a", "b", "theta_e"):
@@ -186,11 +320,17 @@ def _trend_claims(c: Computation) -> list[Claim]:
                 f"{t.direction}: {t.describe()} (dK/d{_NAMES[param]} at the held point, {others})",
                 t.direction == want,
                 "Sign of a central difference of the full Jᵀ K_F J at every take-off sample; "
-                "'decreases' needs no sample that increases."))
+                f"'{want}' needs at least one sample where the stiffness {verb[want]} and none "
+                f"where it {verb[_OPPOSITE[want]]} (a difference within rounding counts as "
+                "flat)."
+                + (f"  Consistent by construction: the leg's segments and take-off were chosen "
+                   f"so that this sign holds at the held ellipse ({_CALIBRATION})."
+                   if calibrated else ""),
+                calibrated))
     return out
 
 
-def _interval_claims(c: Computation) -> list[Claim]:
+def _interval_claims(c: Computation, calibrated: bool) -> list[Claim]:
     out = []
     res = PAPER["resolution"]
     for which in ("knee", "hip", "both"):
@@ -203,17 +343,23 @@ def _interval_claims(c: Computation) -> list[Claim]:
             topic = {"knee": "Section 5.2.1", "hip": "Section 5.2.2",
                      "both": "Section 5.2 (both joints)"}[which]
             who = "both joints" if which == "both" else f"the {which}"
-            found = (f"paper-form ranges: {format_intervals(fe['paper'], which)}; exact: "
+            found = (f"{_NAMES[param]} keeping {who} inside this leg's computed stiffness "
+                     f"range, paper form: {format_intervals(fe['paper'], which)}; exact form: "
                      f"{format_intervals(fe['exact'], which)}; per posture: "
                      f"{format_intervals(fe['posture'], which)}")
             inside = any(iv.contains(plo) and iv.contains(phi)
                          for iv in fe["paper"].intervals[which])
+            # The reference leg was chosen so that every a from 0.13 to 0.16 keeps both joints
+            # in range (calibrate_reference_leg.py --check).
+            built = calibrated and (param, which) == ("a", "both")
             out.append(Claim(
                 topic, f"every value of {_paper_interval(param, plo, phi)} keeps {who} in "
                 "range", found, inside,
                 f"Search over the whole take-off (studies.feasible_intervals, grid step "
-                f"{_step(fe['paper'])}); agreement: one paper-form feasible interval holds "
-                "the paper's whole interval."))
+                f"{_step(fe['paper'])}) against the leg's own paper-form range of Section 4; "
+                "agreement: one paper-form feasible interval holds the paper's whole interval."
+                + (f"  Consistent by construction: the leg's segments and take-off were chosen "
+                   f"so that this holds ({_CALIBRATION})." if built else ""), built))
             out.append(Claim(
                 topic, f"{_paper_interval(param, plo, phi)} is the whole feasible range for "
                 f"{who} (outside it {'a joint' if which == 'both' else who} leaves range)",
@@ -271,26 +417,91 @@ def _ratio_claims(c: Computation) -> list[Claim]:
         f"{fb['hip'][1]} of {n}",
         ok, "True with a held (b shrinks), the opposite with b held: the paper does not say "
         "which is held (ERRATA 17)."))
-    # Conclusion 2: a/b = 4, theta_e = 90 deg gives stable jumping.
+    return out
+
+
+@dataclass(frozen=True)
+class JumpEvidence:
+    """What the dynamics measured for Conclusion 2's stable jump: the hook for the simulation.
+
+    Conclusion 2 says that with a/b = 4 and θe = 90° "the leg can achieve
+    stable jumping": a claim about take-off, flight and landing that no static
+    stiffness result can settle.  The simulation (``pamleg simulate``,
+    ``pamleg landing-study``) builds one of these from its measured jump and
+    passes it as ``claims(c, stable_jump=evidence)``
+    (:func:`stable_jump_claim`); without it the row reads "cannot be checked".
+
+    Attributes
+    ----------
+    stable : bool
+        The verdict: the leg jumped and landed stably with a/b = 4, θe = 90°,
+        by the simulation's documented definition of stable.
+    computed : str
+        What was measured, for the "pamleg computes" cell (e.g. the landing
+        study's result at a/b = 4, θe = 90°, with its numbers).
+    how : str
+        How it was measured, for the "how checked" cell (controller, grid,
+        the definition of stable).
+
+    Raises
+    ------
+    ValueError
+        If `computed` or `how` is empty, or `stable` is not a bool.
+    """
+
+    stable: bool
+    computed: str
+    how: str
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.stable, bool | np.bool_):
+            raise ValueError(f"JumpEvidence.stable must be a bool, got {self.stable!r}")
+        if not self.computed.strip() or not self.how.strip():
+            raise ValueError("JumpEvidence needs what was measured and how")
+
+
+def stable_jump_claim(c: Computation, evidence: JumpEvidence | None = None) -> Claim:
+    """Conclusion 2's "a/b = 4, θe = 90° gives stable jumping", judged on the dynamics.
+
+    Parameters
+    ----------
+    c : Computation
+    evidence : JumpEvidence, optional
+        The simulation's measurement.  Without it the row is "cannot be
+        checked": the static search of Fig. 10 (whether some a with a/b = 4
+        keeps the take-off's joint stiffness achievable) is shown as context,
+        never as the verdict.
+
+    Returns
+    -------
+    Claim
+    """
+    paper = "with a/b = 4 and θe = 90° the leg can achieve stable jumping"
+    if evidence is not None:
+        return Claim("Conclusion 2", paper, evidence.computed, bool(evidence.stable),
+                     evidence.how)
+    s = c.studies
     want = PAPER["stable_jump"]
-    key = next((k for k in keys if math.isclose(s.families[k].ratio, want["ratio"])), None)
-    if key is None or not math.isclose(s.families[key].held[2], want["theta_e"]):
-        out.append(Claim("Conclusion 2", "a/b = 4 with θe = 90° gives stable jumping",
-                         "not computed: the leg's [study] has no a/b = 4 at θe = 90°", None,
-                         "Add 4 to [study] ratios with theta_e_deg = 90 to check it."))
+    key = next((k for k, f in s.families.items() if f.ratio is not None
+                and math.isclose(f.ratio, want["ratio"])
+                and math.isclose(f.held[2], want["theta_e"])), None)
+    if key is None:
+        static = "no static context: the leg's [study] has no a/b = 4 at θe = 90°"
     else:
         fe = {cr: s.feasibility[(key, cr)] for cr in ("paper", "exact", "posture")}
-        out.append(Claim(
-            "Conclusion 2", "with a/b = 4 and θe = 90° the leg can achieve stable jumping",
-            f"a at a/b = 4 keeping both joints in range: paper form "
-            f"{format_intervals(fe['paper'], 'both')}; exact "
-            f"{format_intervals(fe['exact'], 'both')}; per posture "
-            f"{format_intervals(fe['posture'], 'both')}",
-            bool(fe["paper"].intervals["both"]),
-            "Only the stiffness side can be checked: whether some a with a/b = 4 keeps the "
-            "take-off's joint stiffness achievable.  Stability of the jump cannot: pamleg has "
-            "no jump dynamics or contact model."))
-    return out
+        clipped = any(iv.clipped_hi or iv.clipped_lo for iv in fe["paper"].intervals["both"])
+        static = (f"not simulated.  Static context only: a at a/b = 4 keeping both joints "
+                  f"inside this leg's computed stiffness range, paper form "
+                  f"{format_intervals(fe['paper'], 'both')}; exact form "
+                  f"{format_intervals(fe['exact'], 'both')}; per posture "
+                  f"{format_intervals(fe['posture'], 'both')}"
+                  + (" (the interval is cut by the sweep's end)" if clipped else ""))
+    return Claim(
+        "Conclusion 2", paper, static, None,
+        "Needs the dynamics: stable jumping is a property of take-off, flight and landing "
+        "with mass, contact and muscles, which `pamleg simulate` and `pamleg landing-study` "
+        "measure (issue 10); a static stiffness interval cannot decide it.  The simulation "
+        "passes its result as claims(c, stable_jump=JumpEvidence(...)).")
 
 
 def _influence_claim(c: Computation) -> Claim:
@@ -342,7 +553,9 @@ def _landing_claims(c: Computation) -> list[Claim]:
         "the centroid-foot line perpendicular to the ground",
         f"{L.n} states: knee {', '.join(f'{v:.1f}' for v in kn)}°; hip "
         f"{', '.join(f'{v:.1f}' for v in hp)}°; |centroid x| ≤ {xmax:.1e} m",
-        ok, "The postures are an input ([landing]); vertical to within 10 µm is checked."))
+        ok, "The postures are an input ([landing]); vertical to within 10 µm is checked.  "
+        "Consistent by construction: the leg file's postures were chosen to meet this "
+        "statement, so agreement is not evidence.", True))
     ks, kw = e.principal_stiffness[:, 0], e.principal_stiffness[:, 1]
     dec = bool(np.all(np.diff(ks) < 0) and np.all(np.diff(kw) < 0))
     semi = ("decrease" if np.all(np.diff(e.a) < 0) and np.all(np.diff(e.b) < 0) else "do not "
@@ -391,23 +604,30 @@ def _landing_claims(c: Computation) -> list[Claim]:
     return out
 
 
-def claims(c: Computation) -> list[Claim]:
+def claims(c: Computation, *, stable_jump: JumpEvidence | None = None) -> list[Claim]:
     """Every numeric or directional claim of the paper, checked against `c`.
 
     Parameters
     ----------
     c : Computation
+    stable_jump : JumpEvidence, optional
+        The simulation's evidence for Conclusion 2's stable jump
+        (:func:`stable_jump_claim`); without it that row cannot be checked.
 
     Returns
     -------
     list of Claim
-        In the paper's order; ``agrees`` is None where pamleg cannot check.
+        In the paper's order; ``agrees`` is None where pamleg cannot check,
+        ``by_construction`` True where the leg was made to agree
+        (:func:`calibrated_to_paper`).
     """
-    out = _leg_claims(c) + _range_claims(c)
+    calibrated = calibrated_to_paper(c.leg)
+    out = _leg_claims(c) + _range_claims(c, calibrated)
     out.append(_coupling_claim(c))
-    out += _trend_claims(c)
-    out += _interval_claims(c)
+    out += _trend_claims(c, calibrated)
+    out += _interval_claims(c, calibrated)
     out += _ratio_claims(c)
+    out.append(stable_jump_claim(c, stable_jump))
     out += [_influence_claim(c), _weight_claim(c)]
     out += _landing_claims(c)
     return out

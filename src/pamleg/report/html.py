@@ -11,7 +11,7 @@ import numpy as np
 
 from ..artifacts import Claim, FigureArtifact
 from ..studies import CRITERIA
-from .claims import format_intervals
+from .claims import format_intervals, summary, verdict_counts, verdict_words
 from .compute import Computation
 from .errata import with_errata_appendix
 from .paper import PAPER
@@ -35,7 +35,10 @@ figcaption{font-size:.9em;color:#444}.small{font-size:.85em;color:#555}
 _COLUMNS = ("paper", "exact", "posture")
 assert set(_COLUMNS) == set(CRITERIA)
 
-_VERDICT = {True: ("yes", "yes"), False: ("no", "no"), None: ("na", "cannot check")}
+#: CSS class of each verdict's cell: agreement green, disagreement red, and grey
+#: both where pamleg cannot check and where the leg was made to agree.
+_VERDICT_CLASS = {"agree": "yes", "disagree": "no", "cannot_check": "na",
+                  "by_construction": "na"}
 
 
 def _table(header: Sequence[str], rows: Sequence[Sequence[str]], num: Sequence[bool] = ()
@@ -53,7 +56,7 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]], num: Sequence[b
 def _claims_table(claims: Sequence[Claim]) -> str:
     rows = []
     for cl in claims:
-        cls, word = _VERDICT[cl.agrees]
+        cls, word = _VERDICT_CLASS[cl.verdict], verdict_words(cl)
         rows.append(f"<tr><td>{escape(cl.topic)}</td><td>{escape(cl.paper)}</td>"
                     f"<td>{escape(cl.computed)}</td><td class=\"{cls}\">{word}</td>"
                     f"<td class=\"small\">{escape(cl.note)}</td></tr>")
@@ -82,8 +85,10 @@ def _interval_table(c: Computation) -> str:
         cells = ["both", f"a at a/b = {fam.ratio:g}", "—"]
         cells += [format_intervals(c.studies.feasibility[(key, cr)], "both") for cr in _COLUMNS]
         rows.append(cells)
-    return _table(("joints", "parameter", "paper says", "pamleg: paper-form range",
-                   "pamleg: exact-form range", "pamleg: per posture (exact)"), rows)
+    return _table(("joints", "parameter", "paper says",
+                   "pamleg: within the leg's computed paper-form range",
+                   "pamleg: within the leg's computed exact-form range",
+                   "pamleg: per posture (exact)"), rows)
 
 
 def _table1(c: Computation) -> str:
@@ -221,9 +226,7 @@ def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[Fig
     str
         HTML5, self-contained: no external resources, no scripts.
     """
-    verdicts = [cl.agrees for cl in claims]
-    summary = (f"{verdicts.count(True)} claims agree, {verdicts.count(False)} disagree, "
-               f"{verdicts.count(None)} cannot be checked")
+    counts = "claims: " + summary(verdict_counts(claims))
     figs = []
     for art in artifacts:
         figs.append(
@@ -258,7 +261,9 @@ def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[Fig
         "<h1>Joint stiffness of a musculoskeletal bionic leg: reproduction</h1>"
         f"<p>Leg: <code>{escape(c.leg.source)}</code>.  Everything below is computed by "
         "pamleg from the leg file; the only numbers typed in are the paper's, in the "
-        f"“paper says” columns.  <strong>{escape(summary)}.</strong></p>"
+        f"“paper says” columns.  <strong>{escape(counts)}.</strong>  A claim the leg was made "
+        "to agree with (calibrated to it, or its number copied into the leg file) is "
+        "“consistent by construction”, not counted as agreement.</p>"
         "<h2>The paper's claims</h2>" + _claims_table(claims) +
         "<h2>Feasible intervals of Section 5.2</h2>"
         "<p>Values of one ellipse parameter (the other two held) that keep the joints' "
