@@ -187,8 +187,8 @@ def square_plan(leg, knee, hip, Jinv, K_t, tau_t, weight, k_springs, tau0):  # n
         ``p (n, M)`` the unbounded solution of the square system (NaN where
         it is singular or a muscle is not ``ok``: that muscle is held at 0 Pa),
         ``ok (n,)`` (solved inside the box), ``K (n, 3)`` as (K11, K12, K22),
-        ``tau (n, 2)``, ``r (n, m)`` residual rows, ``state (n, M)``; entries of
-        `K`, `tau` and `r` of samples not ``ok`` are undefined.
+        ``tau (n, 2)``, ``r (n, m)`` residual rows, ``state (n, M)``; `K`, `tau`
+        and `r` are zero at samples not ``ok`` (the bounded path solves those).
     """
     n, M = knee.shape[0], len(leg.muscles)
     m_rows = 3 if tau_t is None else 5
@@ -201,9 +201,9 @@ def square_plan(leg, knee, hip, Jinv, K_t, tau_t, weight, k_springs, tau0):  # n
     geo, law = sk._arrays(leg)
     p = np.empty((n, M))
     ok = np.empty(n, np.bool_)
-    K = np.empty((n, 3))
-    tau = np.empty((n, 2))
-    r = np.empty((n, m_rows))
+    K = np.zeros((n, 3))  # zero where the kernel leaves a sample to the bounded path
+    tau = np.zeros((n, 2))
+    r = np.zeros((n, m_rows))
     state = np.empty((n, M), np.int8)
     _plan_kernel(np.ascontiguousarray(knee), np.ascontiguousarray(hip),
                  np.ascontiguousarray(Jinv.reshape(n, 4)),
