@@ -17,6 +17,9 @@ bi-articular PAMs, :mod:`pamleg.io.muscles`); or, the paper's layout,
 ``[landing]`` the landing states of Section 6, see :class:`Landing`.
 ``[study]`` the held ellipse and sweep ranges of Section 5.2, see :class:`Study`.
 ``[plan]`` a foot stiffness schedule over take-off, see :class:`StiffnessSchedule`.
+``[mass]`` segment masses of the simulated leg, see :class:`pamleg.model.sim.Mass`.
+``[sim]`` simulation settings (time step, contact, stability), see
+:class:`pamleg.model.sim.Sim`.
 
 Every key is checked when the leg is built; an unknown table or key, a
 missing key, a non-number, NaN, infinity, a value outside its documented range
@@ -58,6 +61,7 @@ from .joint import pam_length
 from .model import Muscle, Spring
 from .model import ranges as R
 from .model.legacy import PAM, JointGeometry
+from .model.sim import Mass, Sim
 from .muscle import STRETCH_TOLERANCE
 
 __all__ = [
@@ -68,8 +72,10 @@ __all__ = [
     "Limits",
     "JointGeometry",
     "LegError",
+    "Mass",
     "PAM",
     "Segments",
+    "Sim",
     "StiffnessSchedule",
     "Study",
     "Takeoff",
@@ -330,6 +336,8 @@ class Leg:
     landing: Landing | None = None
     study: Study | None = None
     plan: StiffnessSchedule | None = None
+    mass: Mass | None = None
+    sim: Sim | None = None
     source: str = field(default="<dict>", compare=False)
 
     @property
@@ -590,11 +598,75 @@ def _plan(t: Table) -> StiffnessSchedule:
 # ------------------------------------------------ end of [plan]
 
 
+def _mass(t: Table) -> Mass:
+    def centre(key: str) -> float | None:
+        return t.optional_number(key, nonnegative=True, within=R.LENGTH)
+
+    return Mass(thigh=t.number("thigh", positive=True, within=R.SEGMENT_MASS),
+                shank=t.number("shank", positive=True, within=R.SEGMENT_MASS),
+                thigh_com=centre("thigh_com"), shank_com=centre("shank_com"),
+                trunk_inertia=t.optional_number("trunk_inertia", positive=True,
+                                                within=R.TRUNK_INERTIA))
+
+
+def _sim(t: Table) -> Sim:
+    d = Sim()
+    timestep = t.number("timestep", d.timestep, positive=True, within=R.SIM_TIMESTEP)
+    timeconst, dampratio = t.vector("solref", 2, list(d.solref))
+    t.check_range("solref", timeconst, R.SIM_TIMECONST)
+    t.check_range("solref", dampratio, R.SIM_DAMPRATIO)
+    if timeconst < 2.0 * timestep:
+        raise t.fail("solref", f"time constant {timeconst:g} s must be at least two time "
+                     f"steps ({2.0 * timestep:g} s): MuJoCo would stiffen a softer contact "
+                     "on its own")
+    t.used.add("trunk_pitch")
+    pitch = t.data.get("trunk_pitch", d.trunk_pitch)
+    if not isinstance(pitch, bool):
+        raise t.fail("trunk_pitch", f"must be true or false, got {pitch!r}")
+    return Sim(
+        timestep=timestep,
+        friction=t.number("friction", d.friction, nonnegative=True, within=R.SIM_FRICTION),
+        solref=(timeconst, dampratio),
+        pressure_tau=t.number("pressure_tau", d.pressure_tau, nonnegative=True,
+                              within=R.SIM_PRESSURE_TAU),
+        trunk_pitch=pitch,
+        landing_time=t.number("landing_time", d.landing_time, positive=True,
+                              within=R.SIM_WINDOW),
+        max_air_after_touchdown=t.number("max_air_after_touchdown",
+                                         d.max_air_after_touchdown, positive=True,
+                                         within=R.SIM_WINDOW),
+        settle_speed=t.number("settle_speed", d.settle_speed, positive=True,
+                              within=R.SIM_SETTLE_SPEED),
+        settle_within=t.number("settle_within", d.settle_within, positive=True,
+                               within=R.SIM_WINDOW),
+        impedance_damping_ratio=t.number("impedance_damping_ratio",
+                                         d.impedance_damping_ratio, nonnegative=True,
+                                         within=R.SIM_DAMPING_RATIO),
+    )
+
+
+def _check_mass(source: str, mass: Mass, body: Body | None, seg: Segments) -> None:
+    """``[mass]`` against ``[body]`` and ``[segments]``: centres on their segments, trunk > 0."""
+    if body is None:
+        raise LegError(source, "mass", None, "needs [body] mass, the total simulated mass "
+                       "(the trunk holds what the thigh and shank leave)")
+    for key, com, length, name in (("thigh_com", mass.thigh_com, seg.l2, "l2"),
+                                   ("shank_com", mass.shank_com, seg.l1, "l1")):
+        if com is not None and com > length:
+            raise LegError(source, "mass", key, f"{com:g} m lies beyond the segment's end "
+                           f"([segments] {name} = {length:g} m)")
+    trunk = body.mass - mass.thigh - mass.shank
+    if trunk < R.MASS.lo:
+        raise LegError(source, "mass", "thigh", f"thigh + shank = {mass.thigh + mass.shank:g} "
+                       f"kg leaves {trunk:g} kg of [body] mass = {body.mass:g} kg for the "
+                       f"trunk; it needs at least {R.MASS.lo:g} kg")
+
+
 _REQUIRED_TABLES: dict[str, Callable[[Table], Any]] = {"segments": _segments, "limits": _limits}
 _LEGACY_TABLES: dict[str, Callable[[Table], Any]] = {"pam": _pam, "knee": _knee, "hip": _hip}
 _OPTIONAL_TABLES: dict[str, Callable[[Table], Any]] = {
     "takeoff": _takeoff, "body": _body, "landing": _landing, "study": _study,
-    "plan": _plan,
+    "plan": _plan, "mass": _mass, "sim": _sim,
 }
 _MUSCLE_ARRAYS = ("muscle", "spring")
 
@@ -691,6 +763,8 @@ def leg_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Leg:
     else:
         muscles, springs = legacy_muscles(parts["segments"].l2, pam_defaults, parts["knee"],
                                           parts["hip"])
+    if "mass" in parts:
+        _check_mass(source, parts["mass"], parts.get("body"), parts["segments"])
     leg = Leg(**parts, muscles=muscles, springs=springs, source=source)
     if leg.landing is not None:
         for name in leg.landing.pressures:

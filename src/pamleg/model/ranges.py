@@ -48,7 +48,17 @@ __all__ = [
     "P_MAX",
     "RATIO",
     "SEMI_AXIS",
+    "SEGMENT_MASS",
     "SHAPING_PEAK",
+    "SIM_DAMPING_RATIO",
+    "SIM_DAMPRATIO",
+    "SIM_FRICTION",
+    "SIM_PRESSURE_TAU",
+    "SIM_SETTLE_SPEED",
+    "SIM_TIMECONST",
+    "SIM_TIMESTEP",
+    "SIM_WINDOW",
+    "TRUNK_INERTIA",
     "SPRING_K",
     "STUDY_GRID",
     "TIME",
@@ -154,6 +164,20 @@ SHAPING_PEAK = Range(0.0, 100.0, "m")  # largest |u t^la (t - T)^lb| over take-o
 # Body.
 MASS = Range(1e-3, 1e4, "kg")
 GRAVITY = Range(1e-2, 100.0, "m/s^2")
+
+# Simulation: [mass] and [sim] (pamleg.sim).
+SEGMENT_MASS = Range(1e-3, 1e4, "kg")  # thigh, shank; the trunk's rest must be >= MASS.lo
+TRUNK_INERTIA = Range(1e-8, 1e4, "kg m^2")  # about the pitch axis
+#: Below 1 us a second of motion takes a million steps; above 10 ms a contact's
+#: time constant (at least two steps) is too soft to carry a leg.
+SIM_TIMESTEP = Range(1e-6, 1e-2, "s")
+SIM_FRICTION = Range(0.0, 10.0)  # sliding friction coefficient (rubber on concrete ~1)
+SIM_TIMECONST = Range(1e-5, 1.0, "s")  # contact solref[0], also >= 2 timestep
+SIM_DAMPRATIO = Range(0.01, 10.0)  # contact solref[1]
+SIM_PRESSURE_TAU = Range(0.0, 1.0, "s")  # a valve-and-hose lag is ~10-100 ms
+SIM_WINDOW = Range(1e-6, 10.0, "s")  # landing_time, max_air_after_touchdown, settle_within
+SIM_SETTLE_SPEED = Range(1e-6, 10.0, "m/s")
+SIM_DAMPING_RATIO = Range(0.0, 10.0)  # impedance_damping_ratio
 
 # Landing, study, plan.
 LANDING_PRESSURE = Range(0.0, 1e8, "Pa")
