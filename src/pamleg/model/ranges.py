@@ -52,6 +52,7 @@ __all__ = [
     "SHAPING_PEAK",
     "SIM_DAMPING_RATIO",
     "SIM_DAMPRATIO",
+    "SIM_FALL_PITCH_DEG",
     "SIM_FRICTION",
     "SIM_PRESSURE_TAU",
     "SIM_SETTLE_SPEED",
@@ -175,7 +176,8 @@ SIM_FRICTION = Range(0.0, 10.0)  # sliding friction coefficient (rubber on concr
 SIM_TIMECONST = Range(1e-5, 1.0, "s")  # contact solref[0], also >= 2 timestep
 SIM_DAMPRATIO = Range(0.01, 10.0)  # contact solref[1]
 SIM_PRESSURE_TAU = Range(0.0, 1.0, "s")  # a valve-and-hose lag is ~10-100 ms
-SIM_WINDOW = Range(1e-6, 10.0, "s")  # landing_time, max_air_after_touchdown, settle_within
+SIM_WINDOW = Range(1e-6, 10.0, "s")  # landing_time, max_air_after_touchdown, settle_*
+SIM_FALL_PITCH_DEG = Range(1.0, 180.0, "deg")  # fall_pitch_deg
 SIM_SETTLE_SPEED = Range(1e-6, 10.0, "m/s")
 SIM_DAMPING_RATIO = Range(0.0, 10.0)  # impedance_damping_ratio
 

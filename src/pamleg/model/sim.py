@@ -8,6 +8,7 @@ optional: a leg without them simulates with the defaults below
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 __all__ = ["DEFAULT_SEGMENT_SHARE", "Mass", "Sim"]
@@ -91,6 +92,11 @@ class Sim:
         The trunk has settled when its speed stays below this ...
     settle_within : float, s
         ... from some time within this long after the first touchdown on.
+    settle_hold : float, s
+        The landing has settled once the trunk's speed has stayed below
+        `settle_speed` this long (the run may stop there).
+    fall_pitch : float, rad
+        With `trunk_pitch`, a trunk pitched further than this either way has fallen.
     impedance_damping_ratio : float
         Damping ratio of the impedance controller's joint damping ``D``.
     """
@@ -104,4 +110,6 @@ class Sim:
     max_air_after_touchdown: float = 0.01
     settle_speed: float = 0.05
     settle_within: float = 1.0
+    settle_hold: float = 0.2
+    fall_pitch: float = math.radians(60.0)
     impedance_damping_ratio: float = 1.0
