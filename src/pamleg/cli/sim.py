@@ -1,0 +1,23 @@
+"""``pamleg mjcf``: the leg as a MuJoCo model (MJCF on stdout)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..sim.mjcf import mjcf_xml
+from ._common import CommandTable, leg_from_args
+
+__all__ = ["COMMANDS"]
+
+#: The subcommands of this module.
+COMMANDS = CommandTable()
+
+
+@COMMANDS.command("mjcf", "the leg as a MuJoCo MJCF model on stdout (pamleg (x, y) = MuJoCo "
+                  "(x, z); load it with `python -m mujoco.viewer --mjcf=leg.xml`)",
+                  json_flag=False)
+def _cmd_mjcf(args: argparse.Namespace) -> int:
+    text = mjcf_xml(leg_from_args(args))  # built whole before anything is printed
+    sys.stdout.write(text)
+    return 0
