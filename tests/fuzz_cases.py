@@ -461,6 +461,7 @@ COMMANDS: dict[str, Command] = {
     "realisable": Command(_f_realisable, outputs=True, weight=2),
     # the light build of tests/test_fuzz.py takes about 5 s on the reference leg
     "reproduce": Command(_f_reproduce, outputs=True, weight=0, seconds=30.0),
+    "mjcf": Command(_f_none, json=False),
 }
 
 

@@ -112,8 +112,9 @@ def _check(command: str, leg: fc.LegCase, argv: list[str], tmp: Path) -> None:
     limits = fc.leg_info(leg.base) if leg.data is None else None
     found = fc.problems(command, outcome, tmp / "out", limits)
     if leg.what == "file oddity bom" and outcome.code == 2 and "BOM" not in outcome.stderr \
-            and "byte order mark" not in outcome.stderr:
-        # issue 9, class 7: accept a UTF-8 BOM or say what it is
+            and "byte order mark" not in outcome.stderr and _accepted_without_bom(argv, leg, tmp):
+        # issue 9, class 7: accept a UTF-8 BOM or say what it is (a command that refuses
+        # the leg without its BOM too, e.g. stiffness-range on a muscle set, accepts it)
         found.append(f"a UTF-8 BOM is neither accepted nor named: {outcome.stderr.strip()}")
     if _COLLECT:  # a long run outside CI: record every case, fail none
         with open(_COLLECT, "a", encoding="utf-8") as f:
@@ -122,6 +123,15 @@ def _check(command: str, leg: fc.LegCase, argv: list[str], tmp: Path) -> None:
                                 "problems": found, "stderr": outcome.stderr[-400:]}) + "\n")
         return
     assert not found, fc.report(command, leg, outcome, found)
+
+
+def _accepted_without_bom(argv: list[str], leg: fc.LegCase, tmp: Path) -> bool:
+    """True if the same command succeeds on the leg file without its byte-order mark."""
+    plain = tmp / "no_bom.toml"
+    plain.write_bytes(leg.data.removeprefix(b"\xef\xbb\xbf"))
+    path = str(tmp / "leg.toml")
+    argv = [str(plain) if a == path else a for a in argv]
+    return fc.run_main(argv, seconds=fc.COMMANDS[argv[0]].seconds).code == 0
 
 
 _MIXED = fc.weighted_commands()

@@ -374,9 +374,14 @@ def build_model(leg: Leg, *, fixed_base: bool = False) -> SimModel:
     Raises
     ------
     LegError
-        If the leg has no ``[body]`` table.
+        If the leg has no ``[body]`` table (or MuJoCo refuses the model).
     """
-    model = mujoco.MjModel.from_xml_string(mjcf_xml(leg, fixed_base=fixed_base))
+    try:
+        model = mujoco.MjModel.from_xml_string(mjcf_xml(leg, fixed_base=fixed_base))
+    except ValueError as exc:  # pragma: no cover - the leg file's ranges keep it loadable
+        what = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise LegError(leg.source, None, None, f"MuJoCo cannot compile the leg's model: "
+                       f"{what}") from None
     names = ["knee", "hip", "ankle"]
     if not fixed_base:
         names = ["trunk_x", "trunk_z"] + (["trunk_pitch"] if leg.sim is not None
