@@ -33,7 +33,8 @@ Bodies (all in the world's x-z plane):
     ``foot`` is ``l3`` below the ankle: the point of Eq. (10).  By virtual work
     a force on the foot then gives the joints exactly the torque ``J^T f`` of
     Eq. (11); the constraint is MuJoCo's (soft, with a time constant of two
-    steps), so under load the foot tilts by a few 1e-4 rad per N m.
+    steps, impedance 0.9999), so under load the foot tilts by about 6e-5 rad per N m
+    (measured on the reference leg at the default time step).
     The foot's sphere ``foot`` (radius :func:`foot_radius`) touches the floor
     at the site: its lowest point is the site.
 
@@ -300,7 +301,7 @@ def mjcf_xml(leg: Leg, *, fixed_base: bool = False) -> str:
   </tendon>
   <equality>
     <tendon name="{FOOT_LEVEL}" tendon1="{FOOT_LEVEL}" solref="{eq_ref}"
-            solimp="0.99 0.999 0.001"/>
+            solimp="0.9999 0.99999 0.001"/>
   </equality>
   <actuator>
     {motors}
