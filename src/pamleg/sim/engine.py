@@ -1,0 +1,508 @@
+"""Stepping the leg in MuJoCo with pamleg's own muscle forces (the exact mode).
+
+Each time step (:meth:`Simulator.step`) is MuJoCo's step split in two:
+
+1. ``mujoco.mj_step1`` computes positions and velocities, hence every
+   tendon's length ``data.ten_length``;
+2. each muscle's pressure moves towards its command through the first-order
+   lag ``dp/dt = (p_cmd - p) / tau`` (``[sim] pressure_tau``), discretised
+   exactly for a command held over the step:
+   ``p(t + dt) = p_cmd + (p(t) - p_cmd) exp(-dt / tau)`` (``tau = 0``: ``p = p_cmd``);
+3. each muscle's tension is the leg's force law (:mod:`pamleg.forcelaw`, the
+   muscle's own ``law``) at that tendon length and the new pressure, pulling
+   only: 0 wherever the law's state (:meth:`pamleg.forcelaw.ForceLaw.state`)
+   is not ``ok`` (slack, over-contracted, over-stretched);
+4. the tension goes to the motor on the tendon, ``ctrl = -T``
+   (:mod:`pamleg.sim.mjcf`: a pull shortens the tendon), joint torques (the
+   impedance controller) to the hinge motors, and ``mujoco.mj_step2``
+   integrates.
+
+The pressure used over a step is the one reached at its end (as MuJoCo's
+``actearly``), so that ``tau = 0`` is the ideal muscle with no delay.
+
+Commanded pressures must lie in ``0..p_max`` (the controllers clip them); the
+lag keeps the pressure between its start and the command, so the law's
+pressure states (``negative-pressure``, ``over-pressure``) never occur and
+its ``ok`` set at a given length does not depend on the pressure: it is the
+window of lengths ``[lo, hi]`` (:attr:`MuscleForces.lo`, ``hi``) found once,
+by refining a bracket on the law's own ``state``.
+
+Two implementations give the same numbers: the law's NumPy methods through
+the :class:`pamleg.forcelaw.ForceLaw` interface (any law), and, for muscle
+sets of Chou's law when numba is available, one compiled call per step that
+uses the compiled twin of Eq. (2) in :mod:`pamleg.stiffness._kernels`
+(``tests/sim/test_engine.py`` checks both against the law to 1e-12;
+``PAMLEG_NO_NUMBA=1`` selects the NumPy path).
+
+Divergence (MuJoCo resets a state holding NaN or huge values; a body deeper
+than :data:`MAX_PENETRATION` in the floor) raises :class:`SimulationError`
+naming the time and the cause.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import threading
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .. import _kernels as _base_kernels
+from ..errors import PamlegError
+from ..forcelaw import get_law
+from ..model import Muscle
+from ..model.sim import Sim
+from ..stiffness import _kernels as _stiffness_kernels
+from ..stiffness import muscle_states
+from .mjcf import SimModel, set_posture
+
+__all__ = ["MAX_PENETRATION", "GroundContact", "MuscleForces", "SimulationError", "Simulator",
+           "quiet_mujoco", "sim_settings"]
+
+#: A body deeper than this in the floor (m) means the simulation has diverged.
+#: A resting foot sinks by about ``g timeconst^2`` (0.4 mm at the default
+#: ``solref`` 0.02 s), a hard landing by a few mm: 5 cm is a broken contact.
+MAX_PENETRATION = 0.05
+
+_GRID, _ROUNDS = 64, 9  # refinement of the ok window: 63^-9 of l0, below one ulp
+
+_WARNINGS = (
+    (mujoco.mjtWarning.mjWARN_BADQACC, "the accelerations became NaN or huge (the step is "
+                                       "unstable: try a smaller [sim] timestep)"),
+    (mujoco.mjtWarning.mjWARN_BADQVEL, "the velocities became NaN or huge"),
+    (mujoco.mjtWarning.mjWARN_BADQPOS, "the positions became NaN or huge"),
+)
+
+
+class SimulationError(PamlegError):
+    """A simulation that diverged or cannot be run to its end (one line, exit 2)."""
+
+
+@contextlib.contextmanager
+def quiet_mujoco() -> Iterator[list[str]]:
+    """MuJoCo's warnings go to a list instead of the terminal while the block runs.
+
+    A diverging step makes MuJoCo print a warning of its own; pamleg reports
+    divergence as one line (:class:`SimulationError`), so the print is held
+    back.  The handler is process-wide; the previous one is restored.
+
+    Yields
+    ------
+    list of str
+        The warnings MuJoCo gave.
+    """
+    caught: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(caught.append)
+    try:
+        yield caught
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+def sim_settings(leg) -> Sim:  # noqa: ANN001 - Leg
+    """The leg's ``[sim]`` settings, or their documented defaults.
+
+    Parameters
+    ----------
+    leg : Leg
+
+    Returns
+    -------
+    pamleg.model.sim.Sim
+    """
+    return leg.sim if getattr(leg, "sim", None) is not None else Sim()
+
+
+# --------------------------------------------------------------------------- muscle forces
+
+
+class MuscleForces:
+    """Tension of a muscle set from its force laws, pulling only, ``ok`` states only.
+
+    Parameters
+    ----------
+    muscles : sequence of Muscle, length ``M``
+        Each evaluated by its own law (:func:`pamleg.forcelaw.get_law`).
+
+    Attributes
+    ----------
+    muscles : tuple of Muscle
+    lo, hi : ndarray, m, ``(M,)``
+        The window of lengths where each muscle's state is ``ok`` at any
+        pressure in ``0..p_max`` (refined on the law's ``state``).
+    p_max : ndarray, Pa, ``(M,)``
+
+    Raises
+    ------
+    ValueError
+        If a muscle is not ``ok`` at its rest length.
+    """
+
+    def __init__(self, muscles: Sequence[Muscle]):
+        self.muscles = tuple(muscles)
+        groups: dict[str, list[int]] = {}
+        for i, m in enumerate(self.muscles):
+            groups.setdefault(m.law, []).append(i)
+        self._groups = [(get_law(name), np.array(idx), tuple(self.muscles[i] for i in idx))
+                        for name, idx in groups.items()]
+        self._single = len(self._groups) == 1
+        self.p_max = np.array([m.p_max for m in self.muscles], float)
+        self.lo, self.hi = self._ok_window()
+
+    def _ok(self, length: NDArray) -> NDArray[np.bool_]:
+        p = np.broadcast_to(0.5 * self.p_max, length.shape)
+        return muscle_states(self.muscles, length, p) == 0
+
+    def _ok_window(self) -> tuple[NDArray, NDArray]:
+        l0 = np.array([m.l0 for m in self.muscles], float)
+        if not np.all(self._ok(l0)):
+            bad = self.muscles[int(np.argmin(self._ok(l0)))].name
+            raise ValueError(f"muscle {bad!r} is not 'ok' at its rest length")
+        # each end bracketed between a length where the muscle is not ok and l0
+        # (where it is): lower end in [1e-3 l0, l0], upper end in [l0, 4 l0];
+        # refined _ROUNDS times on a grid of _GRID points (both ends, all muscles
+        # in one call of the law's state), to below one ulp of the length
+        out = np.stack([1e-3 * l0, 4.0 * l0])                           # (2, M) the not-ok ends
+        inside = np.stack([l0, l0])                                     # the ok ends
+        open_end = self._ok(out)                                        # ok even there
+        u = np.linspace(0.0, 1.0, _GRID)
+        for _ in range(_ROUNDS):
+            grid = inside[..., None] + u * (out - inside)[..., None]    # (2, M, G)
+            ok = self._ok(np.moveaxis(grid, -1, 0))                     # (G, 2, M)
+            ok = np.moveaxis(ok, 0, -1)
+            # last ok point counted from the inside (the ok set is one interval)
+            j = np.argmin(ok, axis=-1) - 1                              # first not-ok - 1
+            j = np.where(np.all(ok, axis=-1), _GRID - 2, np.maximum(j, 0))
+            take = np.take_along_axis
+            inside, out = take(grid, j[..., None], -1)[..., 0], take(grid, j[..., None] + 1,
+                                                                          -1)[..., 0]
+        lo = np.where(open_end[0], 0.0, inside[0])
+        hi = np.where(open_end[1], np.inf, inside[1])
+        return lo, hi
+
+    def law_force(self, length: ArrayLike, pressure: ArrayLike) -> NDArray:
+        """Each muscle's law at `length` and `pressure`, N (the law floors it at 0).
+
+        Parameters
+        ----------
+        length : array_like, m, ``(..., M)``
+        pressure : array_like, Pa, ``(..., M)``
+
+        Returns
+        -------
+        ndarray, N, ``(..., M)``
+        """
+        length, pressure = np.broadcast_arrays(np.asarray(length, float),
+                                               np.asarray(pressure, float))
+        if self._single:
+            law, _, sub = self._groups[0]
+            return law.force(length, pressure, sub)
+        out = np.empty(length.shape)
+        for law, idx, sub in self._groups:
+            out[..., idx] = law.force(length[..., idx], pressure[..., idx], sub)
+        return out
+
+    def tension(self, length: ArrayLike, pressure: ArrayLike) -> NDArray:
+        """Tension the simulation applies: the law where the muscle is ``ok``, else 0, N.
+
+        Parameters
+        ----------
+        length : array_like, m, ``(..., M)``
+        pressure : array_like, Pa, ``(..., M)``
+            In ``0..p_max``.
+
+        Returns
+        -------
+        ndarray, N, ``(..., M)``
+        """
+        length = np.asarray(length, float)
+        F = self.law_force(length, pressure)
+        return np.where((length >= self.lo) & (length <= self.hi), F, 0.0)
+
+    def ok(self, length: ArrayLike) -> NDArray[np.bool_]:
+        """True where each muscle is ``ok`` (inside its length window), ``(..., M)``.
+
+        Parameters
+        ----------
+        length : array_like, m, ``(..., M)``
+
+        Returns
+        -------
+        ndarray of bool
+        """
+        length = np.asarray(length, float)
+        return (length >= self.lo) & (length <= self.hi)
+
+
+# --------------------------------------------------------------------------- compiled step
+
+
+def _forces_kernel(ten_length, ten_idx, p, cmd, decay, l0, area, beta1, beta2,  # pragma: no cover
+                   lo, hi, tension, ctrl, act_idx):
+    """Lag, tension (compiled Eq. 2, 0 outside the ok window) and ctrl = -T, per muscle."""
+    for m in range(p.shape[0]):
+        pm = cmd[m] + (p[m] - cmd[m]) * decay
+        p[m] = pm
+        length = ten_length[ten_idx[m]]
+        f, _ = _stiffness_kernels._chou_unit(length, l0[m], area[m], beta1[m], beta2[m])
+        F = max(pm, 0.0) * f if (length >= lo[m] and length <= hi[m]) else 0.0
+        tension[m] = F
+        ctrl[act_idx[m]] = -F
+
+
+_lock = threading.Lock()
+_compiled: list[bool] = []
+
+
+def _compile() -> bool:
+    global _forces_kernel
+    with _lock:
+        if not _compiled:
+            if not _stiffness_kernels._compile():  # numba missing or PAMLEG_NO_NUMBA
+                _compiled.append(False)
+            else:
+                from numba import njit
+
+                _forces_kernel = njit(**_base_kernels._JIT)(_forces_kernel)
+                _compiled.append(True)
+        return _compiled[0]
+
+
+# --------------------------------------------------------------------------- the simulator
+
+
+@dataclass(frozen=True)
+class GroundContact:
+    """What the floor does at one instant.
+
+    Attributes
+    ----------
+    force : ndarray, N, ``(2,)``
+        Ground reaction on the foot, world ``(x, z)`` (pamleg's ``(x, y)``).
+    on_ground : bool
+        The foot carries a ground force (a normal force above 0).
+    trunk : bool
+        A trunk geom touches the floor.
+    depth : float, m
+        Deepest penetration of any contact (0 if none).
+    """
+
+    force: NDArray
+    on_ground: bool
+    trunk: bool
+    depth: float
+
+
+class Simulator:
+    """A leg's MuJoCo model stepped with the exact muscle forces (module docstring).
+
+    Parameters
+    ----------
+    sim : SimModel
+        From :func:`pamleg.sim.mjcf.build_model`.
+    pressure_tau : float, optional, s
+        Pressure lag; default ``[sim] pressure_tau``.
+    compiled : bool, optional
+        Use the compiled step (Chou's law and numba only); default: where it applies.
+
+    Attributes
+    ----------
+    sim : SimModel
+    model : mujoco.MjModel
+    data : mujoco.MjData
+    dt : float, s
+    pressure : ndarray, Pa, ``(M,)``
+        Current (lagged) pressures.
+    tension : ndarray, N, ``(M,)``
+        Tensions applied over the last step.
+    forces : MuscleForces
+    compiled : bool
+    """
+
+    def __init__(self, sim: SimModel, *, pressure_tau: float | None = None,
+                 compiled: bool | None = None):
+        self.sim = sim
+        self.model = model = sim.model
+        self.data = data = mujoco.MjData(model)
+        leg = sim.leg
+        tau = sim_settings(leg).pressure_tau if pressure_tau is None else float(pressure_tau)
+        if not (math.isfinite(tau) and tau >= 0.0):
+            raise ValueError(f"pressure_tau must be >= 0 and finite, got {tau}")
+        self.dt = float(model.opt.timestep)
+        self.pressure_tau = tau
+        self.decay = math.exp(-self.dt / tau) if tau > 0.0 else 0.0
+        self.forces = MuscleForces(leg.muscles)
+        M = len(leg.muscles)
+        self.pressure = np.zeros(M)
+        self.tension = np.zeros(M)
+        self._zero_cmd = np.zeros(M)
+        self._ten_idx = np.ascontiguousarray(sim.tendon, dtype=np.int64)
+        self._act_idx = np.ascontiguousarray(sim.actuator, dtype=np.int64)
+        self._motor = (int(sim.joint_motor["knee"]), int(sim.joint_motor["hip"]))
+        # views into MuJoCo's memory (they stay valid as long as `data` lives)
+        self._ten_length = data.ten_length
+        self._ctrl = data.ctrl
+        chou = M > 0 and all(m.law == "chou" for m in leg.muscles)
+        want = chou if compiled is None else bool(compiled)
+        if want and not chou:
+            raise ValueError("the compiled step needs every muscle on Chou's law")
+        self.compiled = bool(want and _compile())
+        if self.compiled:
+            _, law = _stiffness_kernels._arrays(leg)
+            self._law = tuple(np.ascontiguousarray(a, float) for a in law)
+            self._lo = np.ascontiguousarray(self.forces.lo)
+            self._hi = np.ascontiguousarray(self.forces.hi)
+        self._buf = np.zeros(6)
+        self._warn0 = self._warnings()
+
+    # ------------------------------------------------------------------ state
+
+    def reset(self, knee: float, hip: float, *, foot_at: ArrayLike = (0.0, 0.0),
+              pressure: ArrayLike | None = None) -> None:
+        """Start at rest in a posture, the foot point on the floor at `foot_at`.
+
+        Parameters
+        ----------
+        knee, hip : float, rad
+        foot_at : array_like, m, ``(2,)``, keyword-only
+            World ``(x, z)`` of the foot point (``z = 0``: touching the floor).
+        pressure : array_like, Pa, ``(M,)``, optional
+            Initial pressures (default 0).
+        """
+        mujoco.mj_resetData(self.model, self.data)
+        set_posture(self.sim, self.data, knee, hip, foot_at=foot_at)
+        self.pressure[:] = 0.0 if pressure is None else np.asarray(pressure, float)
+        self.tension[:] = 0.0
+        self._warn0 = self._warnings()
+
+    @property
+    def time(self) -> float:
+        """Simulated time, s."""
+        return float(self.data.time)
+
+    def joint_angles(self) -> NDArray:
+        """``(knee, hip)``, rad."""
+        q = self.sim.joint_qpos
+        return np.array([self.data.qpos[q["knee"]], self.data.qpos[q["hip"]]])
+
+    def joint_rates(self) -> NDArray:
+        """``(knee, hip)`` rates, rad/s."""
+        v = self.sim.joint_dof
+        return np.array([self.data.qvel[v["knee"]], self.data.qvel[v["hip"]]])
+
+    # ------------------------------------------------------------------ stepping
+
+    def step(self, pressure_command: NDArray | None = None,
+             joint_torque: tuple[float, float] | None = None) -> None:
+        """Advance one time step with exact muscle forces.
+
+        Parameters
+        ----------
+        pressure_command : ndarray, Pa, ``(M,)``, optional
+            Commanded pressures in ``0..p_max`` (default: 0).
+        joint_torque : pair of float, N m, optional
+            Knee and hip motor torques (default: 0).
+
+        Raises
+        ------
+        SimulationError
+            If MuJoCo had to reset a diverged state.
+        """
+        m, d = self.model, self.data
+        t0 = d.time
+        ctrl = self._ctrl
+        if joint_torque is None:
+            ctrl[self._motor[0]] = 0.0
+            ctrl[self._motor[1]] = 0.0
+        else:
+            ctrl[self._motor[0]] = joint_torque[0]
+            ctrl[self._motor[1]] = joint_torque[1]
+        cmd = self._zero_cmd if pressure_command is None else pressure_command
+        mujoco.mj_step1(m, d)
+        if self.compiled:
+            l0, area, beta1, beta2 = self._law
+            _forces_kernel(self._ten_length, self._ten_idx, self.pressure, cmd, self.decay,
+                           l0, area, beta1, beta2, self._lo, self._hi, self.tension, ctrl,
+                           self._act_idx)
+        else:
+            p = self.pressure
+            p -= cmd
+            p *= self.decay
+            p += cmd
+            self.tension[:] = self.forces.tension(self._ten_length[self._ten_idx], p)
+            ctrl[self._act_idx] = -self.tension
+        mujoco.mj_step2(m, d)
+        if d.time < t0 + 0.5 * self.dt:  # MuJoCo reset the state: it diverged
+            raise self._diverged(t0)
+
+    def _warnings(self) -> tuple[int, ...]:
+        return tuple(int(self.data.warning[w].number) for w, _ in _WARNINGS)
+
+    def _diverged(self, t: float, cause: str | None = None) -> SimulationError:
+        if cause is None:
+            now = self._warnings()
+            causes = [text for (_, text), a, b in zip(_WARNINGS, self._warn0, now, strict=True)
+                      if b > a]
+            cause = causes[0] if causes else "MuJoCo reset the state"
+        return SimulationError(f"{self.sim.leg.source}: the simulation diverged at "
+                               f"t = {t:.4f} s: {cause}")
+
+    # ------------------------------------------------------------------ contact
+
+    def contact(self) -> GroundContact:
+        """Ground reaction on the foot and the floor's other contacts, now.
+
+        Returns
+        -------
+        GroundContact
+
+        Raises
+        ------
+        SimulationError
+            If a contact is deeper than :data:`MAX_PENETRATION`.
+        """
+        m, d, s = self.model, self.data, self.sim
+        fx = fz = 0.0
+        on, trunk, depth = False, False, 0.0
+        n = d.ncon
+        if n:
+            con = d.contact
+            geom, dist, frame = con.geom, con.dist, con.frame
+            buf = self._buf
+            for i in range(n):
+                g1, g2 = int(geom[i, 0]), int(geom[i, 1])
+                depth = max(depth, -float(dist[i]))
+                if s.floor_geom not in (g1, g2):
+                    continue
+                other = g2 if g1 == s.floor_geom else g1
+                if other == s.foot_geom:
+                    mujoco.mj_contactForce(m, d, i, buf)
+                    # contact frame rows: normal (from geom1 to geom2), two tangents;
+                    # the force is geom1's on geom2: world = f0 n + f1 t1 + f2 t2
+                    fr = frame[i]
+                    sign = -1.0 if g1 == s.foot_geom else 1.0
+                    fx += sign * (buf[0] * fr[0] + buf[1] * fr[3] + buf[2] * fr[6])
+                    fz += sign * (buf[0] * fr[2] + buf[1] * fr[5] + buf[2] * fr[8])
+                    on = on or buf[0] > 0.0
+                elif other in s.trunk_geoms:
+                    trunk = True
+        f = np.array([fx, fz])
+        if depth > MAX_PENETRATION:
+            raise self._diverged(self.time, f"a body is {depth:.3g} m deep in the floor "
+                                 f"(more than {MAX_PENETRATION:g} m)")
+        return GroundContact(f, on, trunk, depth)
+
+    def step_free(self, n: int) -> None:
+        """``n`` steps with no pressure and no joint torque (for tests and benchmarks).
+
+        Parameters
+        ----------
+        n : int
+        """
+        for _ in range(int(n)):
+            self.step()
