@@ -299,7 +299,7 @@ def test_bad_mass_and_sim_values_are_one_line(run_main, write_leg, dump_toml, ta
 
 def test_a_leg_without_body_is_one_line(run_main, write_leg, dump_toml):
     data = _reference_with()
-    del data["body"]
+    del data["body"], data["mass"]
     path = write_leg(dump_toml(data))
     result = run_main("mjcf", "--leg", path)
     assert result.returncode == 2 and result.stdout == ""

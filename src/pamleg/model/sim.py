@@ -77,7 +77,9 @@ class Sim:
         Sliding friction coefficient of foot and floor.
     solref : tuple of float
         Contact softness ``(timeconst s, dampratio)``, MuJoCo's ``solref``;
-        ``timeconst`` at least two time steps.
+        ``timeconst`` at least two time steps.  The default 5 ms lets the
+        standing reference leg sink about 2 mm (MuJoCo's own 20 ms: about 4 cm,
+        since its contact softness scales with the light foot's effective mass).
     pressure_tau : float, s
         Time constant of the first-order lag from commanded to actual pressure;
         0: the pressure follows the command at once.
@@ -103,7 +105,7 @@ class Sim:
 
     timestep: float = 0.001
     friction: float = 0.8
-    solref: tuple[float, float] = (0.02, 1.0)
+    solref: tuple[float, float] = (0.005, 1.0)
     pressure_tau: float = 0.0
     trunk_pitch: bool = False
     landing_time: float = 1.5
