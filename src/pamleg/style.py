@@ -20,6 +20,9 @@ COLORS = {
     "pressure_knee": "tab:orange",
     "pressure_hip": "tab:green",
     "torque_gap": "tab:brown",
+    "simulated": "tab:blue",
+    "muscle": "tab:red",
+    "ground_reaction": "tab:purple",
 }
 
 

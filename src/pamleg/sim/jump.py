@@ -86,6 +86,10 @@ class Trajectory:
         Trunk pitch (0 when the trunk cannot pitch).
     foot : ndarray, m, ``(n, 2)``
         The foot point (Eq. 10) in the world.
+    points : ndarray, m, ``(n, 4, 2)``
+        World ``(x, z)`` of hip, knee, ankle and foot point (for drawing).
+    muscle_points : ndarray, m, ``(n, M, 2, 2)``
+        World ``(x, z)`` of each muscle's origin and insertion.
     pressure, tension : ndarray, ``(n, M)``
         Pa and N, applied over the step that ends at the row's time.
     joint_torque : ndarray, N m, ``(n, 2)``
@@ -105,6 +109,8 @@ class Trajectory:
     trunk_velocity: NDArray
     pitch: NDArray
     foot: NDArray
+    points: NDArray
+    muscle_points: NDArray
     pressure: NDArray
     tension: NDArray
     joint_torque: NDArray
@@ -154,6 +160,10 @@ class JumpResult:
     plan : PressurePlan
     with_torque : bool
         Whether the pressure plan realised the torque too.
+    planned_path : ndarray, m, ``(k, 2)``
+        The planned hip path in the world: Eq. (1) over take-off (foot point at
+        the origin), then the ballistic flight from the planned lift-off
+        velocity back to the lift-off height.
     leg : Leg
     """
 
@@ -165,6 +175,7 @@ class JumpResult:
     motion: PlannedMotion = field(repr=False)
     plan: PressurePlan = field(repr=False)
     with_torque: bool = False
+    planned_path: NDArray | None = field(default=None, repr=False)
     leg: Leg | None = field(default=None, repr=False)
 
     #: Keys of :meth:`to_dict` that may hold null.
@@ -204,6 +215,8 @@ class _Recorder:
         self.qpos = np.empty((n, m.nq))
         self.qvel = np.empty((n, m.nv))
         self.foot = np.empty((n, 3))
+        self.xpos = np.empty((n, m.nbody, 3))
+        self.sites = np.empty((n, m.nsite, 3))
         self.pressure = np.empty((n, M))
         self.tension = np.empty((n, M))
         self.torque = np.empty((n, 2))
@@ -220,6 +233,8 @@ class _Recorder:
         self.qpos[k] = d.qpos
         self.qvel[k] = d.qvel
         self.foot[k] = self._foot_xpos
+        self.xpos[k] = d.xpos
+        self.sites[k] = d.site_xpos
         self.pressure[k] = s.pressure
         self.tension[k] = s.tension
         self.torque[k] = (0.0, 0.0) if torque is None else torque
@@ -234,13 +249,22 @@ class _Recorder:
         k, sim = self.k, self.s.sim
         qa, va = sim.joint_qpos, sim.joint_dof
         pitch = (self.qpos[:k, qa["trunk_pitch"]] if "trunk_pitch" in qa else np.zeros(k))
+        m = sim.model
+        body = [m.body(name).id for name in ("trunk", "shank", "foot")]
+        points = np.stack([self.xpos[:k, body[0]], self.xpos[:k, body[1]],
+                           self.xpos[:k, body[2]], self.foot[:k]], axis=1)[..., [0, 2]]
+        ends = [[m.site(f"{n}_origin").id, m.site(f"{n}_insertion").id]
+                for n in sim.leg.muscle_names]
+        muscle_points = self.sites[:k][:, np.array(ends, dtype=np.intp).reshape(-1, 2)][
+            ..., [0, 2]] if ends else np.zeros((k, 0, 2, 2))
         return Trajectory(
             names=sim.leg.muscle_names, t=self.t[:k].copy(),
             q=self.qpos[:k][:, [qa["knee"], qa["hip"]]],
             qd=self.qvel[:k][:, [va["knee"], va["hip"]]],
             trunk=self.qpos[:k][:, [qa["trunk_x"], qa["trunk_z"]]],
             trunk_velocity=self.qvel[:k][:, [va["trunk_x"], va["trunk_z"]]],
-            pitch=pitch, foot=self.foot[:k][:, [0, 2]], pressure=self.pressure[:k].copy(),
+            pitch=pitch, foot=self.foot[:k][:, [0, 2]], points=points,
+            muscle_points=muscle_points, pressure=self.pressure[:k].copy(),
             tension=self.tension[:k].copy(), joint_torque=self.torque[:k].copy(),
             ground_force=self.grf[:k].copy(), on_ground=self.on[:k].copy(),
             trunk_contact=self.trunk[:k].copy(), phase=self.phase[:k].copy())
@@ -408,7 +432,10 @@ def _simulate(leg: Leg, a: float | None, b: float | None, theta_e: float | None,
     landing = landing_metrics(traj, leg, liftoff, touchdown, mass * g,
                               pitching="trunk_pitch" in qa,
                               stopped_settled=below >= hold - 0.5 * dt)
-    return JumpResult(controller, planned, achieved, landing, traj, motion, plan, wt, leg)
+    tf = np.linspace(0.0, 2.0 * v_plan[1] / g, 60)[1:]
+    flight = motion.centroid[-1] + np.outer(tf, v_plan) - np.outer(0.5 * g * tf ** 2, (0, 1))
+    return JumpResult(controller, planned, achieved, landing, traj, motion, plan, wt,
+                      np.vstack([motion.centroid, flight]), leg)
 
 
 def _achieved(traj: Trajectory, liftoff: int, touchdown: int, g: float) -> dict[str, Any]:
