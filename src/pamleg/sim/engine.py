@@ -34,8 +34,9 @@ uses the compiled twin of Eq. (2) in :mod:`pamleg.stiffness._kernels`
 (``tests/sim/test_engine.py`` checks both against the law to 1e-12;
 ``PAMLEG_NO_NUMBA=1`` selects the NumPy path).
 
-Divergence (MuJoCo resets a state holding NaN or huge values; a body deeper
-than :data:`MAX_PENETRATION` in the floor) raises :class:`SimulationError`
+Divergence (MuJoCo resets a state holding NaN or huge values; a joint torque
+command that is NaN or huge; a body deeper than :data:`MAX_PENETRATION` in
+the floor) raises :class:`SimulationError`
 naming the time and the cause.
 """
 
@@ -67,6 +68,9 @@ __all__ = ["MAX_PENETRATION", "GroundContact", "MuscleForces", "SimulationError"
 #: A resting foot sinks by about ``g timeconst^2`` (0.4 mm at the default
 #: ``solref`` 0.02 s), a hard landing by a few mm: 5 cm is a broken contact.
 MAX_PENETRATION = 0.05
+
+#: MuJoCo's mjMAXVAL: a larger control is refused (zeroed with a warning).
+_MAX_VALUE = 1e10
 
 _GRID, _ROUNDS = 64, 9  # refinement of the ok window: 63^-9 of l0, below one ulp
 
@@ -420,8 +424,12 @@ class Simulator:
             ctrl[self._motor[0]] = 0.0
             ctrl[self._motor[1]] = 0.0
         else:
-            ctrl[self._motor[0]] = joint_torque[0]
-            ctrl[self._motor[1]] = joint_torque[1]
+            tk, th = joint_torque
+            if not (abs(tk) < _MAX_VALUE and abs(th) < _MAX_VALUE):  # NaN fails too
+                raise self._diverged(t0, f"the joint torque became NaN or huge ({tk:.3g}, "
+                                         f"{th:.3g} N m)")
+            ctrl[self._motor[0]] = tk
+            ctrl[self._motor[1]] = th
         cmd = self._zero_cmd if pressure_command is None else pressure_command
         mujoco.mj_step1(m, d)
         if self.compiled:

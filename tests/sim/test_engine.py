@@ -1,0 +1,201 @@
+"""The exact simulation step (pamleg.sim.engine): muscle forces, pressure lag, energy, divergence.
+
+Each check compares the simulator with something it does not use: the force
+law called directly at MuJoCo's tendon lengths, MuJoCo's own actuator
+forces, the closed-form first-order response, and MuJoCo's energy.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+
+import mujoco
+import numpy as np
+import pytest
+
+import pamleg
+from pamleg.forcelaw import get_law
+from pamleg.sim.engine import MAX_PENETRATION, MuscleForces, SimulationError, Simulator
+from pamleg.sim.mjcf import build_model
+from pamleg.stiffness import muscle_states
+
+SHIPPED = tuple(pamleg.SHIPPED_LEGS)
+
+
+@pytest.fixture(scope="module")
+def models() -> dict[str, object]:
+    return {name: build_model(pamleg.shipped_leg(name)) for name in SHIPPED}
+
+
+def _start(sim, s: Simulator) -> None:
+    tk = pamleg.takeoff.plan_takeoff(sim.leg)
+    s.reset(tk.knee[0], tk.hip[0])
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+@pytest.mark.parametrize("compiled", [False, True], ids=["numpy", "compiled"])
+def test_tensions_equal_the_law_at_the_tendon_lengths(models, name, compiled):
+    """Every step: T = law(ten_length, p) where ok, 0 elsewhere; ctrl = -T; MuJoCo applies -T."""
+    sim = models[name]
+    leg = sim.leg
+    s = Simulator(sim, compiled=compiled)
+    if compiled and not s.compiled:  # pragma: no cover - numba missing or disabled
+        pytest.skip("no compiled step here")
+    _start(sim, s)
+    rng = np.random.default_rng(1)
+    p_max = np.array([m.p_max for m in leg.muscles])
+    seen_ok = 0
+    for _ in range(40):
+        cmd = rng.uniform(0.0, 1.0, p_max.size) * p_max
+        s.step(cmd)
+        length = s.data.ten_length[sim.tendon]  # what mj_step1 computed for this step
+        law = np.concatenate([get_law(m.law).force(length[i:i + 1], cmd[i:i + 1], [m])
+                              for i, m in enumerate(leg.muscles)])
+        ok = muscle_states(leg.muscles, length, cmd) == 0
+        seen_ok += int(ok.sum())
+        np.testing.assert_allclose(s.tension, np.where(ok, law, 0.0), rtol=1e-12, atol=0.0)
+        np.testing.assert_array_equal(s.data.ctrl[sim.actuator], -s.tension)
+        np.testing.assert_allclose(s.data.actuator_force[sim.actuator], -s.tension,
+                                   rtol=1e-12, atol=1e-9)
+        np.testing.assert_array_equal(s.pressure, cmd)  # pressure_tau = 0: ideal
+    assert seen_ok > 0
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_compiled_and_numpy_steps_agree(models, name):
+    sim = models[name]
+    runs = []
+    for compiled in (False, True):
+        s = Simulator(sim, compiled=compiled)
+        if compiled and not s.compiled:  # pragma: no cover
+            pytest.skip("no compiled step here")
+        _start(sim, s)
+        cmd = 0.5 * np.array([m.p_max for m in sim.leg.muscles])
+        for _ in range(50):
+            s.step(cmd)
+        runs.append((s.data.qpos.copy(), s.tension.copy()))
+    np.testing.assert_allclose(runs[0][0], runs[1][0], rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(runs[0][1], runs[1][1], rtol=1e-12, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_ok_window_is_the_laws_ok_set(name):
+    """lo/hi bound exactly the lengths where the law's state is ok (to 1e-12 relative)."""
+    muscles = pamleg.shipped_leg(name).muscles
+    f = MuscleForces(muscles)
+    p = 0.5 * f.p_max
+    ok = lambda length: muscle_states(muscles, length, p) == 0  # noqa: E731
+    assert np.all(ok(f.lo * (1 + 1e-12))) and not np.any(ok(f.lo * (1 - 1e-12)))
+    assert np.all(ok(f.hi * (1 - 1e-12))) and not np.any(ok(f.hi * (1 + 1e-12)))
+    l0 = np.array([m.l0 for m in muscles])
+    length = np.random.default_rng(2).uniform(0.5, 1.2, (500, len(muscles))) * l0
+    np.testing.assert_array_equal(f.ok(length), ok(length))
+
+
+def test_pressure_lag_is_the_exact_first_order_response(models):
+    """p(n dt) = u + (p0 - u) exp(-n dt / tau) for a held command, to rounding."""
+    sim = models["reference"]
+    tau = 0.03
+    s = Simulator(sim, pressure_tau=tau)
+    _start(sim, s)
+    p0 = np.array([1e5, 4e5])
+    s.pressure[:] = p0
+    u = np.array([5e5, 0.0])
+    for n in range(1, 61):
+        s.step(u)
+        expected = u + (p0 - u) * math.exp(-n * s.dt / tau)
+        np.testing.assert_allclose(s.pressure, expected, rtol=1e-12, atol=1e-6)
+    # tau = 0: the pressure is the command at once
+    s0 = Simulator(sim, pressure_tau=0.0)
+    _start(sim, s0)
+    s0.step(u)
+    np.testing.assert_array_equal(s0.pressure, u)
+
+
+def test_flight_conserves_energy(models):
+    """Gravity only (no springs, no pressure, no contact): kinetic + potential within 0.5 %."""
+    base = models["reference"]
+    model = mujoco.MjModel.from_xml_string(pamleg.sim.mjcf_xml(base.leg))
+    model.jnt_stiffness[:] = 0.0
+    model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_ENERGY)
+    sim = dataclasses.replace(base, model=model)
+    s = Simulator(sim)
+    knee, hip = -1.2, 0.6
+    s.reset(knee, hip, foot_at=(0.0, 0.3))
+    d = s.data
+    v = sim.joint_dof
+    d.qvel[v["trunk_x"]], d.qvel[v["trunk_z"]] = 0.5, 1.2
+    d.qvel[v["knee"]], d.qvel[v["hip"]] = 0.4, -0.3
+    d.qvel[v["ankle"]] = -(0.4 - 0.3)
+    mujoco.mj_forward(model, d)
+    e0 = float(np.sum(d.energy))
+    worst = 0.0
+    for _ in range(int(0.3 / s.dt)):
+        s.step()
+        assert d.ncon == 0
+        worst = max(worst, abs(float(np.sum(d.energy)) - e0))
+    q = s.joint_angles()
+    assert knee - 0.3 < q[0] < knee + 0.3 and hip - 0.3 < q[1] < hip + 0.3  # no limit hit
+    assert worst <= 0.005 * abs(e0)
+
+
+def test_divergence_names_time_and_cause(models):
+    """A feedback far too stiff for the step blows up: one line with the time and the cause."""
+    sim = models["reference"]
+    s = Simulator(sim)
+    _start(sim, s)
+    q0 = s.joint_angles()
+    with pytest.raises(SimulationError) as info:
+        with pamleg.sim.engine.quiet_mujoco() as caught:
+            for _ in range(2000):
+                tau = 1e7 * (q0 - s.joint_angles())  # explicit, k dt^2 / I >> 4
+                s.step(None, (tau[0], tau[1]))
+    text = str(info.value)
+    assert "\n" not in text
+    assert re.match(r"^<reference leg>: the simulation diverged at t = 0\.\d{4} s: \w", text)
+    assert s.time < 0.1
+    del caught
+
+
+def test_a_huge_joint_torque_is_refused_not_zeroed(models):
+    """MuJoCo would silently zero a control above 1e10; the engine stops instead."""
+    sim = models["reference"]
+    s = Simulator(sim)
+    _start(sim, s)
+    with pytest.raises(SimulationError, match=r"the joint torque became NaN or huge"):
+        s.step(None, (float("nan"), 0.0))
+
+
+def test_penetration_beyond_the_bound_is_divergence(models):
+    sim = models["reference"]
+    s = Simulator(sim)
+    _start(sim, s)
+    s.data.qvel[sim.joint_dof["trunk_z"]] = -200.0  # slammed into the floor
+    with pytest.raises(SimulationError, match=rf"deep in the floor \(more than "
+                                              rf"{MAX_PENETRATION:g} m\)"):
+        with pamleg.sim.engine.quiet_mujoco():
+            for _ in range(50):
+                s.step()
+                s.contact()
+
+
+def test_ground_reaction_of_a_resting_leg_is_its_weight(models):
+    """A leg held still by its joint motors: the floor carries m g (1 %), pointing up."""
+    sim = models["reference"]
+    s = Simulator(sim)
+    _start(sim, s)
+    q0 = s.joint_angles()
+    forces = []
+    for k in range(int(1.0 / s.dt)):
+        tau = 150.0 * (q0 - s.joint_angles()) - 1.0 * s.joint_rates()
+        s.step(None, (tau[0], tau[1]))
+        if k * s.dt > 0.8:
+            c = s.contact()
+            assert c.on_ground and not c.trunk
+            forces.append(c.force)
+    f = np.mean(forces, axis=0)  # any remaining sway averages out
+    weight = float(np.sum(sim.model.body_mass)) * sim.leg.gravity
+    assert f[1] == pytest.approx(weight, rel=0.01)
+    assert abs(f[0]) < 0.01 * weight
