@@ -650,15 +650,18 @@ def _sim(t: Table) -> Sim:
 
 
 def _check_mass(source: str, mass: Mass, body: Body | None, seg: Segments) -> None:
-    """``[mass]`` against ``[body]`` and ``[segments]``: centres on their segments, trunk > 0."""
-    if body is None:
-        raise LegError(source, "mass", None, "needs [body] mass, the total simulated mass "
-                       "(the trunk holds what the thigh and shank leave)")
+    """``[mass]`` against ``[body]`` and ``[segments]``: centres on their segments, trunk > 0.
+
+    Without ``[body]`` the leg still loads (only the simulation needs it, and
+    asks for it by name when it builds the model).
+    """
     for key, com, length, name in (("thigh_com", mass.thigh_com, seg.l2, "l2"),
                                    ("shank_com", mass.shank_com, seg.l1, "l1")):
         if com is not None and com > length:
             raise LegError(source, "mass", key, f"{com:g} m lies beyond the segment's end "
                            f"([segments] {name} = {length:g} m)")
+    if body is None:
+        return
     trunk = body.mass - mass.thigh - mass.shank
     if trunk < R.MASS.lo:
         raise LegError(source, "mass", "thigh", f"thigh + shank = {mass.thigh + mass.shank:g} "

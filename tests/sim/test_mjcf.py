@@ -304,6 +304,8 @@ def test_a_leg_without_body_is_one_line(run_main, write_leg, dump_toml):
     result = run_main("mjcf", "--leg", path)
     assert result.returncode == 2 and result.stdout == ""
     assert result.stderr == f"pamleg: error: {path}: [body]: table is missing (needed here)\n"
-    data["mass"] = {"thigh": 0.3, "shank": 0.1}
-    result = run_main("mjcf", "--leg", write_leg(dump_toml(data)))
-    assert result.returncode == 2 and "[mass]: needs [body] mass" in result.stderr
+    data["mass"] = {"thigh": 0.3, "shank": 0.1}  # loads (plan needs no body), mjcf refuses
+    path = write_leg(dump_toml(data), "mass_no_body.toml")
+    assert pamleg.load_leg(path).mass.thigh == 0.3
+    result = run_main("mjcf", "--leg", path)
+    assert result.stderr == f"pamleg: error: {path}: [body]: table is missing (needed here)\n"
