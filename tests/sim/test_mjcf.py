@@ -83,6 +83,12 @@ def test_generated_xml_loads_and_names_its_parts(legs, name, variant):
     assert "file=" not in xml and "meshdir" not in xml and "include" not in xml
 
 
+def test_a_source_name_with_xml_characters_still_loads():
+    """The leg's source goes into the model's name attribute, escaped."""
+    leg = pamleg.leg_from_dict(_reference_with(), source='my "leg" <1> & --2.toml')
+    assert build_model(leg).model.nq == 5
+
+
 def test_total_mass_is_the_body_mass_and_masses_come_from_the_table():
     leg = pamleg.leg_from_dict(_reference_with(mass={"thigh": 0.4, "shank": 0.2,
                                                      "thigh_com": 0.1, "trunk_inertia": 0.05},

@@ -128,8 +128,7 @@ def simulated_mass(leg: Leg) -> Mass:
     Raises
     ------
     LegError
-        If the leg has no ``[body]`` table, or the default segments leave the
-        trunk no mass.
+        If the leg has no ``[body]`` table.
     """
     body = leg.require("body")
     return leg.mass if leg.mass is not None else Mass.default(body.mass)
