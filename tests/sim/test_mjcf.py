@@ -106,6 +106,7 @@ def test_total_mass_is_the_body_mass_and_masses_come_from_the_table():
     assert m.body("trunk").inertia[1] == pytest.approx(0.05, rel=1e-12)
     assert m.body("thigh").inertia[1] == pytest.approx(0.4 * 0.28 ** 2 / 12, rel=1e-12)
     assert m.opt.timestep == 5e-4
+    assert m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and m.opt.impratio == 20.0
     np.testing.assert_allclose(m.opt.gravity, [0.0, 0.0, -9.81])
     for g in (sim.foot_geom, sim.floor_geom):
         assert m.geom_friction[g, 0] == 0.6
@@ -260,12 +261,15 @@ def test_two_springs_on_one_joint_add_up():
 # ------------------------------------------------------------------ CLI and bad input
 
 
-def test_pamleg_mjcf_prints_a_model_that_loads(run_main):
+def test_pamleg_mjcf_prints_a_model_that_loads(run_main, tmp_path):
     result = run_main("mjcf", "--leg", "biarticular")
     assert result.returncode == 0 and result.stderr == ""
     assert result.stdout == mjcf_xml(pamleg.shipped_leg("biarticular"))
     m = mujoco.MjModel.from_xml_string(result.stdout)
     assert m.ntendon == 3 + 1 and m.nu == 3 + 2
+    path = tmp_path / "leg.xml"  # as the viewer loads it: python -m mujoco.viewer --mjcf=
+    path.write_text(result.stdout, encoding="utf-8")
+    assert mujoco.MjModel.from_xml_path(str(path)).nq == m.nq
 
 
 @pytest.mark.parametrize(("tables", "table", "key", "what"), [

@@ -48,7 +48,8 @@ angle) for an impedance controller.  Springs are the hinges' ``stiffness``
 with ``springref`` at the rest angle (several springs on one joint add up to
 one with the summed constant and the stiffness-weighted rest angle).  Joint
 ranges are the leg's limits.  The floor is the plane ``z = 0`` with the
-leg's friction; only the foot sphere and the trunk's box touch it.
+leg's friction (an elliptic cone, :data:`IMPRATIO`); only the foot sphere and
+the trunk's box touch it.
 
 The XML is self-contained (no meshes, no textures from files): it loads with
 ``mujoco.MjModel.from_xml_string`` and in ``python -m mujoco.viewer
@@ -77,13 +78,19 @@ from ..leg import Leg
 from ..model import JOINTS, Attachment
 from ..model.sim import Mass, Sim
 
-__all__ = ["FOOT_LEVEL", "FOOT_SHARE", "SimModel", "build_model", "foot_radius",
+__all__ = ["FOOT_LEVEL", "FOOT_SHARE", "IMPRATIO", "SimModel", "build_model", "foot_radius",
            "mjcf_xml", "set_posture", "simulated_mass"]
 
 #: Share of the shank's mass that sits in the foot (at the foot point).
 FOOT_SHARE = 0.02
 #: Name of the fixed tendon ``ankle + knee + hip`` held at 0 (a muscle name has no dot).
 FOOT_LEVEL = "foot.level"
+#: MuJoCo's ``impratio`` with an elliptic friction cone: friction 20 times harder than
+#: the normal contact, so a foot that should stick does not creep (with the default
+#: pyramidal cone the take-off's horizontal force let the foot slip 8-13 mm and cost a
+#: third of the lift-off's forward speed; elliptic with 20: 0.5 mm, measured by the
+#: simulation's author).
+IMPRATIO = 20.0
 #: Height of the fixed base above the floor in leg lengths (``fixed_base=True``).
 _FIXED_BASE_HEIGHT = 1.5
 
@@ -246,7 +253,8 @@ def mjcf_xml(leg: Leg, *, fixed_base: bool = False) -> str:
   <!-- pamleg mjcf: planar leg; pamleg (x, y) = MuJoCo (x, z); qpos of knee and hip =
        pamleg's joint angles (rad); tendon motors: ctrl = -tension (N) pulls. -->
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{_f(sim.timestep)}" gravity="{_v(0.0, 0.0, -leg.gravity)}"/>
+  <option timestep="{_f(sim.timestep)}" gravity="{_v(0.0, 0.0, -leg.gravity)}"
+          cone="elliptic" impratio="{_f(IMPRATIO)}"/>
   <visual><global azimuth="90" elevation="-10"/></visual>
   <default>
     <geom contype="0" conaffinity="0" rgba="0.75 0.75 0.8 1"/>
