@@ -36,7 +36,7 @@ Bodies (all in the world's x-z plane):
     steps, impedance 0.9999), so under load the foot tilts by about 6e-5 rad per N m
     (measured on the reference leg at the default time step).
     The foot's sphere ``foot`` (radius :func:`foot_radius`) touches the floor
-    at the site: its lowest point is the site.
+    at the site: its lowest point is the site (with the trunk upright).
 
 Muscles: one spatial tendon per muscle, named as the muscle, between the
 sites ``<name>_origin`` and ``<name>_insertion``; on each a motor
