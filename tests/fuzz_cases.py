@@ -375,6 +375,20 @@ def _f_plan(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[st
     return args
 
 
+def _f_simulate(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[str]:
+    args = ["--controller", draw(st.sampled_from(("pam", "impedance")))]
+    if draw(st.booleans()):
+        for flag, good, lo, hi in (("--a", "0.15", 0.01, 0.5), ("--b", "0.09", 0.01, 0.5),
+                                   ("--theta-e-deg", "90", -360, 360)):
+            if typical or draw(st.integers(0, 9)):
+                args += [flag, _pick(draw, typical, good, numbers(lo, hi))]
+    if draw(st.integers(0, 3)) == 0:
+        args.append("--with-torque")
+    if draw(st.integers(0, 7)) == 0:
+        args += ["--out", str(tmp / "out")]
+    return args
+
+
 def _f_realisable(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[str]:
     args = _posture(draw, info, typical=typical)
     if not typical and draw(st.booleans()):
@@ -462,6 +476,8 @@ COMMANDS: dict[str, Command] = {
     # the light build of tests/test_fuzz.py takes about 5 s on the reference leg
     "reproduce": Command(_f_reproduce, outputs=True, weight=0, seconds=30.0),
     "mjcf": Command(_f_none, json=False),
+    # weight 0: a draw of it would reshuffle the mixed fuzz's derandomized cases
+    "simulate": Command(_f_simulate, nulls=("landing.settle_time",), outputs=True, weight=0),
 }
 
 

@@ -246,17 +246,26 @@ def animation_gif(r: JumpResult) -> bytes:
     ax.set(xlim=(x0, x1), ylim=(-0.05, top), aspect="equal", xlabel="x (m)",
            ylabel="height (m)", title=f"{r.controller} controller")
     art = _LegArtist(ax, r)
+    moving = [art.leg, art.joints, *art.muscles, art.grf, art.label]
+    for a in moving:
+        a.set_animated(True)
     fig.draw_without_rendering()
     fig.set_layout_engine("none")
-    frames = []
+    canvas.draw()                                  # the still parts, once
+    background = canvas.copy_from_bbox(fig.bbox)
+    frames: list = []
+    palette = None
     for k in idx:
         art.draw(int(k))
         phase = ("take-off", "flight", "landing")[int(tr.phase[k])]
         art.label.set_text(f"t = {tr.t[k]:.3f} s  {phase}")
-        canvas.draw()
-        rgba = np.asarray(canvas.buffer_rgba())
-        frames.append(Image.fromarray(rgba[..., :3]).convert("P", palette=Image.Palette.ADAPTIVE,
-                                                             colors=64))
+        canvas.restore_region(background)
+        for a in moving:
+            ax.draw_artist(a)
+        rgb = Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3])
+        if palette is None:  # one palette for the whole film (the first frame's)
+            palette = rgb.quantize(colors=64)
+        frames.append(rgb.quantize(palette=palette, dither=Image.Dither.NONE))
     buf = io.BytesIO()
     frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:],
                    duration=int(round(1000 / GIF_FPS)), loop=0)

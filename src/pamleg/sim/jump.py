@@ -226,6 +226,19 @@ class _Recorder:
         self.phase = np.empty(n, np.int8)
         self._foot_xpos = s.data.site_xpos[sim.foot_site]
 
+    def reserve(self, more: int) -> None:
+        """Room for `more` rows after the current one."""
+        need = self.k + max(int(more), 0) + 1
+        if need <= self.n:
+            return
+        for name in ("t", "qpos", "qvel", "foot", "xpos", "sites", "pressure", "tension",
+                     "torque", "grf", "on", "trunk", "phase"):
+            old = getattr(self, name)
+            new = np.zeros((need,) + old.shape[1:], old.dtype)
+            new[:self.k] = old[:self.k]
+            setattr(self, name, new)
+        self.n = need
+
     def record(self, phase: int, torque: tuple[float, float] | None) -> bool:
         s, d, k = self.s, self.s.data, self.k
         c = s.contact()
@@ -343,12 +356,9 @@ def _simulate(leg: Leg, a: float | None, b: float | None, theta_e: float | None,
 
     g = leg.gravity
     L = leg.segments.l1 + leg.segments.l2 + leg.segments.l3
-    vmax = 3.0 * max(1.0, float(np.hypot(*motion.velocity[-1])))
     n_takeoff = int(math.ceil((spec.duration + TAKEOFF_GRACE) / dt))
-    n_flight = int(math.ceil(((vmax + math.sqrt(vmax ** 2 + 2 * g * L)) / g + FLIGHT_GRACE)
-                             / dt))
     n_land = int(math.ceil(st.landing_time / dt))
-    rec = _Recorder(s, 1 + n_takeoff + n_flight + n_land)
+    rec = _Recorder(s, 1 + n_takeoff + int(math.ceil(0.5 / dt)) + n_land)
     rec.record(0, None)
     qa, va = sim.joint_qpos, sim.joint_dof
     qpos, qvel = s.data.qpos, s.data.qvel
@@ -383,6 +393,12 @@ def _simulate(leg: Leg, a: float | None, b: float | None, theta_e: float | None,
                               f"within {TAKEOFF_GRACE:g} s after the planned take-off of "
                               f"{spec.duration:g} s ({controller} controller)")
     rec.phase[liftoff:rec.k] = 1
+
+    # the longest flight: the hip falls from its lift-off height, at the lift-off
+    # velocity, by the whole leg length before the foot can have touched
+    vy = max(float(rec.qvel[liftoff, vz]), 0.0)
+    n_flight = int(math.ceil(((vy + math.sqrt(vy ** 2 + 2.0 * g * L)) / g + FLIGHT_GRACE) / dt))
+    rec.reserve(n_flight + n_land)
 
     # ---- flight
     touchdown = None

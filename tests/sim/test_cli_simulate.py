@@ -1,0 +1,129 @@
+"""``pamleg simulate``: the JSON contract, the --out set, and one-line errors (exit 2)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import tomllib
+
+import pytest
+
+import pamleg
+from pamleg.sim import jump
+
+CONTRACT = {
+    "controller": None,
+    "planned": {"liftoff_velocity", "apex_height", "distance"},
+    "achieved": {"liftoff_time", "liftoff_velocity", "apex_height", "distance"},
+    "landing": {"touchdown_time", "peak_force", "peak_force_bw", "bounces", "limit_hits",
+                "trunk_contact", "slip", "settle_time", "stable", "reasons"},
+}
+
+
+def _reference(**tables) -> dict:
+    data = tomllib.loads(pamleg.shipped_leg_text("reference"))
+    for name, table in tables.items():
+        data.setdefault(name, {}).update(table)
+    return data
+
+
+@pytest.fixture
+def short_leg(write_leg):
+    """The reference leg with a short landing window (fast runs)."""
+    return write_leg(_reference(sim={"landing_time": 0.1}), "short.toml")
+
+
+def _strict(text: str) -> dict:
+    def refuse(name: str) -> None:
+        raise AssertionError(f"non-finite number {name} in JSON")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def _one_error_line(result) -> str:
+    assert result.returncode == 2
+    assert result.stdout == ""
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("pamleg: error: "), result.stderr
+    return lines[0]
+
+
+def test_json_is_strict_and_has_exactly_the_contract_keys(run_main, short_leg):
+    r = run_main("simulate", "--leg", short_leg, "--controller", "impedance", "--json")
+    assert r.returncode == 0, r.stderr
+    d = _strict(r.stdout)
+    assert set(d) == set(CONTRACT)
+    for key, keys in CONTRACT.items():
+        if keys is not None:
+            assert set(d[key]) == keys, key
+    assert d["controller"] == "impedance"
+    assert len(d["planned"]["liftoff_velocity"]) == 2
+    assert len(d["achieved"]["liftoff_velocity"]) == 2
+    assert d["landing"]["settle_time"] is None or d["landing"]["settle_time"] > 0
+    assert isinstance(d["landing"]["reasons"], list) and d["landing"]["reasons"]
+
+
+def test_text_output_compares_planned_and_achieved(run_main, short_leg):
+    r = run_main("simulate", "--leg", short_leg, "--controller", "impedance",
+                 "--a", "0.05", "--b", "0.04", "--theta-e-deg", "90")
+    assert r.returncode == 0, r.stderr
+    assert "planned" in r.stdout and "achieved" in r.stdout and "stable:" in r.stdout
+
+
+def test_out_writes_the_whole_set(run_main, short_leg, tmp_path):
+    out = tmp_path / "sim"
+    r = run_main("simulate", "--leg", short_leg, "--controller", "impedance", "--out", out)
+    assert r.returncode == 0, r.stderr
+    names = {p.name for p in out.iterdir()}
+    figures = {f"{stem}.{ext}" for stem in ("sim_joint_angles", "sim_centroid_path",
+                                            "sim_ground_reaction") for ext in ("png", "svg",
+                                                                               "csv")}
+    assert figures | {"trajectory.csv", "filmstrip.png", "jump.gif"} <= names
+    assert (out / "filmstrip.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (out / "jump.gif").read_bytes()[:6] == b"GIF89a"
+    rows = list(csv.reader(io.StringIO((out / "trajectory.csv").read_text())))
+    header = rows[0]
+    for col in ("t (s)", "knee (rad)", "hip_rate (rad/s)", "trunk_z (m)", "p_knee (Pa)",
+                "F_hip (N)", "grf_z (N)"):
+        assert col in header
+    assert len(rows) > 100 and all(len(row) == len(header) for row in rows)
+
+
+def test_half_an_ellipse_is_one_line_and_writes_nothing(run_main, short_leg, tmp_path):
+    out = tmp_path / "never"
+    r = run_main("simulate", "--leg", short_leg, "--a", "0.1", "--out", out)
+    assert "--a, --b and --theta-e-deg together" in _one_error_line(r)
+    assert not out.exists()
+
+
+def test_a_leg_that_never_leaves_the_ground_is_one_line(run_main, write_leg, tmp_path):
+    """Muscles of 1 kPa cannot lift the body: no lift-off, exit 2, no output folder."""
+    data = _reference(pam={"p_max": 1e3}, landing={"p_knee": [500.0], "p_hip": [500.0]})
+    out = tmp_path / "never"
+    r = run_main("simulate", "--leg", write_leg(data), "--out", out)
+    assert "the leg never leaves the ground" in _one_error_line(r)
+    assert not out.exists()
+
+
+def test_a_leg_that_never_comes_down_is_one_line(run_main, short_leg, monkeypatch):
+    # the flight window shrunk below the jump's own flight time
+    monkeypatch.setattr(jump, "FLIGHT_GRACE", -0.8)
+    r = run_main("simulate", "--leg", short_leg, "--controller", "impedance")
+    assert "the leg never comes down" in _one_error_line(r)
+
+
+def test_divergence_is_one_line_with_time_and_cause(run_main, write_leg):
+    """A 10 ms step under a 10^4 N/m foot stiffness blows the take-off up."""
+    data = _reference(sim={"timestep": 0.01, "solref": [0.02, 1.0]})
+    r = run_main("simulate", "--leg", write_leg(data), "--controller", "impedance", "--json",
+                 "--a", "0.01", "--b", "0.01", "--theta-e-deg", "0")
+    line = _one_error_line(r)
+    assert "the simulation diverged at t = " in line and " s: " in line
+
+
+def test_subprocess_run_prints_one_json_object(run_pamleg, short_leg):
+    r = run_pamleg("simulate", "--leg", short_leg, "--controller", "impedance", "--json")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.count("\n") == 1 and _strict(r.stdout)["controller"] == "impedance"
+    assert "WARNING" not in r.stderr
