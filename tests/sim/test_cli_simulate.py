@@ -98,8 +98,9 @@ def test_half_an_ellipse_is_one_line_and_writes_nothing(run_main, short_leg, tmp
 
 
 def test_a_leg_that_never_leaves_the_ground_is_one_line(run_main, write_leg, tmp_path):
-    """Muscles of 1 kPa cannot lift the body: no lift-off, exit 2, no output folder."""
-    data = _reference(pam={"p_max": 1e3}, landing={"p_knee": [500.0], "p_hip": [500.0]})
+    """Muscles of 1 kPa and no springs cannot lift the body: no lift-off, exit 2, no folder."""
+    data = _reference(pam={"p_max": 1e3}, landing={"p_knee": [500.0], "p_hip": [500.0]},
+                      knee={"k": 0.0}, hip={"k": 0.0})
     out = tmp_path / "never"
     r = run_main("simulate", "--leg", write_leg(data), "--out", out)
     assert "the leg never leaves the ground" in _one_error_line(r)

@@ -188,10 +188,10 @@ def test_ground_reaction_of_a_resting_leg_is_its_weight(models):
     _start(sim, s)
     q0 = s.joint_angles()
     forces = []
-    for k in range(int(1.0 / s.dt)):
-        tau = 150.0 * (q0 - s.joint_angles()) - 1.0 * s.joint_rates()
+    for k in range(int(2.5 / s.dt)):  # the rocking mode on the foot dies out slowly
+        tau = 150.0 * (q0 - s.joint_angles()) - 3.0 * s.joint_rates()
         s.step(None, (tau[0], tau[1]))
-        if k * s.dt > 0.8:
+        if k * s.dt > 2.0:
             c = s.contact()
             assert c.on_ground and not c.trunk
             forces.append(c.force)

@@ -1,0 +1,169 @@
+"""Simulated jumps (pamleg.sim.jump): the ideal controller reaches the plan; metrics; stability.
+
+The take-off test runs the reference leg with light segments (3 % of the body): the plan of
+Eq. (1) lumps the body at the hip and takes the leg as massless (ERRATA 2),
+so the ideal impedance controller can reach the planned lift-off velocity and
+apex only when the simulated leg is (nearly) massless too; with the shipped
+segment masses (15 % of the body) the leg's own momentum at lift-off costs
+about a tenth of the apex (docs/simulation.md).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+
+import numpy as np
+import pytest
+
+import pamleg
+from pamleg.leg import leg_from_dict
+from pamleg.sim.jump import Trajectory, landing_metrics, simulate_jump
+
+#: Rows of the landing metrics' synthetic trajectory and its step.
+_N, _DT = 400, 0.001
+
+
+def _reference(**tables) -> dict:
+    data = tomllib.loads(pamleg.shipped_leg_text("reference"))
+    for name, table in tables.items():
+        data.setdefault(name, {}).update(table)
+    return data
+
+
+@pytest.fixture(scope="module")
+def light_leg() -> pamleg.Leg:
+    """The reference leg with 3 % of its mass in the segments, a short landing window.
+
+    The light leg's fast modes want a shorter step (0.5 ms) for the explicit
+    joint damping of the impedance controller, and a stiffer contact (1 ms):
+    MuJoCo's soft contact scales with the effective mass at the foot, which a
+    light leg makes small (at 5 ms the foot sinks 4 cm under the take-off load).
+    """
+    m = tomllib.loads(pamleg.shipped_leg_text("reference"))["body"]["mass"]
+    return leg_from_dict(_reference(mass={"thigh": 0.02 * m, "shank": 0.01 * m},
+                                    sim={"landing_time": 0.05, "timestep": 0.0005,
+                                         "solref": [0.001, 1.0]}),
+                         source="<light reference>")
+
+
+@pytest.fixture(scope="module")
+def light_jump(light_leg):
+    s = light_leg.study
+    return simulate_jump(light_leg, s.a, s.b, s.theta_e, controller="impedance")
+
+
+def test_impedance_takeoff_reaches_the_planned_liftoff_velocity_and_apex(light_jump):
+    p, a = light_jump.planned, light_jump.achieved
+    v_plan, v = np.array(p["liftoff_velocity"]), np.array(a["liftoff_velocity"])
+    assert np.linalg.norm(v - v_plan) <= 0.05 * np.linalg.norm(v_plan)
+    assert a["apex_height"] == pytest.approx(p["apex_height"], rel=0.05)
+    assert a["distance"] == pytest.approx(p["distance"], rel=0.10)
+    assert a["liftoff_time"] == pytest.approx(light_jump.motion.t[-1], abs=0.02)
+
+
+def test_impedance_liftoff_velocity_with_the_shipped_masses():
+    """The shipped reference leg (segments 15 % of the body): lift-off velocity within 5 %.
+
+    Its apex falls short by about a tenth: the leg's momentum at lift-off, which
+    the plan's massless leg does not have (docs/simulation.md).
+    """
+    leg = leg_from_dict(_reference(sim={"landing_time": 0.05}), source="<reference>")
+    r = simulate_jump(leg, leg.study.a, leg.study.b, leg.study.theta_e, controller="impedance")
+    v_plan = np.array(r.planned["liftoff_velocity"])
+    v = np.array(r.achieved["liftoff_velocity"])
+    assert np.linalg.norm(v - v_plan) <= 0.05 * np.linalg.norm(v_plan)
+    assert 0.8 * r.planned["apex_height"] < r.achieved["apex_height"] < r.planned["apex_height"]
+
+
+def test_impedance_tracks_the_planned_joint_motion(light_jump):
+    """Over the take-off the joints stay within 2 deg of the plan."""
+    tr, mo = light_jump.trajectory, light_jump.motion
+    k = int(np.flatnonzero(tr.phase == 1)[0])
+    n = min(k, mo.t.size)
+    assert np.max(np.abs(tr.q[:n] - mo.q[:n])) < math.radians(2.0)
+
+
+def test_result_json_has_exactly_the_contract_keys(light_jump):
+    d = light_jump.to_dict()
+    assert set(d) == {"controller", "planned", "achieved", "landing"}
+    assert set(d["planned"]) == {"liftoff_velocity", "apex_height", "distance"}
+    assert set(d["achieved"]) == {"liftoff_time", "liftoff_velocity", "apex_height", "distance"}
+    assert set(d["landing"]) == {"touchdown_time", "peak_force", "peak_force_bw", "bounces",
+                                 "limit_hits", "trunk_contact", "slip", "settle_time", "stable",
+                                 "reasons"}
+    assert d["controller"] == "impedance"
+    assert all(set(h) == {"joint", "t"} for h in d["landing"]["limit_hits"])
+    assert isinstance(d["landing"]["stable"], bool) and d["landing"]["reasons"]
+
+
+# ------------------------------------------------------------------ metrics on a made-up run
+
+
+def _trajectory(*, air=(), trunk_at=None, knee=None, speed_until=0.2, slip=0.0) -> Trajectory:
+    """A landing made up row by row: touchdown at row 100, lift-off at row 50."""
+    t = np.arange(_N) * _DT
+    on = np.ones(_N, bool)
+    on[50:100] = False
+    for a, b in air:
+        on[a:b] = False
+    q = np.tile([-1.0, 0.5], (_N, 1))
+    if knee is not None:
+        q[knee, 0] = -0.2  # above the reference leg's knee limit of -25 deg
+    v = np.zeros((_N, 2))
+    v[t < speed_until, 1] = -1.0
+    trunk_contact = np.zeros(_N, bool)
+    if trunk_at is not None:
+        trunk_contact[trunk_at] = True
+    foot = np.zeros((_N, 2))
+    foot[200:, 0] = slip
+    grf = np.where(on[:, None], [0.0, 30.0], 0.0)
+    grf[120] = (3.0, 90.0)
+    z = np.zeros((_N, 2))
+    return Trajectory(names=(), t=t, q=q, qd=z, trunk=z, trunk_velocity=v,
+                      pitch=np.zeros(_N), foot=foot, points=np.zeros((_N, 4, 2)),
+                      muscle_points=np.zeros((_N, 0, 2, 2)), pressure=np.zeros((_N, 0)),
+                      tension=np.zeros((_N, 0)), joint_torque=np.zeros((_N, 2)),
+                      ground_force=grf, on_ground=on, trunk_contact=trunk_contact,
+                      phase=np.zeros(_N, np.int8))
+
+
+@pytest.fixture(scope="module")
+def leg() -> pamleg.Leg:
+    return pamleg.reference_leg()
+
+
+def test_a_quiet_landing_is_stable(leg):
+    m = landing_metrics(_trajectory(), leg, 50, 100, 30.0)
+    assert m["stable"] and m["reasons"][0].startswith("stable:")
+    assert m["bounces"] == 0 and m["limit_hits"] == [] and not m["trunk_contact"]
+    assert m["peak_force"] == pytest.approx(math.hypot(3.0, 90.0))
+    assert m["peak_force_bw"] == pytest.approx(math.hypot(3.0, 90.0) / 30.0)
+    assert m["touchdown_time"] == pytest.approx(0.1)
+    assert m["settle_time"] == pytest.approx(0.2)
+
+
+@pytest.mark.parametrize("case, words", [
+    ({"air": [(150, 165)]}, "left the ground for 0.015 s after touchdown (more than "
+                            "max_air_after_touchdown = 0.01 s)"),
+    ({"knee": [300]}, "the knee hit its limit at t = 0.3 s"),
+    ({"trunk_at": [250]}, "the trunk touched the ground at t = 0.25 s"),
+    ({"speed_until": 0.39}, "the trunk never settled"),
+])
+def test_each_criterion_alone_makes_a_landing_unstable(leg, case, words):
+    m = landing_metrics(_trajectory(**case), leg, 50, 100, 30.0)
+    assert not m["stable"]
+    assert len(m["reasons"]) == 1 and words in m["reasons"][0]
+
+
+def test_a_short_hop_within_the_threshold_is_a_bounce_but_stable(leg):
+    m = landing_metrics(_trajectory(air=[(150, 155)], slip=0.004), leg, 50, 100, 30.0)
+    assert m["stable"] and m["bounces"] == 1
+    assert m["slip"] == pytest.approx(0.004)
+
+
+def test_settling_later_than_settle_within_is_unstable(leg):
+    data = _reference(sim={"settle_within": 0.05})
+    m = landing_metrics(_trajectory(speed_until=0.16), leg_from_dict(data), 50, 100, 30.0)
+    assert not m["stable"]
+    assert "settled 0.06 s after touchdown (later than settle_within = 0.05 s)" in m["reasons"][0]
