@@ -350,7 +350,12 @@ class PamController:
         self.state = i
 
     def initial_pressure(self) -> NDArray:
-        """Pressures at rest before the take-off, Pa (the first command)."""
+        """Pressures at rest before the take-off (the first command).
+
+        Returns
+        -------
+        ndarray, Pa, ``(M,)``
+        """
         return self.takeoff[0].copy()
 
 

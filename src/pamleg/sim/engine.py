@@ -390,12 +390,24 @@ class Simulator:
         return float(self.data.time)
 
     def joint_angles(self) -> NDArray:
-        """``(knee, hip)``, rad."""
+        """The joint angles now.
+
+        Returns
+        -------
+        ndarray, rad, ``(2,)``
+            ``(knee, hip)``.
+        """
         q = self.sim.joint_qpos
         return np.array([self.data.qpos[q["knee"]], self.data.qpos[q["hip"]]])
 
     def joint_rates(self) -> NDArray:
-        """``(knee, hip)`` rates, rad/s."""
+        """The joint rates now.
+
+        Returns
+        -------
+        ndarray, rad/s, ``(2,)``
+            ``(knee, hip)``.
+        """
         v = self.sim.joint_dof
         return np.array([self.data.qvel[v["knee"]], self.data.qvel[v["hip"]]])
 
