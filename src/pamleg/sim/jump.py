@@ -427,8 +427,10 @@ def _simulate(leg: Leg, a: float | None, b: float | None, theta_e: float | None,
             s.step(cmd)
             torque = None
         else:
+            # a bounce: the flying leg's damping while the foot is off the ground
             torque = ctl.landing_torque(np.array([qpos[ik], qpos[ih]]),
-                                        np.array([qvel[vk], qvel[vh]]))
+                                        np.array([qvel[vk], qvel[vh]]),
+                                        flying=not rec.on[rec.k - 1])
             s.step(None, torque)
         rec.record(2, torque)
         if math.hypot(qvel[vx], qvel[vz]) < st.settle_speed:
