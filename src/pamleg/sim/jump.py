@@ -441,16 +441,16 @@ def _simulate(leg: Leg, a: float | None, b: float | None, theta_e: float | None,
             below = 0.0
 
     traj = rec.trajectory()
-    v_plan = motion.velocity[-1]
+    v_plan = np.array(spec.liftoff_velocity(g), float)  # Eq. (1) at t_f, exactly
+    up = max(float(v_plan[1]), 0.0)  # a lift-off that does not go up has no flight
     planned = {"liftoff_velocity": [float(v_plan[0]), float(v_plan[1])],
-               "apex_height": float(v_plan[1] ** 2 / (2.0 * g)),
-               "distance": float(2.0 * v_plan[0] * v_plan[1] / g)}
+               "apex_height": up ** 2 / (2.0 * g), "distance": 2.0 * float(v_plan[0]) * up / g}
     achieved = _achieved(traj, liftoff, touchdown, g)
     mass = float(np.sum(sim.model.body_mass))
     landing = landing_metrics(traj, leg, liftoff, touchdown, mass * g,
                               pitching="trunk_pitch" in qa,
                               stopped_settled=below >= hold - 0.5 * dt)
-    tf = np.linspace(0.0, 2.0 * v_plan[1] / g, 60)[1:]
+    tf = np.linspace(0.0, 2.0 * up / g, 60)[1:]
     flight = motion.centroid[-1] + np.outer(tf, v_plan) - np.outer(0.5 * g * tf ** 2, (0, 1))
     return JumpResult(controller, planned, achieved, landing, traj, motion, plan, wt,
                       np.vstack([motion.centroid, flight]), leg)
