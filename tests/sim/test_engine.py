@@ -199,3 +199,58 @@ def test_ground_reaction_of_a_resting_leg_is_its_weight(models):
     weight = float(np.sum(sim.model.body_mass)) * sim.leg.gravity
     assert f[1] == pytest.approx(weight, rel=0.01)
     assert abs(f[0]) < 0.01 * weight
+
+
+def test_pressurised_muscles_in_flight_conserve_energy():
+    """Constant pressures make the muscles a potential, U = sum of the law's integral of F dl.
+
+    The antagonistic leg in the air, no gravity and no springs, at pressures
+    that balance it at a posture (bounded least squares on the torque), set
+    swinging: MuJoCo's kinetic energy plus the muscles' potential, integrated
+    from the force law along the tendon lengths MuJoCo reports, stays within
+    0.5 % of the energy the muscles exchange.  A tension off the law, of the
+    wrong sign or at the wrong length breaks this.
+    """
+    from scipy.optimize import lsq_linear
+
+    from pamleg.stiffness import affine_terms
+
+    leg = leg_with(timestep=2.5e-4)
+    base = build_model(leg)
+    model = base.model
+    model.jnt_stiffness[:] = 0.0
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
+    model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_ENERGY)
+    q0 = (-1.0, 0.4)
+    t = affine_terms(leg, *q0)
+    p = lsq_linear(t.T.T, np.zeros(2), bounds=(np.full(len(leg.muscles), 1e5), t.p_max)).x
+    assert np.abs(t.T.T @ p).max() < 1e-9                  # balanced at q0
+    s = Simulator(base)
+    s.reset(*q0, foot_at=(0.0, 0.3), pressure=p)
+    d, v = s.data, base.joint_dof
+    d.qvel[v["knee"]], d.qvel[v["hip"]], d.qvel[v["ankle"]] = 1.5, -0.8, -0.7
+    mujoco.mj_forward(model, d)
+    lengths, energy = [d.ten_length[base.tendon].copy()], [float(np.sum(d.energy))]
+    for _ in range(400):
+        s.step(p)
+        assert d.ncon == 0
+        lengths.append(d.ten_length[base.tendon].copy())
+        energy.append(float(np.sum(d.energy)))
+    L, E = np.array(lengths), np.array(energy)
+    assert np.all(s.forces.ok(L))                           # no state change on the way
+    u = np.linspace(0.0, 1.0, 401)[:, None, None]
+    grid = L[0] + u * (L - L[0])                             # (401, steps, M)
+    F = np.concatenate([get_law(m.law).force(grid[..., i:i + 1], p[i], [m])
+                        for i, m in enumerate(leg.muscles)], axis=-1)
+    U = np.trapezoid(F, x=grid, axis=0).sum(axis=-1)         # work stored in the muscles
+    assert np.abs(U).max() > 1e-3                            # they do exchange energy
+    assert np.abs(E + U - E[0]).max() <= 0.005 * np.abs(U).max()
+
+
+def leg_with(**sim) -> pamleg.Leg:
+    """The antagonistic leg with `sim` keys changed."""
+    import tomllib
+
+    data = tomllib.loads(pamleg.shipped_leg_text("antagonistic"))
+    data.setdefault("sim", {}).update(sim)
+    return pamleg.leg_from_dict(data, source="<antagonistic>")
