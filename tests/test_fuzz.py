@@ -34,10 +34,11 @@ leg files               150       ~10 s
 file oddities           40        ~2 s
 flags                   200       ~6 s
 reproduce (light)       6         ~7 s
+simulate                24        ~8 s
 subprocess subset       7         ~10 s
 ======================  ========  ======
 
-403 cases, about 40 s once every run keeps the contract.  On the code this
+427 cases, about 48 s once every run keeps the contract.  On the code this
 branch starts from, the in-process tests fail at their first bad case (issue
 9's classes; expected until the fixes land) and four subprocess cases run into
 their 10 s timeout: about 50 s.  For a longer run outside CI,
@@ -185,6 +186,21 @@ def test_fuzz_reproduce(data):
     with tempfile.TemporaryDirectory() as tmp:
         argv = data.draw(fc.argvs("reproduce", leg, Path(tmp), typical=True), label="argv")
         _check("reproduce", leg, argv, Path(tmp))
+
+
+@_settings(24)
+@given(data=st.data())
+def test_fuzz_simulate(data):
+    """``simulate`` (issue 10) on perturbed shipped legs, both controllers.
+
+    Mostly scaled values and typical flags, so that most runs reach the
+    simulation.  Its own test: a weight in the mixed draws would reshuffle
+    their derandomized cases.
+    """
+    leg = data.draw(fc.perturbed_legs(kinds=("scale", "scale", "extreme")), label="leg")
+    with tempfile.TemporaryDirectory() as tmp:
+        argv = data.draw(fc.argvs("simulate", leg, Path(tmp), typical=True), label="argv")
+        _check("simulate", leg, argv, Path(tmp))
 
 
 def test_commands_table_covers_every_subcommand():

@@ -25,7 +25,7 @@ from ..leg import SHIPPED_LEGS, Leg, load_leg, reference_leg, shipped_leg
 from ..model.ranges import ANGLE_DEG, POSTURE_DEG, SEMI_AXIS, Range
 
 __all__ = ["CommandTable", "NonFiniteResult", "ellipse_args", "emit_json", "leg_from_args",
-           "matrix_text", "posture_args", "posture_from_args", "ranged", "say", "text_table",
+           "matrix_text", "num", "posture_args", "posture_from_args", "ranged", "say", "text_table",
            "to_jsonable"]
 
 
@@ -276,6 +276,23 @@ def _fmt(v: Any, scale: float = 0.0) -> str:
             return "0"
         return f"{v:.6g}"
     return str(v)
+
+
+def num(value: float, spec: str = ".3g") -> str:
+    """`value` formatted with `spec`, or ``-`` where it is not finite (undefined here).
+
+    Parameters
+    ----------
+    value : float
+    spec : str
+        A format spec, e.g. ``'.3g'``.
+
+    Returns
+    -------
+    str
+    """
+    value = float(value)
+    return format(value, spec) if math.isfinite(value) else "-"
 
 
 def say(text: str) -> None:

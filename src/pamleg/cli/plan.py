@@ -37,7 +37,16 @@ from ..model.ranges import TORQUE_WEIGHT
 from ..output import OutputError, check_output_dir, render_artifact, write_output
 from ..plan import PlanError, StiffnessPlan, load_schedule_csv, plan_takeoff_stiffness
 from ..planning import PressurePlan, plan_takeoff_pressures
-from ._common import CommandTable, ellipse_args, emit_json, leg_from_args, ranged, say, text_table
+from ._common import (
+    CommandTable,
+    ellipse_args,
+    emit_json,
+    leg_from_args,
+    num,
+    ranged,
+    say,
+    text_table,
+)
 
 __all__ = ["COMMANDS"]
 
@@ -187,11 +196,11 @@ def _print_muscle_table(plan: PressurePlan) -> None:
     what = "stiffness and torque" if plan.with_torque else "the full K_q"
     say(f"{n} samples, muscles {', '.join(plan.names)}: {what} realised exactly at "
           f"{s['feasible_fraction']:.1%} of samples; foot stiffness error mean "
-          f"{s['error_mean']:.3g}, max {s['error_max']:.3g}")
+          f"{num(s['error_mean'])}, max {num(s['error_max'])}")
     if plan.torque_needed is not None:
         gap = s["torque_gap_rms"]
-        say(f"torque gap (needed minus realised), RMS: knee {gap[0]:.3g} N m, "
-              f"hip {gap[1]:.3g} N m")
+        say(f"torque gap (needed minus realised), RMS: knee {num(gap[0])} N m, "
+              f"hip {num(gap[1])} N m")
 
 
 def _legacy_contract(plan: StiffnessPlan) -> dict:
@@ -238,19 +247,20 @@ def _print_table(plan: StiffnessPlan) -> None:
     say(f"{n} samples, diagonal {plan.diagonal}{', loaded' if plan.loaded else ''}: "
           f"feasible {s['feasible_fraction']:.1%} (knee {s['feasible_knee']:.1%}, "
           f"hip {s['feasible_hip']:.1%}); realised foot stiffness: mean relative error "
-          f"{s['error_mean']:.3g}, mean a-axis error {math.degrees(s['axis_error_mean']):.3g} deg "
-          f"(Eq. 22 drops K12, up to {s['coupling_ratio_max']:.2f} of sqrt(k_knee k_hip))")
+          f"{num(s['error_mean'])}, mean a-axis error "
+          f"{num(math.degrees(s['axis_error_mean']))} deg "
+          f"(Eq. 22 drops K12, up to {num(s['coupling_ratio_max'], '.2f')} of sqrt(k_knee k_hip))")
     best = plan.compare_best()
     if best is not None:
         b = best["summary"]
-        say(f"best vs plain diagonal: mean error {b['error_mean_plain']:.3g} -> "
-              f"{b['error_mean_best']:.3g} (improved at {b['improved_fraction']:.1%} of samples); "
+        say(f"best vs plain diagonal: mean error {num(b['error_mean_plain'])} -> "
+              f"{num(b['error_mean_best'])} (improved at {b['improved_fraction']:.1%} of samples); "
               f"feasible {b['feasible_fraction_plain']:.1%} -> {b['feasible_fraction_best']:.1%}")
     un = plan.compare_unloaded()
     if un is not None:
         u = un["summary"]
-        say(f"load term (ERRATA 7) moves the pressures by up to {u['dp_knee_max'] / 1e6:.3g} MPa "
-              f"(knee) and {u['dp_hip_max'] / 1e6:.3g} MPa (hip); feasible "
+        say(f"load term (ERRATA 7) moves the pressures by up to {num(u['dp_knee_max'] / 1e6)} MPa "
+              f"(knee) and {num(u['dp_hip_max'] / 1e6)} MPa (hip); feasible "
               f"{u['feasible_fraction_unloaded']:.1%} unloaded -> "
               f"{u['feasible_fraction_loaded']:.1%} loaded")
     pre = plan.preload()
@@ -260,10 +270,10 @@ def _print_table(plan: StiffnessPlan) -> None:
                 print(f"torque {name}: no feasible sample to compare")
                 continue
             say(f"torque {name}: needed minus produced {p.gap_mean:+.3g} N m on average "
-                  f"(RMS {p.gap_rms:.3g}) over {p.samples} feasible samples; moving the spring "
+                  f"(RMS {num(p.gap_rms)}) over {p.samples} feasible samples; moving the spring "
                   f"rest angle by {math.degrees(p.shift):+.3g} deg to "
-                  f"{math.degrees(p.spring_rest):.4g} deg closes it on average "
-                  f"(RMS left {p.residual_rms:.3g} N m)")
+                  f"{num(math.degrees(p.spring_rest), '.4g')} deg closes it on average "
+                  f"(RMS left {num(p.residual_rms)} N m)")
     else:
         say("torque check needs a [body] table (mass) in the leg file")
 
