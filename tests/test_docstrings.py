@@ -161,7 +161,8 @@ def test_the_core_is_covered():
     names = {i.name for i in ITEMS}
     for expected in ("pamleg.muscle.chou_force", "pamleg.joint.evaluate_joint",
                      "pamleg.kinematics.jacobian", "pamleg.ellipse.ellipse_to_joint",
-                     "pamleg.leg.load_leg", "pamleg.cli.main", "pamleg.errors.LegError",
+                     "pamleg.io.legfile.load_leg", "pamleg.model.leg.Leg", "pamleg.cli.main",
+                     "pamleg.errors.LegError",
                      "pamleg.ellipse.JointFromEllipse.coupling", "pamleg.muscle.MuscleState"):
         assert expected in names
     assert all(name in names for name in KNOWN_BAD), "KNOWN_BAD lists an item that is gone"

@@ -126,7 +126,7 @@ def test_class4_in_range_extremes_compute_without_numpy_warnings():
     text = edit(r"^k = 3\.4500 ", "k = 1e6 ", text)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        leg = pamleg.leg._parse(text, "<extreme>")
+        leg = pamleg.io.legfile._parse(text, "<extreme>")
         rng = stiffness_range(leg, plan_takeoff(leg))
         for joint in ("knee", "hip"):
             assert np.all(np.isfinite(rng.bounds(joint, "exact")))
@@ -187,7 +187,7 @@ def test_class1_posture_bounds_without_all_nan_warning():
     """Muscle ok at some take-off samples only (low gravity): NaN bounds there, no warning."""
     from pamleg.studies import stiffness_bounds
 
-    leg = pamleg.leg._parse(edit(r"^gravity = 9\.81 ", "gravity = 0.01 "), "<low g>")
+    leg = pamleg.io.legfile._parse(edit(r"^gravity = 9\.81 ", "gravity = 0.01 "), "<low g>")
     rng = stiffness_range(leg, plan_takeoff(leg))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
