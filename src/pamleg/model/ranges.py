@@ -35,6 +35,12 @@ __all__ = [
     "MAX_CONTRACTION",
     "MAX_ENTRIES",
     "MAX_LANDING_STATES",
+    "MAX_LANDING_TRIALS",
+    "LANDING_THETA_DEG",
+    "LANDING_RATIO",
+    "LANDING_SCALE_FACTOR",
+    "LANDING_SINK_FRACTION",
+    "LANDING_HIP_OFFSET_DEG",
     "MAX_MUSCLES",
     "MAX_RATIOS",
     "MAX_SCHEDULE_POINTS",
@@ -200,6 +206,15 @@ POSTURE_DEG = Range(-360.0, 360.0, "deg")
 TORQUE_WEIGHT = Range(1e-6, 1e6, "1/m")
 #: Largest a/b of a realisable-set grid (the grid runs from 1).
 GRID_RATIO = Range(1.0, 100.0)
+#: ``landing-study`` grid flags: θe over one period of Eq. (20); a/b from the
+#: round ellipse to 100; scale factors of the reference scale (a sink of
+#: 1/400 to 400 times the set fraction); the sink fraction itself; touchdown
+#: hip-angle offsets of a few degrees (the centroid-foot line tilted).
+LANDING_THETA_DEG = Range(0.0, 180.0, "deg")
+LANDING_RATIO = Range(1.0, 100.0)
+LANDING_SCALE_FACTOR = Range(0.05, 20.0)
+LANDING_SINK_FRACTION = Range(1e-3, 0.5)
+LANDING_HIP_OFFSET_DEG = Range(-30.0, 30.0, "deg")
 
 # Sizes, checked before any work.
 MAX_TAKEOFF_SAMPLES = 100_000
@@ -207,6 +222,7 @@ MAX_STUDY_SAMPLES = 2001  # the Section 5.2 studies: STUDY_GRID values x samples
 MAX_MUSCLES = 32
 MAX_SPRINGS = 32
 MAX_LANDING_STATES = 1000
+MAX_LANDING_TRIALS = 2000  # landing-study grid: about a minute on two cores
 MAX_RATIOS = 100
 MAX_SCHEDULE_POINTS = 10_000
 MAX_ENTRIES = 10_000  # any other array in a leg file

@@ -401,16 +401,45 @@ class ImpedanceController:
         self._K_fb = K - np.diag(k_springs)
         # spring torque, affine in q: tau_s(q) = tau_s(0) - k q
         self._spring0, self._k_springs = spring_torque(leg.springs, 0.0, 0.0), k_springs
-        self.landing_posture = _landing_posture(leg, motion)
-        q = self.landing_posture
+        self._set_landing(sim, _landing_posture(leg, motion), plan.K_F_target[-1], ratio)
+
+    def _set_landing(self, sim: SimModel, q: NDArray, K_F: NDArray, ratio: float) -> None:
+        leg = sim.leg
+        self.landing_posture = q = np.asarray(q, float)
         J = jacobian(leg.segments, q[0], q[1])
-        self.K_land = joint_stiffness_from_foot(J, plan.K_F_target[-1])
+        self.K_land = joint_stiffness_from_foot(J, K_F)
         land_motion = PlannedMotion(np.zeros(1), q[None], np.zeros((1, 2)), np.zeros((1, 2)),
                                     np.zeros((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)),
                                     J[None])
         _, _, m_land = feedforward(sim, land_motion)
         self.D_land = damping(self.K_land, m_land[0], ratio)
         self.D_flight = damping(self.K_land, flight_inertia(sim, q), ratio)
+
+    @classmethod
+    def for_landing(cls, sim: SimModel, q_land: NDArray, K_F: NDArray) -> ImpedanceController:
+        """A controller for a landing only: ``K_land = J^T K_F J`` about `q_land`.
+
+        Its :meth:`landing_torque` is that of a jump's flight and landing;
+        it has no take-off (``pamleg.sim.landing`` starts from a touchdown state).
+
+        Parameters
+        ----------
+        sim : SimModel
+        q_land : ndarray, rad, ``(2,)``
+            Landing posture (knee, hip).
+        K_F : ndarray, N/m, ``(2, 2)``
+            Foot stiffness of the landing ellipse.
+
+        Returns
+        -------
+        ImpedanceController
+        """
+        self = cls.__new__(cls)
+        leg = sim.leg
+        k_springs = spring_stiffness(leg.springs)
+        self._spring0, self._k_springs = spring_torque(leg.springs, 0.0, 0.0), k_springs
+        self._set_landing(sim, q_land, K_F, sim_settings(leg).impedance_damping_ratio)
+        return self
 
     def takeoff_torque(self, k: int, q: NDArray, qd: NDArray) -> tuple[float, float]:
         """Torque at take-off step `k` for the state ``(q, qd)``, N m.
