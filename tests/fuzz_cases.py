@@ -389,6 +389,16 @@ def _f_simulate(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> lis
     return args
 
 
+def _f_landing_study(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[str]:
+    args = ["--quick", "--workers", "1", "--controllers", "impedance", "--theta-e-deg", "90",
+            "--ratios", draw(st.sampled_from(("1", "4"))), "--no-paper-scale"]
+    if not typical and draw(st.booleans()):
+        args += ["--scale-factors", draw(numbers(0.01, 30.0))]
+    if draw(st.integers(0, 7)) == 0:
+        args += ["--out", str(tmp / "out")]
+    return args
+
+
 def _f_realisable(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[str]:
     args = _posture(draw, info, typical=typical)
     if not typical and draw(st.booleans()):
@@ -478,6 +488,10 @@ COMMANDS: dict[str, Command] = {
     "mjcf": Command(_f_none, json=False),
     # weight 0: a draw of it would reshuffle the mixed fuzz's derandomized cases
     "simulate": Command(_f_simulate, nulls=("landing.settle_time",), outputs=True, weight=0),
+    # weight 0 as simulate; the documented nulls of LandingStudy.JSON_NULLABLE
+    "landing-study": Command(_f_landing_study, nulls=(
+        "trials[].landing.*", "trials[].realised", "trials[].realised.*", "answers.*",
+        "scales[].factor"), outputs=True, weight=0, seconds=60.0),
 }
 
 

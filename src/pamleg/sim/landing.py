@@ -51,7 +51,7 @@ from ..planning.loads import joint_torque_from_force
 from .control import CONTROLLERS, ImpedanceController, torque_by_default
 from .engine import SimulationError, Simulator, quiet_mujoco, sim_settings
 from .jump import JumpResult, Trajectory, _Recorder, landing_metrics, simulate_jump
-from .mjcf import SimModel, build_model, set_posture
+from .mjcf import SimModel, build_model
 
 __all__ = ["MAP_NEAR_90_DEG", "MATTERS", "TOUCHDOWN_WAIT", "LandingGrid", "LandingResult",
            "LandingStudy", "TouchdownState", "land", "landing_study", "reference_scale",
@@ -736,7 +736,8 @@ def study_answers(trials: list[dict[str, Any]], grid: LandingGrid,
         if fin is not None and fout is not None:
             lines.append(f"{c}: theta_e within {MAP_NEAR_90_DEG:g} deg of 90 deg: "
                          f"{100 * fin:.0f} % stable, elsewhere {100 * fout:.0f} %: "
-                         f"theta_e near 90 deg {'matters' if near[c]['matters'] else 'does not help'}")
+                         "theta_e near 90 deg "
+                         + ("matters" if near[c]["matters"] else "does not help"))
         got = {s: v for s, v in ab4[c].items() if v is not None}
         if got:
             lines.append(f"{c}: a/b = 4 at theta_e = 90 deg lands stably at scale(s) "
@@ -745,7 +746,8 @@ def study_answers(trials: list[dict[str, Any]], grid: LandingGrid,
         if line is not None:
             lines.append(f"{c}: the touchdown hip offset changes the verdict in "
                          f"{100 * (line[c]['changed_fraction'] or 0):.0f} % of the cells: "
-                         f"the centroid-foot line {'matters' if line[c]['matters'] else 'does not matter'}")
+                         "the centroid-foot line "
+                         + ("matters" if line[c]["matters"] else "does not matter"))
     muscles = None
     if set(CONTROLLERS) <= set(grid.controllers):
         cells4 = [(o, *cell) for o in grid.hip_offsets for cell in cells]
