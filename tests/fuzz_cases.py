@@ -490,8 +490,8 @@ COMMANDS: dict[str, Command] = {
     "simulate": Command(_f_simulate, nulls=("landing.settle_time",), outputs=True, weight=0),
     # weight 0 as simulate; the documented nulls of LandingStudy.JSON_NULLABLE
     "landing-study": Command(_f_landing_study, nulls=(
-        "trials[].landing.*", "trials[].realised", "trials[].realised.*", "answers.*",
-        "scales[].factor"), outputs=True, weight=0, seconds=60.0),
+        "trials[].landing.*", "trials[].steps", "trials[].realised", "trials[].realised.*",
+        "answers.*", "scales[].factor"), outputs=True, weight=0, seconds=60.0),
 }
 
 

@@ -24,7 +24,7 @@ from pamleg.sim.mjcf import build_model
 
 TRIAL_KEYS = {"controller", "hip_offset", "scale", "scale_label", "theta_e", "ratio", "a", "b",
               "static_sink", "static_sink_fraction", "touchdown_posture", "realised",
-              "diverged", "landing"}
+              "diverged", "steps", "landing"}
 LANDING_KEYS = {"touchdown_time", "peak_force", "peak_force_bw", "bounces", "limit_hits",
                 "trunk_contact", "slip", "settle_time", "stable", "reasons"}
 

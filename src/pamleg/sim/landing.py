@@ -195,6 +195,8 @@ class LandingResult:
     pressures : ndarray, Pa, ``(M,)``, or None
         The ``pam`` landing pressures.
     trajectory : Trajectory
+    steps : int
+        Simulated time steps.
     """
 
     controller: str
@@ -202,6 +204,7 @@ class LandingResult:
     landing: dict[str, Any]
     pressures: NDArray | None = None
     trajectory: Trajectory | None = field(default=None, repr=False)
+    steps: int = 0
 
 
 def landing_pressures(leg: Leg, knee: ArrayLike, hip: ArrayLike, a: ArrayLike, b: ArrayLike,
@@ -346,7 +349,7 @@ def land(sim: SimModel, state: TouchdownState, a: float, b: float, theta_e: floa
                               pitching="trunk_pitch" in qa,
                               stopped_settled=below >= hold - 0.5 * dt)
     return LandingResult(controller, q, metrics, None if cmd is None else cmd.copy(),
-                         traj if keep_trajectory else None)
+                         traj if keep_trajectory else None, rec.k - 1)
 
 
 # --------------------------------------------------------------------------- the study
@@ -450,7 +453,7 @@ class LandingStudy:
     #: ``settle_time`` (never settled), the ``realised`` ellipse of an
     #: ``impedance`` trial (none: the torques realise the request exactly) or
     #: of pressures that realise no ellipse, and answers the grid cannot give.
-    JSON_NULLABLE = ("trials.landing.*", "trials.realised", "trials.realised.*",
+    JSON_NULLABLE = ("trials.landing.*", "trials.realised", "trials.realised.*", "trials.steps",
                      "answers.*", "scales.factor")
 
     def to_dict(self) -> dict[str, Any]:
@@ -532,11 +535,11 @@ def _trial(job: tuple) -> dict[str, Any]:
         r = land(sim, state, a, b, theta_e, controller=controller, hip_offset=offset,
                  pressures=pressures, simulator=s)
     except SimulationError as exc:
-        return {"diverged": True, "landing": {
+        return {"diverged": True, "steps": None, "landing": {
             "touchdown_time": None, "peak_force": None, "peak_force_bw": None, "bounces": None,
             "limit_hits": None, "trunk_contact": None, "slip": None, "settle_time": None,
             "stable": False, "reasons": [f"diverged: {exc}"]}}
-    return {"diverged": False, "landing": r.landing}
+    return {"diverged": False, "steps": r.steps, "landing": r.landing}
 
 
 def _ship(leg: Leg, leg_text: str | None) -> tuple:
@@ -652,7 +655,7 @@ def landing_study(leg: Leg, grid: LandingGrid, *, workers: int | None = None,
                        "ratio": float(p[4]), "a": float(a[i]), "b": float(b[i]),
                        "static_sink": float(sink[i]), "static_sink_fraction": float(sink[i] / L),
                        "touchdown_posture": [float(knee[i]), float(hip[i])],
-                       "realised": realised[i], "diverged": o["diverged"],
+                       "realised": realised[i], "diverged": o["diverged"], "steps": o["steps"],
                        "landing": o["landing"]})
     answers = study_answers(trials, grid, scales)
     return LandingStudy(grid, scales, dict(touchdown), {"a": a0, "b": b0, "theta_e": th0},
