@@ -105,6 +105,11 @@ def test_the_simulate_helpers_ellipses(short_leg, study):
     assert good.landing["stable"], good.landing["reasons"]
     bad = land(sim, state, 0.15, 0.09, math.pi / 2, controller="impedance")
     assert not bad.landing["stable"] and bad.landing["limit_hits"]
+    # the study's light recorder judges exactly as the full trajectory does
+    full = land(sim, state, 0.03, 0.018, math.pi / 2, controller="impedance",
+                keep_trajectory=True)
+    assert full.landing == good.landing and full.steps == good.steps
+    assert full.trajectory.t.size == good.steps + 1
 
 
 def test_static_sink_is_the_vertical_compliance_times_the_weight(short_leg):
@@ -168,3 +173,31 @@ def test_bad_grid_flags_are_one_line_and_write_nothing(run_main, tmp_path, flags
     assert len(lines) == 1 and lines[0].startswith("pamleg: error: "), r.stderr
     assert what in lines[0]
     assert not out.exists()
+
+
+def test_answers_read_the_verdicts_they_summarise():
+    """Synthetic verdicts: stable only near 90 deg, only for impedance, flipped by an offset."""
+    from pamleg.sim.landing import study_answers
+
+    th = (0.0, math.pi / 2)
+    grid = LandingGrid(theta_e=th, ratios=(1.0, 4.0), scale_factors=(1.0,), paper_scale=False,
+                       hip_offsets=(0.0, 0.1))
+    scales = [{"label": "x1"}]
+    trials = []
+    for c in grid.controllers:
+        for o in grid.hip_offsets:
+            for t in th:
+                for r in grid.ratios:
+                    stable = c == "impedance" and t == th[1] and not (o and r == 4.0)
+                    trials.append({"controller": c, "hip_offset": o, "scale_label": "x1",
+                                   "theta_e": t, "ratio": r, "landing": {"stable": stable}})
+    ans = study_answers(trials, grid, scales)
+    assert ans["theta_e_90"]["impedance"] == {"near_90": 0.75, "elsewhere": 0.0,
+                                              "matters": True}
+    assert ans["theta_e_90"]["pam"]["matters"] is False
+    assert ans["ab4_theta90"] == {"pam": {"x1": False}, "impedance": {"x1": True}}
+    assert ans["where_stable"]["impedance"]["x1"] == [[th[1], 1.0]]
+    assert ans["centroid_line"]["impedance"]["changed_fraction"] == 0.25
+    assert ans["centroid_line"]["pam"]["changed_fraction"] == 0.0
+    assert ans["muscles"] == {"disagree_fraction": 3 / 8, "pam_only": 0, "impedance_only": 3,
+                              "matters": True}

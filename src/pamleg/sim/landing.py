@@ -54,7 +54,8 @@ from .jump import JumpResult, Trajectory, _Recorder, landing_metrics, simulate_j
 from .mjcf import SimModel, build_model
 
 __all__ = ["MAP_NEAR_90_DEG", "MATTERS", "TOUCHDOWN_WAIT", "LandingGrid", "LandingResult",
-           "LandingStudy", "TouchdownState", "land", "landing_study", "reference_scale",
+           "LandingStudy", "TouchdownState", "land", "landing_pressures", "landing_study",
+           "reference_scale",
            "static_sink", "study_answers", "touchdown_state"]
 
 #: How long after the start state the foot may take to touch the ground, s.
