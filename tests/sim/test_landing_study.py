@@ -81,7 +81,8 @@ def test_grid_shape_order_and_keys(study):
         assert (t["realised"] is None) == (t["controller"] == "impedance")
     assert study.table().shape == (32, len(study.COLUMNS))
     assert set(study.answers) == {"stable_fraction", "where_stable", "theta_e_90",
-                                  "ab4_theta90", "centroid_line", "muscles", "lines"}
+                                  "ab4_theta90", "centroid_line", "muscles", "realised",
+                                  "lines"}
 
 
 def test_stiff_ellipse_lands_stably_and_the_papers_scale_does_not(study):
@@ -190,7 +191,8 @@ def test_answers_read_the_verdicts_they_summarise():
                 for r in grid.ratios:
                     stable = c == "impedance" and t == th[1] and not (o and r == 4.0)
                     trials.append({"controller": c, "hip_offset": o, "scale_label": "x1",
-                                   "theta_e": t, "ratio": r, "landing": {"stable": stable}})
+                                   "theta_e": t, "ratio": r, "landing": {"stable": stable},
+                                   "realised": None})
     ans = study_answers(trials, grid, scales)
     assert ans["theta_e_90"]["impedance"] == {"near_90": 0.75, "elsewhere": 0.0,
                                               "matters": True}

@@ -741,6 +741,9 @@ def study_answers(trials: list[dict[str, Any]], grid: LandingGrid,
       ``matters`` at :data:`MATTERS` or more (null: one offset only);
     - ``muscles``: fraction of cells where ``pam`` and ``impedance`` disagree,
       counts each way, ``matters`` at :data:`MATTERS` (null: one controller);
+    - ``realised``: for ``pam``, the fraction of trials whose pressures realise
+      the requested ellipse exactly, the median relative foot-stiffness error
+      and the planner's reasons counted (null: no ``pam`` trial);
     - ``lines``: the same as sentences.
 
     Parameters
@@ -806,6 +809,21 @@ def study_answers(trials: list[dict[str, Any]], grid: LandingGrid,
                          f"{100 * (line[c]['changed_fraction'] or 0):.0f} % of the cells: "
                          "the centroid-foot line "
                          + ("matters" if line[c]["matters"] else "does not matter"))
+    realised = None
+    pam = [t["realised"] for t in trials if t["controller"] == "pam" and t.get("realised")]
+    if pam:
+        err = [r["error"] for r in pam if r["error"] is not None and math.isfinite(r["error"])]
+        realised = {"feasible_fraction": _frac([bool(r["feasible"]) for r in pam]),
+                    "median_error": float(np.median(err)) if err else None,
+                    "reasons": {k: sum(r["reason"] == k for r in pam)
+                                for k in sorted({r["reason"] for r in pam})}}
+        lines.append(f"pam: the planned pressures realise the requested landing ellipse in "
+                     f"{100 * realised['feasible_fraction']:.0f} % of the trials (median "
+                     f"relative stiffness error "
+                     + ("-" if realised["median_error"] is None
+                        else f"{realised['median_error']:.2g}")
+                     + "; " + ", ".join(f"{k}: {v}" for k, v in realised["reasons"].items())
+                     + ")")
     muscles = None
     if set(CONTROLLERS) <= set(grid.controllers):
         cells4 = [(o, *cell) for o in grid.hip_offsets for cell in cells]
@@ -819,4 +837,5 @@ def study_answers(trials: list[dict[str, Any]], grid: LandingGrid,
                      f"only): the muscles' limits {'change' if fr >= MATTERS else 'do not change'}"
                      " the answer")
     return {"stable_fraction": stable_fraction, "where_stable": where, "theta_e_90": near,
-            "ab4_theta90": ab4, "centroid_line": line, "muscles": muscles, "lines": lines}
+            "ab4_theta90": ab4, "centroid_line": line, "muscles": muscles,
+            "realised": realised, "lines": lines}
