@@ -176,7 +176,8 @@ def test_docs_list_every_range():
 
     doc = (Path(__file__).resolve().parents[1] / "docs/cli.md").read_text(encoding="utf-8")
     for name in ("SEMI_AXIS", "ANGLE_DEG", "POSTURE_DEG", "JOINT_STIFFNESS", "PRESSURE_MPA",
-                 "TORQUE_WEIGHT", "GRID_RATIO"):
+                 "TORQUE_WEIGHT", "GRID_RATIO", "LANDING_THETA_DEG", "LANDING_RATIO",
+                 "LANDING_SCALE_FACTOR", "LANDING_SINK_FRACTION", "LANDING_HIP_OFFSET_DEG"):
         r = getattr(ranges, name)
         row = next(line for line in doc.splitlines() if line.startswith(f"| `{name}`"))
         assert r.text() in row, (name, row)

@@ -314,7 +314,9 @@ def test_shipped_legs_are_inside_every_range(write_leg, name):
 
 
 #: Ranges of command-line flags: documented in docs/cli.md (tests/test_cli_hardening.py).
-CLI_RANGES = {"JOINT_STIFFNESS", "PRESSURE_MPA", "POSTURE_DEG", "TORQUE_WEIGHT", "GRID_RATIO"}
+CLI_RANGES = {"JOINT_STIFFNESS", "PRESSURE_MPA", "POSTURE_DEG", "TORQUE_WEIGHT", "GRID_RATIO",
+              "LANDING_THETA_DEG", "LANDING_RATIO", "LANDING_SCALE_FACTOR",
+              "LANDING_SINK_FRACTION", "LANDING_HIP_OFFSET_DEG"}
 
 
 def test_every_range_is_in_the_leg_file_doc():
