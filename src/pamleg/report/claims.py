@@ -18,9 +18,11 @@ the leg file with the paper's own value (the joint ranges and the take-off
 time of Section 2, the FESTO data of Section 3, the landing postures of
 Section 6) are consistent by construction too.
 
-Conclusion 2's stable jump is a claim about dynamics: its row is "cannot be
-checked" unless the simulation's evidence is passed in
-(:class:`JumpEvidence`, ``claims(c, stable_jump=...)``).
+Conclusion 2's stable jump, Conclusion 3's stable landing near θe = 90° and
+Section 6's perpendicular centroid-foot line are claims about dynamics: their
+rows are "cannot be checked" unless the simulation's evidence is passed in
+(:class:`JumpEvidence`, ``claims(c, stable_jump=..., stable_landing=...,
+perpendicular=...)``; :mod:`pamleg.report.dynamics` measures it for the report).
 """
 
 from __future__ import annotations
@@ -543,7 +545,8 @@ def _weight_claim(c: Computation) -> Claim:
         "answer differs (the row above).")
 
 
-def _landing_claims(c: Computation) -> list[Claim]:
+def _landing_claims(c: Computation, stable_landing: JumpEvidence | None = None,
+                    perpendicular: JumpEvidence | None = None) -> list[Claim]:
     L = c.landing
     e = L.ellipse
     out = []
@@ -584,16 +587,33 @@ def _landing_claims(c: Computation) -> list[Claim]:
         "(Eq. 20's a-axis at −θe, or the direction of the stiffest axis)."))
     rq = c.landing_request
     st = c.leg.study
-    out.append(Claim(
-        "Conclusion 3", "when the ellipse angle is close to 90° the leg can land stably",
-        f"requesting a = {st.a:g} m, b = {st.b:g} m, θe = {math.degrees(st.theta_e):g}° at the "
-        f"landing postures, a diagonal K_q realises θe "
-        f"{', '.join(f'{math.degrees(v):.1f}' for v in rq.realised.theta_e)}° (K_F off by "
-        f"{100 * rq.error.min():.0f}–{100 * rq.error.max():.0f} %); the PAMs at the [landing] "
-        f"pressures give θe {', '.join(f'{v:.1f}' for v in th)}°", None,
-        "Stability cannot be checked: pamleg has no landing dynamics or contact model.  What "
-        "can be checked is whether a leg with one PAM per joint can realise θe = 90° at all "
-        "(ERRATA 6)."))
+    static = (f"requesting a = {st.a:g} m, b = {st.b:g} m, θe = {math.degrees(st.theta_e):g}° "
+              f"at the landing postures, a diagonal K_q realises θe "
+              f"{', '.join(f'{math.degrees(v):.1f}' for v in rq.realised.theta_e)}° (K_F off by "
+              f"{100 * rq.error.min():.0f}–{100 * rq.error.max():.0f} %); the PAMs at the "
+              f"[landing] pressures give θe {', '.join(f'{v:.1f}' for v in th)}°")
+    paper = "when the ellipse angle is close to 90° the leg can land stably"
+    if stable_landing is not None:
+        out.append(Claim("Conclusion 3", paper, f"{stable_landing.computed}  (Static "
+                         f"context: {static}.)", bool(stable_landing.stable),
+                         stable_landing.how))
+    else:
+        out.append(Claim(
+            "Conclusion 3", paper, static, None,
+            "Stability needs the dynamics (`pamleg simulate`; the report passes its grid as "
+            "claims(c, stable_landing=JumpEvidence(...))).  What is checked statically is "
+            "whether a leg with one PAM per joint can realise θe = 90° at all (ERRATA 6)."))
+    paper = ("when the line from the centroid to the foot is perpendicular to the contact "
+             "surface the leg can land stably")
+    if perpendicular is not None:
+        out.append(Claim("Section 6", paper, perpendicular.computed,
+                         bool(perpendicular.stable), perpendicular.how))
+    else:
+        out.append(Claim(
+            "Section 6", paper, f"the [landing] postures put the centroid above the foot "
+            f"(|centroid x| ≤ {xmax:.1e} m); no landing simulated", None,
+            "Needs the dynamics: claims(c, perpendicular=JumpEvidence(...)) from simulated "
+            "landings."))
     tab = np.array(PAPER["table1"])
     out.append(Claim(
         "Section 6, Table 1", f"a {tab[:, 0].min():g}–{tab[:, 0].max():g} N/m, b "
@@ -606,7 +626,9 @@ def _landing_claims(c: Computation) -> list[Claim]:
     return out
 
 
-def claims(c: Computation, *, stable_jump: JumpEvidence | None = None) -> list[Claim]:
+def claims(c: Computation, *, stable_jump: JumpEvidence | None = None,
+           stable_landing: JumpEvidence | None = None,
+           perpendicular: JumpEvidence | None = None) -> list[Claim]:
     """Every numeric or directional claim of the paper, checked against `c`.
 
     Parameters
@@ -615,6 +637,13 @@ def claims(c: Computation, *, stable_jump: JumpEvidence | None = None) -> list[C
     stable_jump : JumpEvidence, optional
         The simulation's evidence for Conclusion 2's stable jump
         (:func:`stable_jump_claim`); without it that row cannot be checked.
+    stable_landing : JumpEvidence, optional
+        The simulation's evidence for Conclusion 3 ("θe close to 90° gives a
+        stable landing"); without it that row cannot be checked.
+    perpendicular : JumpEvidence, optional
+        The simulation's evidence for Section 6 ("the centroid-foot line
+        perpendicular to the ground gives a stable landing"); without it that
+        row cannot be checked.
 
     Returns
     -------
@@ -631,5 +660,5 @@ def claims(c: Computation, *, stable_jump: JumpEvidence | None = None) -> list[C
     out += _ratio_claims(c)
     out.append(stable_jump_claim(c, stable_jump))
     out += [_influence_claim(c), _weight_claim(c)]
-    out += _landing_claims(c)
+    out += _landing_claims(c, stable_landing, perpendicular)
     return out

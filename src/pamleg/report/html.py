@@ -17,7 +17,7 @@ from .errata import with_errata_appendix
 from .figures import COLUMN_WIDTH_IN, CSS_PX_PER_IN
 from .paper import PAPER
 
-__all__ = ["findings", "render_html"]
+__all__ = ["dynamics_html", "findings", "render_html"]
 
 #: Width of the text column in CSS px: a figure as wide as the column is shown at
 #: its natural size (CSS_PX_PER_IN per inch), never scaled down on a wide screen.
@@ -164,6 +164,83 @@ def _beyond_table(beyond: Sequence) -> str:
                   num=[False, False, True, True, True, True, False, False])
 
 
+def _run_cells(run) -> list[str]:  # noqa: ANN001 - dynamics.Run
+    """Achieved jump and landing of one simulated run, as table cells ('–' if it stopped)."""
+    if run.result is None:
+        return ["–"] * 8 + ["no"]
+    a, ld = run.result.achieved, run.result.landing
+    v = a["liftoff_velocity"]
+    line = run.touchdown_line_deg()
+    return [f"{a['liftoff_time']:.3f}", f"({v[0]:.3f}, {v[1]:.3f})",
+            f"{1e3 * a['apex_height']:.1f}", f"{1e3 * a['distance']:.1f}",
+            f"{ld['peak_force_bw']:.2f}", f"{ld['bounces']}", f"{len(ld['limit_hits'])}",
+            "–" if line is None else f"{line:.1f}", "yes" if run.stable else "no"]
+
+
+def dynamics_html(dyn, figs: Sequence[str] = (),  # noqa: ANN001 - dynamics.Dynamics
+                  note: str | None = None) -> str:
+    """The section "Dynamics" of the report: simulated jumps, their tables and figures.
+
+    Parameters
+    ----------
+    dyn : Dynamics or None
+        From :func:`pamleg.report.dynamics.compute_dynamics`.
+    figs : sequence of str
+        The section's figures, as HTML.
+    note : str, optional
+        Why the section is missing, if it is.
+
+    Returns
+    -------
+    str
+    """
+    if dyn is None:
+        return f"<h2>Dynamics</h2><p>{escape(note)}</p>" if note else ""
+    head = ("lift-off (s)", "lift-off v (m/s)", "apex (mm)", "distance (mm)", "peak (bw)",
+            "bounces", "limit hits", "centroid–foot line at touchdown (°)", "stable")
+    out = ["<h2>Dynamics</h2><p>The leg simulated in MuJoCo (pamleg.sim: the MJCF model of "
+           "`pamleg mjcf`, each muscle's tension from pamleg's force law) under both "
+           "controllers: <em>impedance</em>, ideal joint torques that realise the planned "
+           "K_q exactly, and <em>pam</em>, the muscles at the planned pressures.  Stable is "
+           "defined in docs/simulation.md; each failed criterion is listed with its "
+           "measured value.</p>"]
+    j0 = next((r.result for r in dyn.jumps if r.result is not None), None)
+    out.append(f"<h3>The leg's jump ({escape(dyn.jumps[0].ellipse())})</h3>")
+    rows = []
+    if j0 is not None:
+        p = j0.planned
+        v = p["liftoff_velocity"]
+        rows.append(["planned", f"{float(j0.motion.t[-1]):.3f}", f"({v[0]:.3f}, {v[1]:.3f})",
+                     f"{1e3 * p['apex_height']:.1f}", f"{1e3 * p['distance']:.1f}"]
+                    + ["–"] * 5)
+    rows += [[f"achieved, {r.controller}"] + _run_cells(r) for r in dyn.jumps]
+    out.append(_table(("",) + head, rows, num=[False] + [True] * 8))
+    items = []
+    for r in dyn.jumps:
+        extra = ""
+        if r.result is not None:
+            ld = r.result.landing
+            settle = "never" if ld["settle_time"] is None else f"{ld['settle_time']:.3f} s"
+            extra = (f"touchdown {ld['touchdown_time']:.3f} s, peak {ld['peak_force']:.1f} N, "
+                     f"slip {1e3 * ld['slip']:.1f} mm, trunk contact "
+                     f"{'yes' if ld['trunk_contact'] else 'no'}, settled {settle}.  ")
+        items.append(f"<li><strong>{escape(r.controller)}</strong>: {escape(extra)}"
+                     f"{escape('; '.join(r.reasons))}</li>")
+    out.append(f"<ul>{''.join(items)}</ul>")
+    out.append("<h3>Conclusion 2 (a/b = 4, θe = 90°) and the landing grid</h3>"
+               "<p>Conclusion 2's ellipse at several scales of the [study] held a (1 is "
+               "Section 5.2's own scale), and a small grid of θe at one a/b and a scale that "
+               "carries the body; the claims table reads its verdicts from these runs.</p>")
+    rows = []
+    for label, runs in (("Conclusion 2", dyn.ratio), ("landing grid", dyn.grid)):
+        for r in runs:
+            first = r.reasons[0] if r.reasons else ""
+            rows.append([label, r.ellipse(), r.controller] + _run_cells(r) + [first])
+    out.append(_table(("set", "take-off ellipse", "controller") + head + ("first reason",),
+                      rows, num=[False] * 3 + [True] * 8 + [False, False]))
+    return "".join(out) + "".join(figs)
+
+
 def findings(c: Computation) -> list[str]:
     """The findings beyond the paper, in words, computed from `c`.
 
@@ -235,7 +312,8 @@ def _figure_img(art: FigureArtifact, png: bytes) -> str:
 def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[FigureArtifact],
                 pngs: dict[str, bytes], extra_note: str | None = None,
                 plan_names: Sequence[str] = (), beyond: Sequence = (),
-                beyond_names: Sequence[str] = ()) -> str:
+                beyond_names: Sequence[str] = (), dynamics=None,  # noqa: ANN001
+                dynamics_names: Sequence[str] = (), dynamics_note: str | None = None) -> str:
     """The report page.
 
     Parameters
@@ -253,6 +331,12 @@ def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[Fig
         The legs of the section "Beyond one muscle per joint".
     beyond_names : sequence of str
         Names of that section's artifacts.
+    dynamics : Dynamics, optional
+        The simulated jumps of the section "Dynamics" (:func:`dynamics_html`).
+    dynamics_names : sequence of str
+        Names of that section's artifacts.
+    dynamics_note : str, optional
+        Why the section "Dynamics" is missing, if it is.
 
     Returns
     -------
@@ -270,7 +354,10 @@ def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[Fig
             f'<a href="{escape(art.name)}.csv">{escape(art.name)}.csv</a></span>'
             "</figcaption></figure>")
     paper_figs = [f for a, f in zip(artifacts, figs, strict=True)
-                  if a.name not in plan_names and a.name not in beyond_names]
+                  if a.name not in plan_names and a.name not in beyond_names
+                  and a.name not in dynamics_names]
+    dyn_html = dynamics_html(dynamics, [f for a, f in zip(artifacts, figs, strict=True)
+                                        if a.name in dynamics_names], dynamics_note)
     beyond_figs = [f for a, f in zip(artifacts, figs, strict=True) if a.name in beyond_names]
     beyond_html = ""
     if beyond:
@@ -311,6 +398,6 @@ def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[Fig
         "<h2>Findings beyond the paper</h2>"
         f"<ul>{items}</ul>"
         "<h3>Requested vs realised ellipse at the landing states (ERRATA 6)</h3>"
-        + _realised_table(c) + plan + beyond_html +
+        + _realised_table(c) + plan + beyond_html + dyn_html +
         "<p class=\"small\">pamleg reproduce; figures as PNG (inlined), SVG and CSV beside this "
         "file.</p></body></html>\n")

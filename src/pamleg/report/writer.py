@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import os
 import sys
@@ -21,8 +22,10 @@ from . import planner
 from .claims import claims as compute_claims
 from .claims import verdict_words
 from .compute import Computation, compute
+from .dynamics import Dynamics, compute_dynamics
 from .html import render_html
 from .muscleset import beyond_figures
+from .sim import sim_figures
 
 __all__ = [
     "OutputError",
@@ -88,6 +91,26 @@ def _beyond_parts(leg: Leg) -> tuple[list[FigureArtifact], list[MuscleSetCompari
     return beyond_figures(comparisons), comparisons
 
 
+def _dynamics_parts(leg: Leg) -> tuple[list[FigureArtifact], Dynamics | None, str | None]:
+    """The section "Dynamics": the simulated jumps and the figures of the leg's own jump.
+
+    The figures are ``pamleg simulate``'s (:func:`pamleg.report.sim.sim_figures`),
+    one set per controller, named ``<figure>_<controller>``.
+    """
+    try:
+        dyn = compute_dynamics(leg)
+    except LegError as exc:  # the leg lacks a table the simulation needs
+        return [], None, f"The dynamics were skipped: {exc}"
+    figs = []
+    for run in dyn.jumps:
+        if run.result is None:
+            continue
+        for art in sim_figures(run.result):
+            figs.append(dataclasses.replace(art, name=f"{art.name}_{run.controller}",
+                                            title=f"{art.title} ({run.controller})"))
+    return figs, dyn, None
+
+
 @dataclass(frozen=True)
 class ReproduceResult:
     """What ``pamleg reproduce`` wrote.
@@ -98,12 +121,15 @@ class ReproduceResult:
     files : tuple of Path
     claims : tuple of Claim
     computation : Computation
+    dynamics : Dynamics or None
+        The simulated jumps of the Dynamics section (None if skipped).
     """
 
     out: Path
     files: tuple[Path, ...]
     claims: tuple[Claim, ...]
     computation: Computation
+    dynamics: Dynamics | None = None
 
 
 def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = False,
@@ -146,8 +172,8 @@ def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = Fal
     out = check_output_dir(out)
     stream = (sys.stderr if sys.stderr.isatty() else None) if progress is True else (
         progress or None)
-    # compute, figures, planner, rendering (re-counted per figure below), writing
-    bar = _Progress(3 + len(_figures.BUILDERS) + 1, stream)
+    # compute, figures, planner, dynamics, rendering (re-counted per figure below), writing
+    bar = _Progress(4 + len(_figures.BUILDERS) + 1, stream)
     try:
         c = compute(leg, n_values=n_values, n_grid=n_grid)
         bar.step("computing the studies")
@@ -156,6 +182,9 @@ def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = Fal
         beyond_figs, beyond = _beyond_parts(leg)
         plan_figs = plan_figs + beyond_figs
         bar.step("stiffness planning")
+        dyn_figs, dyn, dyn_note = _dynamics_parts(leg)
+        plan_figs = plan_figs + dyn_figs
+        bar.step("simulating the jumps")
         names = [a.name for a in arts + plan_figs]
         if len(set(names)) != len(names):
             raise ValueError(f"two figures share a name: {sorted(names)}")
@@ -165,7 +194,10 @@ def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = Fal
             files.update(render_artifact(art))
             art.figure.clear()
             bar.step(f"rendering {art.name}")
-        cls = compute_claims(c) + plan_claims
+        ev = {} if dyn is None else {"stable_jump": dyn.jump_evidence(),
+                                     "stable_landing": dyn.landing_evidence(),
+                                     "perpendicular": dyn.perpendicular_evidence()}
+        cls = compute_claims(c, **ev) + plan_claims
         cols, rows = c.landing.table()
         files["table1.csv"] = csv_bytes(cols, rows)
         files["claims.csv"] = _text_csv(
@@ -174,10 +206,12 @@ def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = Fal
         pngs = {n[:-4]: b for n, b in files.items() if n.endswith(".png")}
         files["report.html"] = render_html(
             c, cls, arts + plan_figs, pngs, note,
-            plan_names=[a.name for a in plan_figs if a not in beyond_figs],
-            beyond=beyond, beyond_names=[a.name for a in beyond_figs]).encode("utf-8")
+            plan_names=[a.name for a in plan_figs if a not in beyond_figs + dyn_figs],
+            beyond=beyond, beyond_names=[a.name for a in beyond_figs],
+            dynamics=dyn, dynamics_names=[a.name for a in dyn_figs],
+            dynamics_note=dyn_note).encode("utf-8")
         written = write_output(out, files, command="reproduce", leg=leg.source)
         bar.step("writing")
     finally:
         bar.close()
-    return ReproduceResult(out, tuple(written), tuple(cls), c)
+    return ReproduceResult(out, tuple(written), tuple(cls), c, dyn)

@@ -1,0 +1,300 @@
+"""The report's "Dynamics" section: simulated jumps of the leg, and the evidence they give.
+
+Compute only: every number comes from :func:`pamleg.sim.jump.simulate_jump`
+(MuJoCo, with pamleg's muscle forces or the ideal impedance torques); this
+module chooses which jumps to run and turns their measured landing verdicts
+into :class:`~pamleg.report.claims.JumpEvidence` for the claims table.  It
+holds no physics formula.  The small θe grid here is a stand-in for the
+full ``pamleg landing-study`` and is meant to be replaced by it.
+
+Three sets of runs, each with both controllers (:data:`pamleg.sim.control.CONTROLLERS`):
+
+the leg's jump
+    the ellipse ``pamleg simulate`` uses by default: the leg's ``[plan]``
+    schedule, else its ``[study]`` held ellipse (Section 5.2's scale).
+Conclusion 2
+    a/b = 4, θe = 90° (:data:`pamleg.report.paper.PAPER` ``stable_jump``) at
+    the ``[study]`` held a times each of :data:`RATIO_SCALES`: 1 is the
+    paper's scale, :data:`CARRY_SCALE` the scale that carries the body.
+landing grid
+    θe over :data:`GRID_THETA_DEG` at the ``[study]`` held a and b times
+    :data:`CARRY_SCALE` (one a/b, one scale).
+
+A run that cannot finish (the simulation diverges, the leg never leaves the
+ground or never comes down, the plan fails) is kept with its one-line
+reason and counts as not stable.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import PlanError
+from ..leg import Leg
+from ..sim.control import CONTROLLERS
+from ..sim.engine import SimulationError
+from ..sim.jump import JumpResult, simulate_jump
+from ..sim.mjcf import build_model
+from .claims import JumpEvidence
+from .paper import PAPER
+
+__all__ = ["CARRY_SCALE", "GRID_THETA_DEG", "PERPENDICULAR_TOL_DEG", "RATIO_SCALES",
+           "Dynamics", "Run", "compute_dynamics"]
+
+#: The scale (a factor on the ``[study]`` held semi-axes) that carries the body:
+#: on the reference leg 0.15 x 0.2 = 0.03 m and 0.09 x 0.2 = 0.018 m, the
+#: ellipse ``docs/simulation.md`` found to land stably where Section 5.2's
+#: own scale sinks into the joint limits (ERRATA: 44 N/m cannot carry the body).
+CARRY_SCALE = 0.2
+#: Conclusion 2's runs: factors on the ``[study]`` held a (b = a / 4).
+RATIO_SCALES = (1.0, 0.4, CARRY_SCALE)
+#: θe of the landing grid, degrees.
+GRID_THETA_DEG = (30.0, 60.0, 75.0, 90.0, 105.0, 120.0, 150.0)
+#: Section 6's "centroid-foot line perpendicular to the contact surface": the
+#: hip-to-foot-point line at touchdown within this many degrees of vertical.
+PERPENDICULAR_TOL_DEG = 2.0
+
+
+@dataclass(frozen=True)
+class Run:
+    """One simulated jump, or why it could not be run to its end.
+
+    Attributes
+    ----------
+    controller : str
+    a, b : float or None, m
+        The constant take-off ellipse (None: the leg's ``[plan]`` schedule).
+    theta_e : float or None, rad
+    result : JumpResult or None
+        None when the run stopped (`error`).
+    error : str or None
+        The one-line reason a run stopped (divergence, no lift-off, no touchdown,
+        a failed plan).
+    """
+
+    controller: str
+    a: float | None
+    b: float | None
+    theta_e: float | None
+    result: JumpResult | None
+    error: str | None = None
+
+    @property
+    def stable(self) -> bool:
+        """The simulation's landing verdict (False for a run that stopped)."""
+        return self.result is not None and bool(self.result.landing["stable"])
+
+    @property
+    def reasons(self) -> list[str]:
+        """The landing's reasons, or the reason the run stopped."""
+        if self.result is None:
+            return [f"the run stopped: {self.error}"]
+        return list(self.result.landing["reasons"])
+
+    def ellipse(self) -> str:
+        """The take-off ellipse in words, e.g. ``'a = 0.03 m, b = 0.0075 m, θe = 90°'``."""
+        if self.a is None:
+            return "the leg's [plan] schedule"
+        return f"a = {self.a:.4g} m, b = {self.b:.4g} m, θe = {math.degrees(self.theta_e):.4g}°"
+
+    def touchdown_line_deg(self) -> float | None:
+        """Angle of the hip-to-foot-point line from the ground at touchdown, degrees.
+
+        Read from the simulated trajectory (90 = perpendicular to the floor);
+        None for a run that stopped.
+        """
+        if self.result is None:
+            return None
+        tr = self.result.trajectory
+        k = int(np.searchsorted(tr.t, self.result.landing["touchdown_time"]))
+        d = tr.trunk[k] - tr.foot[k]
+        return float(np.degrees(np.arctan2(d[1], d[0])))
+
+    def summary(self) -> str:
+        """One line: stable or the first reason, with the achieved apex."""
+        if self.result is None:
+            return f"stopped ({self.error})"
+        ap = self.result.achieved["apex_height"]
+        if self.stable:
+            return f"stable (apex {1e3 * ap:.1f} mm)"
+        return f"not stable (apex {1e3 * ap:.1f} mm): {self.reasons[0]}"
+
+
+def _run(leg: Leg, sim, a: float | None, b: float | None, th: float | None,  # noqa: ANN001
+         controller: str) -> Run:
+    try:
+        r = simulate_jump(leg, a, b, th, controller=controller, sim=sim)
+    except (SimulationError, PlanError) as exc:
+        return Run(controller, a, b, th, None, str(exc))
+    return Run(controller, a, b, th, r)
+
+
+@dataclass(frozen=True)
+class Dynamics:
+    """The simulated jumps of the report and the evidence they give.
+
+    Attributes
+    ----------
+    leg : Leg
+    jumps : tuple of Run
+        The leg's own jump (``pamleg simulate``'s default ellipse), one per controller.
+    ratio : tuple of Run
+        Conclusion 2: a/b = 4, θe = 90°, per scale of :data:`RATIO_SCALES` and controller.
+    grid : tuple of Run
+        The landing grid: θe of :data:`GRID_THETA_DEG` at :data:`CARRY_SCALE`, per controller.
+    scales : tuple of float
+        The factors of `ratio` (on the ``[study]`` held a).
+    """
+
+    leg: Leg
+    jumps: tuple[Run, ...]
+    ratio: tuple[Run, ...]
+    grid: tuple[Run, ...]
+    scales: tuple[float, ...]
+
+    # ------------------------------------------------------------- evidence
+    def _how(self, runs: str) -> str:
+        return (f"Simulated in MuJoCo (pamleg.sim.jump.simulate_jump): {runs}, each with the "
+                "ideal impedance controller (joint torques realising the planned K_q) and the "
+                "pam controller (the muscles at the planned pressures).  Stable as "
+                "docs/simulation.md defines it (foot never off the ground > "
+                "max_air_after_touchdown after touchdown, no joint limit hit, no trunk "
+                "contact, trunk settled within settle_within); a run that stops (diverges) "
+                "counts as not stable.  'Can' is read as: at least one of these jumps under "
+                "the claimed condition lands stably.")
+
+    def jump_evidence(self) -> JumpEvidence:
+        """Conclusion 2's "a/b = 4 and θe = 90° give stable jumping", measured.
+
+        Returns
+        -------
+        JumpEvidence
+            Stable if any run of :attr:`ratio` (any scale, either controller) is.
+        """
+        st = self.leg.require("study")
+        parts = []
+        for s in self.scales:
+            runs = [r for r in self.ratio if math.isclose(r.a, s * st.a)]
+            label = ("at the [study] scale" if s == 1.0 else "at the scale that carries the body"
+                     if s == CARRY_SCALE else f"at {s:g} × the [study] scale")
+            parts.append(f"{label} (a = {runs[0].a:.4g} m, b = {runs[0].b:.4g} m): "
+                         + "; ".join(f"{r.controller} {r.summary()}" for r in runs))
+        n = sum(r.stable for r in self.ratio)
+        return JumpEvidence(
+            n > 0, f"{n} of {len(self.ratio)} simulated jumps with a/b = 4, θe = 90° land "
+            "stably.  " + ".  ".join(parts),
+            self._how(f"a/b = 4, θe = 90° at a = {', '.join(f'{s:g}' for s in self.scales)}"
+                      f" × the [study] held a = {st.a:g} m ({CARRY_SCALE:g}: the scale of the "
+                      "ellipse that lands stably, Section 5.2's own is too soft to carry the "
+                      "body)"))
+
+    def _grid_where(self) -> tuple[float, float]:
+        st = self.leg.require("study")
+        return CARRY_SCALE * st.a, CARRY_SCALE * st.b
+
+    def _grid_by_theta(self) -> str:
+        out = []
+        for ctl in CONTROLLERS:
+            ok = [f"{math.degrees(r.theta_e):g}" for r in self.grid
+                  if r.controller == ctl and r.stable]
+            out.append(f"{ctl} stable at θe = {', '.join(ok) + '°' if ok else 'none'}")
+        return "; ".join(out)
+
+    def landing_evidence(self) -> JumpEvidence:
+        """Conclusion 3's "θe close to 90° gives stable landing", measured on the grid.
+
+        Returns
+        -------
+        JumpEvidence
+            Stable if a grid run at θe = 90° (either controller) lands stably.
+        """
+        a, b = self._grid_where()
+        at90 = [r for r in self.grid if math.isclose(r.theta_e, math.pi / 2)]
+        ths = ", ".join(f"{math.degrees(r.theta_e):g}" for r in self.grid
+                        if r.controller == CONTROLLERS[0])
+        n = sum(r.stable for r in at90)
+        stable_far = sorted({math.degrees(r.theta_e) for r in self.grid if r.stable
+                             and abs(math.degrees(r.theta_e) - 90.0) > 20.0})
+        matters = (f"θe far from 90° lands stably too ({', '.join(f'{v:g}' for v in stable_far)}"
+                   "°): this grid does not show θe ≈ 90° to matter"
+                   if stable_far else "no θe more than 20° from 90° lands stably")
+        at = ("; ".join(f"{r.controller} {r.summary()}" for r in at90) if at90
+              else "no grid run")
+        return JumpEvidence(
+            n > 0, f"at θe = 90°: {at}.  Over the grid ({self._grid_by_theta()}): {matters}.  "
+            "The pam controller lands with the [landing] pressures whatever θe, so only the "
+            "impedance runs vary the landing ellipse.",
+            self._how(f"θe = {ths}° at a = {a:.4g} m, "
+                      f"b = {b:.4g} m ({CARRY_SCALE:g} × the [study] held ellipse, a scale "
+                      "that carries the body)") + "  A small grid; the landing study "
+                      "(issue 10, item 4) sweeps θe, a/b and scale.")
+
+    def perpendicular_evidence(self) -> JumpEvidence:
+        """Section 6's "centroid-foot line perpendicular to the ground gives stable landing".
+
+        Returns
+        -------
+        JumpEvidence
+            Stable if a grid run whose hip-to-foot line was within
+            :data:`PERPENDICULAR_TOL_DEG` of vertical at touchdown lands stably.
+        """
+        rows = [(r, r.touchdown_line_deg()) for r in self.grid]
+        near = [(r, d) for r, d in rows
+                if d is not None and abs(d - 90.0) <= PERPENDICULAR_TOL_DEG]
+        ok = [r for r, _ in near if r.stable]
+        lines = [d for _, d in rows if d is not None]
+        span = (f"the line at touchdown {min(lines):.1f}–{max(lines):.1f}° from the ground "
+                f"over the {len(lines)} grid runs that landed" if lines else
+                "no grid run reached touchdown")
+        return JumpEvidence(
+            bool(ok), f"{len(near)} grid landings touched down with the centroid–foot line "
+            f"within {PERPENDICULAR_TOL_DEG:g}° of perpendicular, {len(ok)} of them stable; "
+            f"{span}.  Only the existence is tested: the touchdown posture was not varied, so "
+            "whether a slanted line fails is left to the landing study.",
+            self._how("the landing grid") + "  The centroid is the hip (ERRATA 2); the line "
+            "is from the hip to the foot point at the first touchdown.")
+
+
+def compute_dynamics(leg: Leg, *, theta_e_deg: Sequence[float] = GRID_THETA_DEG,
+                     scales: Sequence[float] = RATIO_SCALES) -> Dynamics:
+    """Run every simulated jump of the report's Dynamics section.
+
+    Parameters
+    ----------
+    leg : Leg
+        Needs ``[takeoff]``, ``[body]``, ``[landing]`` and ``[study]``.
+    theta_e_deg : sequence of float, degrees
+        θe of the landing grid.
+    scales : sequence of float
+        Factors on the ``[study]`` held a of Conclusion 2's runs.
+
+    Returns
+    -------
+    Dynamics
+
+    Raises
+    ------
+    LegError
+        If the leg lacks a table the simulation needs.
+    """
+    st = leg.require("study")
+    leg.require("takeoff")
+    leg.require("body")
+    leg.require("landing")
+    sim = build_model(leg)
+    if leg.plan is not None:
+        a0 = b0 = th0 = None
+    else:
+        a0, b0, th0 = st.a, st.b, st.theta_e
+    jumps = tuple(_run(leg, sim, a0, b0, th0, c) for c in CONTROLLERS)
+    want = PAPER["stable_jump"]
+    ratio = tuple(_run(leg, sim, s * st.a, s * st.a / want["ratio"], want["theta_e"], c)
+                  for s in scales for c in CONTROLLERS)
+    ga, gb = CARRY_SCALE * st.a, CARRY_SCALE * st.b
+    grid = tuple(_run(leg, sim, ga, gb, math.radians(t), c)
+                 for t in theta_e_deg for c in CONTROLLERS)
+    return Dynamics(leg, jumps, ratio, grid, tuple(float(s) for s in scales))
