@@ -96,7 +96,13 @@ class Run:
         return list(self.result.landing["reasons"])
 
     def ellipse(self) -> str:
-        """The take-off ellipse in words, e.g. ``'a = 0.03 m, b = 0.0075 m, θe = 90°'``."""
+        """The take-off ellipse in words.
+
+        Returns
+        -------
+        str
+            e.g. ``'a = 0.03 m, b = 0.0075 m, θe = 90°'``.
+        """
         if self.a is None:
             return "the leg's [plan] schedule"
         return f"a = {self.a:.4g} m, b = {self.b:.4g} m, θe = {math.degrees(self.theta_e):.4g}°"
@@ -104,8 +110,12 @@ class Run:
     def touchdown_line_deg(self) -> float | None:
         """Angle of the hip-to-foot-point line from the ground at touchdown, degrees.
 
-        Read from the simulated trajectory (90 = perpendicular to the floor);
-        None for a run that stopped.
+        Read from the simulated trajectory.
+
+        Returns
+        -------
+        float or None
+            90 = perpendicular to the floor; None for a run that stopped.
         """
         if self.result is None:
             return None
@@ -115,7 +125,12 @@ class Run:
         return float(np.degrees(np.arctan2(d[1], d[0])))
 
     def summary(self) -> str:
-        """One line: stable or the first reason, with the achieved apex."""
+        """One line: stable or the first reason, with the achieved apex.
+
+        Returns
+        -------
+        str
+        """
         if self.result is None:
             return f"stopped ({self.error})"
         ap = self.result.achieved["apex_height"]
