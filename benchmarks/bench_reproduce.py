@@ -1,6 +1,7 @@
 """``pamleg reproduce`` on the reference leg as a cold process: wall time in seconds.
 
-Target (issue 4): under 15 s on a 2-core machine after set-up.  Each run is a
+Target (issue 10, with the Dynamics section; issue 4 asked 15 s before it): under
+60 s on a 2-core machine after set-up.  Each run is a
 fresh interpreter (imports, Matplotlib, every computation, every figure, the
 report), writing into a new temporary folder.  Prints numbers; never fails on
 time.
@@ -38,7 +39,7 @@ def main() -> None:
             shutil.rmtree(out, ignore_errors=True)
     print(f"pamleg reproduce, cold process, reference leg: best {min(times):.2f} s, "
           f"median {sorted(times)[len(times) // 2]:.2f} s over {REPEATS} runs "
-          f"({n} files, {size:.1f} MB; target < 15 s)")
+          f"({n} files, {size:.1f} MB; target < 60 s)")
 
 
 if __name__ == "__main__":
