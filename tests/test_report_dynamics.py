@@ -84,6 +84,13 @@ def test_verdicts_come_from_the_measured_runs(dynamics):
     study = [r for r in dynamics.ratio if math.isclose(r.a, pamleg.reference_leg().study.a)]
     assert not any(r.stable for r in study)
     assert all(r.reasons for r in dynamics.ratio + dynamics.grid)
+    # the pam runs say how far their planned pressures are from the ellipse (the plan's own
+    # K_F error), so a muscle failure is not read as the ellipse's
+    for r in dynamics.ratio + dynamics.grid:
+        if r.controller == "pam" and r.result is not None:
+            err = float(r.result.plan.error.mean())
+            assert r.plan_fit()[0] == pytest.approx(err)
+            assert f"miss the ellipse's K_F by {100 * err:.0f} %" in r.summary()
 
 
 def _flip(dyn, which, stable):

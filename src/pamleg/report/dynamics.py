@@ -133,10 +133,31 @@ class Run:
         """
         if self.result is None:
             return f"stopped ({self.error})"
-        ap = self.result.achieved["apex_height"]
+        ap = f"apex {1e3 * self.result.achieved['apex_height']:.1f} mm"
+        if self.controller == "pam":
+            err, bound = self.plan_fit()
+            ap += (f"; the planned pressures miss the ellipse's K_F by {100 * err:.0f} % on "
+                   f"average, at a pressure bound at {100 * bound:.0f} % of the samples")
         if self.stable:
-            return f"stable (apex {1e3 * ap:.1f} mm)"
-        return f"not stable (apex {1e3 * ap:.1f} mm): {self.reasons[0]}"
+            return f"stable ({ap})"
+        return f"not stable ({ap}): {self.reasons[0]}"
+
+    def plan_fit(self) -> tuple[float, float]:
+        """How well the take-off's pressures realise the ellipse (the ``pam`` controller's plan).
+
+        Returns
+        -------
+        error : float
+            Mean relative K_F error of the plan over the take-off samples
+            (:attr:`pamleg.planning.PressurePlan.error`); NaN-free, 0 for a
+            run that stopped.
+        at_bound : float
+            Fraction of (sample, muscle) pressures held at 0 or ``p_max``.
+        """
+        if self.result is None:
+            return 0.0, 0.0
+        plan = self.result.plan
+        return float(np.mean(plan.error)), float(np.mean(plan.active != 0))
 
 
 def _run(leg: Leg, sim, a: float | None, b: float | None, th: float | None,  # noqa: ANN001
@@ -194,8 +215,8 @@ class Dynamics:
         parts = []
         for s in self.scales:
             runs = [r for r in self.ratio if math.isclose(r.a, s * st.a)]
-            label = ("at the [study] scale" if s == 1.0 else "at the scale that carries the body"
-                     if s == CARRY_SCALE else f"at {s:g} × the [study] scale")
+            label = ("At the [study] scale" if s == 1.0 else "At the scale that carries the body"
+                     if s == CARRY_SCALE else f"At {s:g} × the [study] scale")
             parts.append(f"{label} (a = {runs[0].a:.4g} m, b = {runs[0].b:.4g} m): "
                          + "; ".join(f"{r.controller} {r.summary()}" for r in runs))
         n = sum(r.stable for r in self.ratio)

@@ -167,14 +167,16 @@ def _beyond_table(beyond: Sequence) -> str:
 def _run_cells(run) -> list[str]:  # noqa: ANN001 - dynamics.Run
     """Achieved jump and landing of one simulated run, as table cells ('–' if it stopped)."""
     if run.result is None:
-        return ["–"] * 8 + ["no"]
+        return ["–"] * 9 + ["no"]
     a, ld = run.result.achieved, run.result.landing
     v = a["liftoff_velocity"]
     line = run.touchdown_line_deg()
     return [f"{a['liftoff_time']:.3f}", f"({v[0]:.3f}, {v[1]:.3f})",
             f"{1e3 * a['apex_height']:.1f}", f"{1e3 * a['distance']:.1f}",
             f"{ld['peak_force_bw']:.2f}", f"{ld['bounces']}", f"{len(ld['limit_hits'])}",
-            "–" if line is None else f"{line:.1f}", "yes" if run.stable else "no"]
+            "–" if line is None else f"{line:.1f}",
+            f"{100 * run.plan_fit()[0]:.0f}" if run.controller == "pam" else "–",
+            "yes" if run.stable else "no"]
 
 
 def dynamics_html(dyn, figs: Sequence[str] = (),  # noqa: ANN001 - dynamics.Dynamics
@@ -197,11 +199,14 @@ def dynamics_html(dyn, figs: Sequence[str] = (),  # noqa: ANN001 - dynamics.Dyna
     if dyn is None:
         return f"<h2>Dynamics</h2><p>{escape(note)}</p>" if note else ""
     head = ("lift-off (s)", "lift-off v (m/s)", "apex (mm)", "distance (mm)", "peak (bw)",
-            "bounces", "limit hits", "centroid–foot line at touchdown (°)", "stable")
+            "bounces", "limit hits", "centroid–foot line at touchdown (°)",
+            "pam plan's K_F error (%)", "stable")
     out = ["<h2>Dynamics</h2><p>The leg simulated in MuJoCo (pamleg.sim: the MJCF model of "
            "`pamleg mjcf`, each muscle's tension from pamleg's force law) under both "
            "controllers: <em>impedance</em>, ideal joint torques that realise the planned "
-           "K_q exactly, and <em>pam</em>, the muscles at the planned pressures.  Stable is "
+           "K_q exactly, and <em>pam</em>, the muscles at the planned pressures (which "
+           "realise the ellipse only as far as the pressure bounds allow: the K_F error "
+           "column).  Stable is "
            "defined in docs/simulation.md; each failed criterion is listed with its "
            "measured value.</p>"]
     j0 = next((r.result for r in dyn.jumps if r.result is not None), None)
@@ -212,9 +217,9 @@ def dynamics_html(dyn, figs: Sequence[str] = (),  # noqa: ANN001 - dynamics.Dyna
         v = p["liftoff_velocity"]
         rows.append(["planned", f"{float(j0.motion.t[-1]):.3f}", f"({v[0]:.3f}, {v[1]:.3f})",
                      f"{1e3 * p['apex_height']:.1f}", f"{1e3 * p['distance']:.1f}"]
-                    + ["–"] * 5)
+                    + ["–"] * 6)
     rows += [[f"achieved, {r.controller}"] + _run_cells(r) for r in dyn.jumps]
-    out.append(_table(("",) + head, rows, num=[False] + [True] * 8))
+    out.append(_table(("",) + head, rows, num=[False] + [True] * 9))
     items = []
     for r in dyn.jumps:
         extra = ""
@@ -237,7 +242,7 @@ def dynamics_html(dyn, figs: Sequence[str] = (),  # noqa: ANN001 - dynamics.Dyna
             first = r.reasons[0] if r.reasons else ""
             rows.append([label, r.ellipse(), r.controller] + _run_cells(r) + [first])
     out.append(_table(("set", "take-off ellipse", "controller") + head + ("first reason",),
-                      rows, num=[False] * 3 + [True] * 8 + [False, False]))
+                      rows, num=[False] * 3 + [True] * 9 + [False, False]))
     return "".join(out) + "".join(figs)
 
 
