@@ -205,21 +205,27 @@ class JumpResult:
 
 
 class _Recorder:
-    """Preallocated rows of the trajectory."""
+    """Preallocated rows of the trajectory.
 
-    def __init__(self, s: Simulator, n: int):
+    With ``full=False`` only the rows :func:`landing_metrics` reads are kept
+    (a landing study's trials); :meth:`trajectory` then leaves the drawing
+    fields (points, muscles, pressures, torques) empty.
+    """
+
+    _DRAWING = ("xpos", "sites", "pressure", "tension", "torque")
+
+    def __init__(self, s: Simulator, n: int, *, full: bool = True):
         m, sim = s.model, s.sim
         M = len(sim.leg.muscle_names)
-        self.s, self.n, self.k = s, n, 0
+        self.s, self.n, self.k, self.full = s, n, 0, full
         self.t = np.empty(n)
         self.qpos = np.empty((n, m.nq))
         self.qvel = np.empty((n, m.nv))
         self.foot = np.empty((n, 3))
-        self.xpos = np.empty((n, m.nbody, 3))
-        self.sites = np.empty((n, m.nsite, 3))
-        self.pressure = np.empty((n, M))
-        self.tension = np.empty((n, M))
-        self.torque = np.empty((n, 2))
+        shapes = {"xpos": (m.nbody, 3), "sites": (m.nsite, 3), "pressure": (M,),
+                  "tension": (M,), "torque": (2,)}
+        for name, shape in shapes.items():
+            setattr(self, name, np.empty((n if full else 0,) + shape))
         self.grf = np.empty((n, 2))
         self.on = np.zeros(n, bool)
         self.trunk = np.zeros(n, bool)
@@ -231,8 +237,8 @@ class _Recorder:
         need = self.k + max(int(more), 0) + 1
         if need <= self.n:
             return
-        for name in ("t", "qpos", "qvel", "foot", "xpos", "sites", "pressure", "tension",
-                     "torque", "grf", "on", "trunk", "phase"):
+        names = ("t", "qpos", "qvel", "foot", "grf", "on", "trunk", "phase")
+        for name in names + (self._DRAWING if self.full else ()):
             old = getattr(self, name)
             new = np.zeros((need,) + old.shape[1:], old.dtype)
             new[:self.k] = old[:self.k]
@@ -246,11 +252,12 @@ class _Recorder:
         self.qpos[k] = d.qpos
         self.qvel[k] = d.qvel
         self.foot[k] = self._foot_xpos
-        self.xpos[k] = d.xpos
-        self.sites[k] = d.site_xpos
-        self.pressure[k] = s.pressure
-        self.tension[k] = s.tension
-        self.torque[k] = (0.0, 0.0) if torque is None else torque
+        if self.full:
+            self.xpos[k] = d.xpos
+            self.sites[k] = d.site_xpos
+            self.pressure[k] = s.pressure
+            self.tension[k] = s.tension
+            self.torque[k] = (0.0, 0.0) if torque is None else torque
         self.grf[k] = c.force
         self.on[k] = c.on_ground
         self.trunk[k] = c.trunk
@@ -262,23 +269,29 @@ class _Recorder:
         k, sim = self.k, self.s.sim
         qa, va = sim.joint_qpos, sim.joint_dof
         pitch = (self.qpos[:k, qa["trunk_pitch"]] if "trunk_pitch" in qa else np.zeros(k))
-        m = sim.model
-        body = [m.body(name).id for name in ("trunk", "shank", "foot")]
-        points = np.stack([self.xpos[:k, body[0]], self.xpos[:k, body[1]],
-                           self.xpos[:k, body[2]], self.foot[:k]], axis=1)[..., [0, 2]]
-        ends = [[m.site(f"{n}_origin").id, m.site(f"{n}_insertion").id]
-                for n in sim.leg.muscle_names]
-        muscle_points = self.sites[:k][:, np.array(ends, dtype=np.intp).reshape(-1, 2)][
-            ..., [0, 2]] if ends else np.zeros((k, 0, 2, 2))
+        M = len(sim.leg.muscle_names)
+        if self.full:
+            m = sim.model
+            body = [m.body(name).id for name in ("trunk", "shank", "foot")]
+            points = np.stack([self.xpos[:k, body[0]], self.xpos[:k, body[1]],
+                               self.xpos[:k, body[2]], self.foot[:k]], axis=1)[..., [0, 2]]
+            ends = [[m.site(f"{n}_origin").id, m.site(f"{n}_insertion").id]
+                    for n in sim.leg.muscle_names]
+            muscle_points = self.sites[:k][:, np.array(ends, dtype=np.intp).reshape(-1, 2)][
+                ..., [0, 2]] if ends else np.zeros((k, 0, 2, 2))
+            drawn = (points, muscle_points, self.pressure[:k].copy(), self.tension[:k].copy(),
+                     self.torque[:k].copy())
+        else:  # the metrics' rows only
+            drawn = (np.zeros((k, 0, 2)), np.zeros((k, 0, 2, 2)), np.zeros((k, M)),
+                     np.zeros((k, M)), np.zeros((k, 2)))
         return Trajectory(
             names=sim.leg.muscle_names, t=self.t[:k].copy(),
             q=self.qpos[:k][:, [qa["knee"], qa["hip"]]],
             qd=self.qvel[:k][:, [va["knee"], va["hip"]]],
             trunk=self.qpos[:k][:, [qa["trunk_x"], qa["trunk_z"]]],
             trunk_velocity=self.qvel[:k][:, [va["trunk_x"], va["trunk_z"]]],
-            pitch=pitch, foot=self.foot[:k][:, [0, 2]], points=points,
-            muscle_points=muscle_points, pressure=self.pressure[:k].copy(),
-            tension=self.tension[:k].copy(), joint_torque=self.torque[:k].copy(),
+            pitch=pitch, foot=self.foot[:k][:, [0, 2]], points=drawn[0],
+            muscle_points=drawn[1], pressure=drawn[2], tension=drawn[3], joint_torque=drawn[4],
             ground_force=self.grf[:k].copy(), on_ground=self.on[:k].copy(),
             trunk_contact=self.trunk[:k].copy(), phase=self.phase[:k].copy())
 

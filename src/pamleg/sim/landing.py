@@ -241,58 +241,6 @@ def landing_pressures(leg: Leg, knee: ArrayLike, hip: ArrayLike, a: ArrayLike, b
     return solve_pressures(leg, knee, hip, J, K_q, torque_needed=tau, requested=requested)
 
 
-class _MetricsRecorder:
-    """The rows :func:`pamleg.sim.jump.landing_metrics` reads, and no more (a study's trials).
-
-    Same interface as the jump's full recorder; its :meth:`trajectory` leaves
-    the drawing fields (points, muscles, pressures, torques) empty.
-    """
-
-    def __init__(self, s: Simulator, n: int):
-        m = s.model
-        self.s, self.n, self.k = s, n, 0
-        self.t = np.empty(n)
-        self.qpos = np.empty((n, m.nq))
-        self.qvel = np.empty((n, m.nv))
-        self.foot = np.empty((n, 3))
-        self.grf = np.empty((n, 2))
-        self.on = np.zeros(n, bool)
-        self.trunk = np.zeros(n, bool)
-        self.phase = np.empty(n, np.int8)
-        self._foot_xpos = s.data.site_xpos[s.sim.foot_site]
-
-    def record(self, phase: int, torque: tuple[float, float] | None) -> bool:
-        d, k = self.s.data, self.k
-        c = self.s.contact()
-        self.t[k] = d.time
-        self.qpos[k] = d.qpos
-        self.qvel[k] = d.qvel
-        self.foot[k] = self._foot_xpos
-        self.grf[k] = c.force
-        self.on[k] = c.on_ground
-        self.trunk[k] = c.trunk
-        self.phase[k] = phase
-        self.k = k + 1
-        return c.on_ground
-
-    def trajectory(self) -> Trajectory:
-        k, sim = self.k, self.s.sim
-        qa, va = sim.joint_qpos, sim.joint_dof
-        M = len(sim.leg.muscle_names)
-        pitch = (self.qpos[:k, qa["trunk_pitch"]] if "trunk_pitch" in qa else np.zeros(k))
-        return Trajectory(
-            names=sim.leg.muscle_names, t=self.t[:k].copy(),
-            q=self.qpos[:k][:, [qa["knee"], qa["hip"]]],
-            qd=self.qvel[:k][:, [va["knee"], va["hip"]]],
-            trunk=self.qpos[:k][:, [qa["trunk_x"], qa["trunk_z"]]],
-            trunk_velocity=self.qvel[:k][:, [va["trunk_x"], va["trunk_z"]]],
-            pitch=pitch, foot=self.foot[:k][:, [0, 2]], points=np.zeros((k, 0, 2)),
-            muscle_points=np.zeros((k, 0, 2, 2)), pressure=np.zeros((k, M)),
-            tension=np.zeros((k, M)), joint_torque=np.zeros((k, 2)),
-            ground_force=self.grf[:k].copy(), on_ground=self.on[:k].copy(),
-            trunk_contact=self.trunk[:k].copy(), phase=self.phase[:k].copy())
-
-
 def _start(s: Simulator, state: TouchdownState, q: NDArray, pressure: NDArray | None) -> None:
     sim, d = s.sim, s.data
     s.reset(q[0], q[1], foot_at=state.foot, pressure=pressure)
@@ -365,7 +313,7 @@ def land(sim: SimModel, state: TouchdownState, a: float, b: float, theta_e: floa
         vx, vz = va["trunk_x"], va["trunk_z"]
         n_wait = int(math.ceil(TOUCHDOWN_WAIT / dt))
         n_land = int(math.ceil(st.landing_time / dt))
-        rec = (_Recorder if keep_trajectory else _MetricsRecorder)(s, 2 + n_wait + n_land)
+        rec = _Recorder(s, 2 + n_wait + n_land, full=keep_trajectory)
         on = rec.record(1, None)
         touchdown = 0 if on else None
         hold = float(st.settle_hold)
