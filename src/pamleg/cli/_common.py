@@ -23,10 +23,11 @@ import numpy as np
 from ..errors import LegError, PamlegError
 from ..leg import SHIPPED_LEGS, Leg, load_leg, reference_leg, shipped_leg
 from ..model.ranges import ANGLE_DEG, POSTURE_DEG, SEMI_AXIS, Range
+from ..output import OutputError, check_output_dir
 
 __all__ = ["CommandTable", "NonFiniteResult", "ellipse_args", "emit_json", "leg_from_args",
-           "matrix_text", "num", "posture_args", "posture_from_args", "ranged", "say", "text_table",
-           "to_jsonable"]
+           "matrix_text", "num", "out_from_args", "posture_args", "posture_from_args",
+           "ranged", "say", "text_table", "to_jsonable"]
 
 
 @dataclass
@@ -176,6 +177,34 @@ def ranged(r: Range) -> Callable[[str], float]:
 
     parse.__name__ = "number"  # argparse names the type in its messages
     return parse
+
+
+def out_from_args(args: argparse.Namespace) -> Path | None:
+    """The checked folder of ``--out DIR``, or None without the flag.
+
+    Checked before any work (:func:`pamleg.output.check_output_dir`: nothing
+    is created until the run's files are swapped in).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With ``out``.
+
+    Returns
+    -------
+    Path or None
+
+    Raises
+    ------
+    PamlegError
+        ``--out: ...`` saying which folder and why it cannot be used.
+    """
+    if args.out is None:
+        return None
+    try:
+        return check_output_dir(args.out)
+    except OutputError as exc:
+        raise PamlegError(f"--out: {exc}") from None
 
 
 def leg_from_args(args: argparse.Namespace) -> Leg:

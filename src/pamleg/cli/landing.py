@@ -30,10 +30,10 @@ from pathlib import Path
 from ..errors import PlanError
 from ..leg import SHIPPED_LEGS
 from ..model import ranges as R
-from ..output import OutputError, check_output_dir, csv_bytes, render_artifact, write_output
+from ..output import OutputError, csv_bytes, render_artifact, write_output
 from ..sim.control import CONTROLLERS
 from ..sim.landing import LandingGrid, LandingStudy, landing_study
-from ._common import CommandTable, leg_from_args, ranged, say, to_jsonable
+from ._common import CommandTable, leg_from_args, out_from_args, ranged, say, to_jsonable
 
 __all__ = ["COMMANDS", "DEFAULT_GRID", "QUICK_GRID"]
 
@@ -135,12 +135,7 @@ def _files(study: LandingStudy, text: str) -> dict[str, bytes]:
          "of landing ellipses (theta_e x a/b x scale x touchdown hip offset x controller)",
          _cfg)
 def _cmd_landing_study(args: argparse.Namespace) -> int:
-    out: Path | None = None
-    if args.out is not None:
-        try:
-            out = check_output_dir(args.out)
-        except OutputError as exc:
-            raise PlanError(f"--out: {exc}") from None
+    out = out_from_args(args)
     leg = leg_from_args(args)
     grid = _grid(args)
     n = grid.size(leg)

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.ranges import TORQUE_WEIGHT
-from ..output import OutputError, check_output_dir, render_artifact, write_output
+from ..output import OutputError, render_artifact, write_output
 from ..plan import PlanError, StiffnessPlan, load_schedule_csv, plan_takeoff_stiffness
 from ..planning import PressurePlan, plan_takeoff_pressures
 from ._common import (
@@ -43,6 +43,7 @@ from ._common import (
     emit_json,
     leg_from_args,
     num,
+    out_from_args,
     ranged,
     say,
     text_table,
@@ -287,12 +288,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         raise PlanError("give --a, --b and --theta-e-deg together (or a --schedule)")
     if all(given) and args.schedule is not None:
         raise PlanError("give either --a/--b/--theta-e-deg or --schedule, not both")
-    out = None
-    if args.out is not None:
-        try:
-            out = check_output_dir(args.out)
-        except OutputError as exc:
-            raise PlanError(f"--out: {exc}") from None
+    out = out_from_args(args)
     leg = leg_from_args(args)
     schedule = load_schedule_csv(args.schedule) if args.schedule is not None else None
     if not all(given) and schedule is None and leg.plan is None:

@@ -10,12 +10,13 @@ import numpy as np
 
 from ..errors import PamlegError
 from ..model.ranges import GRID_RATIO, SEMI_AXIS
-from ..output import OutputError, check_output_dir, render_artifact, write_output
+from ..output import OutputError, render_artifact, write_output
 from ..studies.realisable import ENTRY_NAMES, realisable_set
 from ._common import (
     CommandTable,
     emit_json,
     leg_from_args,
+    out_from_args,
     posture_args,
     posture_from_args,
     ranged,
@@ -46,12 +47,7 @@ def _cfg(p: argparse.ArgumentParser) -> None:
          "in K11, K12, K22) and the foot ellipses it realises exactly at a posture", _cfg)
 def _cmd_realisable(args: argparse.Namespace) -> int:
     scale, max_ratio = args.scale, args.max_ratio
-    out = None
-    if args.out is not None:
-        try:
-            out = check_output_dir(args.out)
-        except OutputError as exc:
-            raise PamlegError(f"--out: {exc}") from None
+    out = out_from_args(args)
     leg = leg_from_args(args)
     if scale is None:
         if leg.study is None:

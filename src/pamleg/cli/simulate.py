@@ -26,16 +26,23 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import PlanError
-from ..output import OutputError, check_output_dir, csv_bytes, render_artifact, write_output
+from ..output import OutputError, csv_bytes, render_artifact, write_output
 from ..planning.schedule import load_schedule_csv
 from ..sim.control import CONTROLLERS
 from ..sim.jump import JumpResult, simulate_jump
-from ._common import CommandTable, ellipse_args, emit_json, leg_from_args, say, text_table
+from ._common import (
+    CommandTable,
+    ellipse_args,
+    emit_json,
+    leg_from_args,
+    out_from_args,
+    say,
+    text_table,
+)
 
 __all__ = ["COMMANDS"]
 
@@ -116,12 +123,7 @@ def _files(r: JumpResult) -> dict[str, bytes]:
 @command("simulate", "take-off, flight and landing of the leg in MuJoCo, with pamleg's muscle "
          "forces (or ideal joint torques), and the landing's stability", _cfg)
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    out: Path | None = None
-    if args.out is not None:
-        try:
-            out = check_output_dir(args.out)
-        except OutputError as exc:
-            raise PlanError(f"--out: {exc}") from None
+    out = out_from_args(args)
     leg = leg_from_args(args)
     a, b, th, schedule = _ellipse(args, leg)
     r = simulate_jump(leg, a, b, th, schedule=schedule, controller=args.controller,
