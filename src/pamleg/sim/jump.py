@@ -204,6 +204,37 @@ class JumpResult:
 # --------------------------------------------------------------------------- running
 
 
+def landing_step(s: Simulator, ctl: ImpedanceController | None, cmd: NDArray | None,
+                 rec: _Recorder) -> NDArray | None:
+    """One landing step: the pressures `cmd` (``ctl`` None) or the impedance landing torque.
+
+    Parameters
+    ----------
+    s : Simulator
+    ctl : ImpedanceController or None
+        The impedance controller; None to hold the muscles at `cmd`.
+    cmd : ndarray, Pa, ``(M,)``, or None
+    rec : _Recorder
+        Its last row says whether the foot was on the ground (a bounce: the
+        flying leg's damping while the foot is off it).
+
+    Returns
+    -------
+    ndarray, N m, ``(2,)``, or None
+        The joint torque applied (None with the muscles).
+    """
+    if ctl is None:
+        s.step(cmd)
+        return None
+    qa, va = s.sim.joint_qpos, s.sim.joint_dof
+    q, qd = s.data.qpos, s.data.qvel
+    torque = ctl.landing_torque(np.array([q[qa["knee"]], q[qa["hip"]]]),
+                                np.array([qd[va["knee"]], qd[va["hip"]]]),
+                                flying=not rec.on[rec.k - 1])
+    s.step(None, torque)
+    return torque
+
+
 class _Recorder:
     """Preallocated rows of the trajectory.
 
@@ -436,15 +467,7 @@ def _simulate(leg: Leg, a: float | None, b: float | None, theta_e: float | None,
     # ---- landing: until settled (speed below settle_speed for `hold`) or landing_time
     below = 0.0
     for _ in range(n_land):
-        if pam:
-            s.step(cmd)
-            torque = None
-        else:
-            # a bounce: the flying leg's damping while the foot is off the ground
-            torque = ctl.landing_torque(np.array([qpos[ik], qpos[ih]]),
-                                        np.array([qvel[vk], qvel[vh]]),
-                                        flying=not rec.on[rec.k - 1])
-            s.step(None, torque)
+        torque = landing_step(s, None if pam else ctl, cmd, rec)
         rec.record(2, torque)
         if math.hypot(qvel[vx], qvel[vz]) < st.settle_speed:
             below += dt

@@ -50,7 +50,7 @@ from ..planning import PressurePlan, solve_pressures
 from ..planning.loads import joint_torque_from_force
 from .control import CONTROLLERS, ImpedanceController, torque_by_default
 from .engine import SimulationError, Simulator, quiet_mujoco, sim_settings
-from .jump import JumpResult, Trajectory, _Recorder, landing_metrics, simulate_jump
+from .jump import JumpResult, Trajectory, _Recorder, landing_metrics, landing_step, simulate_jump
 from .mjcf import SimModel, build_model
 
 __all__ = ["MAP_NEAR_90_DEG", "MATTERS", "TOUCHDOWN_WAIT", "LandingGrid", "LandingResult",
@@ -308,8 +308,7 @@ def land(sim: SimModel, state: TouchdownState, a: float, b: float, theta_e: floa
             ctl = ImpedanceController.for_landing(sim, q, foot_stiffness(a, b, theta_e))
         _start(s, state, q, cmd)
         qa, va = sim.joint_qpos, sim.joint_dof
-        qpos, qvel = s.data.qpos, s.data.qvel
-        ik, ih, vk, vh = qa["knee"], qa["hip"], va["knee"], va["hip"]
+        qvel = s.data.qvel
         vx, vz = va["trunk_x"], va["trunk_z"]
         n_wait = int(math.ceil(TOUCHDOWN_WAIT / dt))
         n_land = int(math.ceil(st.landing_time / dt))
@@ -319,14 +318,7 @@ def land(sim: SimModel, state: TouchdownState, a: float, b: float, theta_e: floa
         hold = float(st.settle_hold)
         below = 0.0
         for _ in range(n_wait + n_land):
-            if ctl is None:
-                s.step(cmd)
-                torque = None
-            else:
-                torque = ctl.landing_torque(np.array([qpos[ik], qpos[ih]]),
-                                            np.array([qvel[vk], qvel[vh]]),
-                                            flying=not rec.on[rec.k - 1])
-                s.step(None, torque)
+            torque = landing_step(s, ctl, cmd, rec)
             if touchdown is None:
                 if rec.record(1, torque):
                     touchdown = rec.k - 1
