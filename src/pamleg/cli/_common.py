@@ -25,9 +25,9 @@ from ..leg import SHIPPED_LEGS, Leg, load_leg, reference_leg, shipped_leg
 from ..model.ranges import ANGLE_DEG, POSTURE_DEG, SEMI_AXIS, Range
 from ..output import OutputError, check_output_dir
 
-__all__ = ["CommandTable", "NonFiniteResult", "ellipse_args", "emit_json", "leg_from_args",
-           "matrix_text", "num", "out_from_args", "posture_args", "posture_from_args",
-           "ranged", "say", "text_table", "to_jsonable"]
+__all__ = ["CommandTable", "NonFiniteResult", "ellipse_args", "ellipse_given", "emit_json",
+           "leg_from_args", "matrix_text", "num", "out_from_args", "posture_args",
+           "posture_from_args", "ranged", "say", "text_table", "to_jsonable"]
 
 
 @dataclass
@@ -389,6 +389,32 @@ def ellipse_args(p: argparse.ArgumentParser, *, required: bool) -> None:
                    help="ellipse angle theta_e of Eqs. (17)/(20), deg: the a-axis points "
                         "at -theta_e from the x axis (ERRATA 5); within "
                         f"{ANGLE_DEG.text()}")
+
+
+def ellipse_given(args: argparse.Namespace) -> bool:
+    """True if ``--a``, ``--b`` and ``--theta-e-deg`` give a constant ellipse.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With ``a``, ``b``, ``theta_e_deg`` (:func:`ellipse_args`) and ``schedule``.
+
+    Returns
+    -------
+    bool
+        False when none of the three is given.
+
+    Raises
+    ------
+    PamlegError
+        Some of the three but not all, or all three beside ``--schedule``.
+    """
+    given = [v is not None for v in (args.a, args.b, args.theta_e_deg)]
+    if any(given) and not all(given):
+        raise PamlegError("give --a, --b and --theta-e-deg together (or a --schedule)")
+    if all(given) and args.schedule is not None:
+        raise PamlegError("give either --a/--b/--theta-e-deg or --schedule, not both")
+    return all(given)
 
 
 def posture_from_args(args: argparse.Namespace, leg: Leg) -> tuple[float, float]:

@@ -40,6 +40,7 @@ from ..planning import PressurePlan, plan_takeoff_pressures
 from ._common import (
     CommandTable,
     ellipse_args,
+    ellipse_given,
     emit_json,
     leg_from_args,
     num,
@@ -283,15 +284,11 @@ def _print_table(plan: StiffnessPlan) -> None:
          _cfg_plan)
 def _cmd_plan(args: argparse.Namespace) -> int:
     a, b, th = args.a, args.b, args.theta_e_deg
-    given = [v is not None for v in (a, b, th)]
-    if any(given) and not all(given):
-        raise PlanError("give --a, --b and --theta-e-deg together (or a --schedule)")
-    if all(given) and args.schedule is not None:
-        raise PlanError("give either --a/--b/--theta-e-deg or --schedule, not both")
+    constant = ellipse_given(args)
     out = out_from_args(args)
     leg = leg_from_args(args)
     schedule = load_schedule_csv(args.schedule) if args.schedule is not None else None
-    if not all(given) and schedule is None and leg.plan is None:
+    if not constant and schedule is None and leg.plan is None:
         raise PlanError("no foot stiffness ellipse: give --a, --b and --theta-e-deg, or "
                         f"--schedule CSV, or a [plan] table in {leg.source}")
     torque_weight = args.torque_weight

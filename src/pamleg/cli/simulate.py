@@ -37,6 +37,7 @@ from ..sim.jump import JumpResult, simulate_jump
 from ._common import (
     CommandTable,
     ellipse_args,
+    ellipse_given,
     emit_json,
     leg_from_args,
     out_from_args,
@@ -67,14 +68,8 @@ def _cfg(p: argparse.ArgumentParser) -> None:
 
 
 def _ellipse(args: argparse.Namespace, leg) -> tuple:  # noqa: ANN001 - Leg
-    a, b, th = args.a, args.b, args.theta_e_deg
-    given = [v is not None for v in (a, b, th)]
-    if any(given) and not all(given):
-        raise PlanError("give --a, --b and --theta-e-deg together (or a --schedule)")
-    if all(given) and args.schedule is not None:
-        raise PlanError("give either --a/--b/--theta-e-deg or --schedule, not both")
-    if all(given):
-        return a, b, math.radians(th), None
+    if ellipse_given(args):
+        return args.a, args.b, math.radians(args.theta_e_deg), None
     if args.schedule is not None:
         return None, None, None, load_schedule_csv(args.schedule)
     if leg.plan is not None:
