@@ -23,6 +23,9 @@ import pytest
 
 import pamleg
 
+#: The measured DMSP-10-250 force map shipped in the package (Martens & Boblan 2017).
+DMSP10_MAP = Path(pamleg.__file__).parent / "data" / "festo-dmsp-10-250-force-map.csv"
+
 #: A physically sensible dog-sized leg.  Both rest lengths are chosen so that
 #: every muscle state is ``ok`` over the whole joint range: the knee PAM spans
 #: 0.167-0.220 m (contraction -0.2 % to 24 %, inside max_contraction = 25 %),

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["LegError", "PamlegError", "PlanError", "SingularPostureError"]
+__all__ = ["ForceDataError", "LegError", "PamlegError", "PlanError", "SingularPostureError"]
 
 
 class PamlegError(ValueError):
@@ -39,3 +39,7 @@ class SingularPostureError(PamlegError):
 
 class PlanError(PamlegError):
     """A stiffness plan that cannot be made from the input (ellipse, schedule)."""
+
+
+class ForceDataError(PamlegError):
+    """A measured force map (CSV) that is missing, malformed or unphysical."""

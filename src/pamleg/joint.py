@@ -20,12 +20,13 @@ pressure.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .muscle import chou_force, chou_force_slope, muscle_state, state_names
+from .forcelaw import get_law
+from .muscle import state_names
 
 if TYPE_CHECKING:  # pragma: no cover
     from .model.legacy import PAM, JointGeometry
@@ -218,6 +219,25 @@ class JointResult:
 
 
 @dataclass(frozen=True)
+class _JointMuscle:
+    """One joint's PAM as the force laws see a muscle: ``[pam]`` with the joint's ``l0``."""
+
+    l0: float
+    d0: float
+    alpha0: float
+    p_max: float
+    max_contraction: float
+    law: str
+    law_params: object
+
+
+def _law(joint: JointGeometry, pam: PAM) -> tuple[Any, list[_JointMuscle]]:
+    """The force law of `pam` and the one-muscle list its methods take."""
+    return get_law(pam.law), [_JointMuscle(joint.l0, pam.d0, pam.alpha0, pam.p_max,
+                                          pam.max_contraction, pam.law, pam.law_params)]
+
+
+@dataclass(frozen=True)
 class JointPosture:
     """A joint's muscle geometry at given angles, to be evaluated at any pressure.
 
@@ -251,9 +271,12 @@ class JointPosture:
         -------
         c_exact, c_paper : ndarray, N m/(rad Pa)
         """
-        j, pam, l = self.joint, self.pam, self.length
-        unit_f = chou_force(l, 1.0, j.l0, pam.d0, pam.alpha0)
-        unit_s = chou_force_slope(l, 1.0, j.l0, pam.d0, pam.alpha0)
+        j, l = self.joint, self.length
+        law, muscle = _law(j, self.pam)
+        F0, unit_f, dF0, unit_s = (a[..., 0] for a in law.affine_coefficients(l[..., None],
+                                                                              muscle))
+        if np.any(F0 != 0.0) or np.any(dF0 != 0.0):
+            raise TypeError(f"force law {law.name!r} has tension at zero pressure")
         return (exact_stiffness(unit_f, unit_s, self.moment_arm, self.curvature, 0.0),
                 paper_stiffness(unit_s, self.moment_arm, j.arm, 0.0))
 
@@ -273,8 +296,9 @@ class JointPosture:
         theta, l, dl, d2l, pressure = np.broadcast_arrays(
             self.angle, self.length, self.moment_arm, self.curvature,
             np.asarray(pressure, dtype=float))
-        force = chou_force(l, pressure, j.l0, pam.d0, pam.alpha0)
-        slope = chou_force_slope(l, pressure, j.l0, pam.d0, pam.alpha0)
+        law, muscle = _law(j, pam)
+        force = law.force(l[..., None], pressure[..., None], muscle)[..., 0]
+        slope = law.force_length_slope(l[..., None], pressure[..., None], muscle)[..., 0]
         torque_pam = -force * dl
         torque_spring = -j.k * (theta - j.spring_rest)
         return JointResult(
@@ -289,7 +313,7 @@ class JointPosture:
             torque_spring=torque_spring,
             stiffness=exact_stiffness(force, slope, dl, d2l, j.k),
             stiffness_paper=paper_stiffness(slope, dl, j.arm, j.k),
-            state=muscle_state(l, pressure, j.l0, pam.alpha0, pam.p_max, pam.max_contraction),
+            state=law.state(l[..., None], pressure[..., None], muscle)[..., 0],
         )
 
 

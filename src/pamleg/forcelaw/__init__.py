@@ -9,13 +9,19 @@ from __future__ import annotations
 from collections.abc import Mapping
 from types import MappingProxyType
 
-from .base import ForceLaw, parameter
+from .base import ForceLaw, LawParameter, law_parameter, parameter
 from .chou import ChouLaw
+from .contraction import ContractionLaw
+from .map import MapLaw
+from .sarosi import SarosiLaw
+from .tondu import TonduLaw
 
-__all__ = ["LAWS", "ChouLaw", "ForceLaw", "get_law", "parameter"]
+__all__ = ["LAWS", "ChouLaw", "ContractionLaw", "ForceLaw", "LawParameter", "MapLaw",
+           "SarosiLaw", "TonduLaw", "get_law", "law_parameter", "parameter"]
 
 #: Registered force laws by name (read-only).
-LAWS: Mapping[str, ForceLaw] = MappingProxyType({law.name: law for law in (ChouLaw(),)})
+LAWS: Mapping[str, ForceLaw] = MappingProxyType(
+    {law.name: law for law in (ChouLaw(), TonduLaw(), SarosiLaw(), MapLaw())})
 
 
 def get_law(name: str) -> ForceLaw:
@@ -24,7 +30,7 @@ def get_law(name: str) -> ForceLaw:
     Parameters
     ----------
     name : str
-        E.g. ``'chou'``.
+        ``'chou'``, ``'tondu'``, ``'sarosi'`` or ``'map'``.
 
     Returns
     -------

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..model import Muscle
-from ..muscle import chou_force, chou_force_slope, muscle_state
+from ..muscle import chou_force, chou_force_slope, free_contraction, muscle_state
 from .base import ForceLaw, parameter
 
 __all__ = ["ChouLaw"]
@@ -30,6 +30,7 @@ class ChouLaw(ForceLaw):
 
     name: ClassVar[str] = "chou"
     pressure_affine: ClassVar[bool] = True
+    title: ClassVar[str] = "Chou & Hannaford (1996), Eq. (2) of the paper"
 
     @staticmethod
     def _params(muscles: Sequence[Muscle]) -> tuple[NDArray, NDArray, NDArray]:
@@ -85,6 +86,36 @@ class ChouLaw(ForceLaw):
         """
         unit = chou_force(length, 1.0, *self._params(muscles))
         return np.where(np.asarray(pressure, dtype=float) >= 0.0, unit, 0.0)
+
+    def force_length_pressure_slope(self, length: ArrayLike, pressure: ArrayLike,
+                                    muscles: Sequence[Muscle]) -> NDArray:
+        """``d2F/(dl dp)``: the length slope at 1 Pa where ``p >= 0``, else 0, N/(m Pa).
+
+        Parameters
+        ----------
+        length : array_like, m, ``(..., M)``
+        pressure : array_like, Pa, ``(..., M)``
+        muscles : sequence of Muscle, length ``M``
+
+        Returns
+        -------
+        ndarray, N/(m Pa)
+        """
+        unit = chou_force_slope(length, 1.0, *self._params(muscles))
+        return np.where(np.asarray(pressure, dtype=float) >= 0.0, unit, 0.0)
+
+    def free_contraction(self, muscles: Sequence[Muscle]) -> NDArray:
+        """``1 - sqrt(beta2/beta1)`` (:func:`pamleg.muscle.free_contraction`).
+
+        Parameters
+        ----------
+        muscles : sequence of Muscle, length ``M``
+
+        Returns
+        -------
+        ndarray, ``(M,)``
+        """
+        return free_contraction(parameter(muscles, "alpha0"))
 
     def state(self, length: ArrayLike, pressure: ArrayLike,
               muscles: Sequence[Muscle]) -> NDArray[np.int8]:

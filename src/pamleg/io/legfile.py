@@ -350,7 +350,8 @@ def _check_reach(leg: Leg) -> None:
         check_taut_somewhere(leg.source, joint.name, muscle, float(lengths.min()), longest)
 
 
-def leg_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Leg:
+def leg_from_dict(data: Mapping[str, Any], source: str = "<dict>",
+                  base_dir: str | Path | None = None) -> Leg:
     """Build and validate a :class:`Leg` from a parsed leg file.
 
     Parameters
@@ -359,6 +360,9 @@ def leg_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Leg:
         The TOML document as a mapping of tables.
     source : str
         Name used in error messages (the file path).
+    base_dir : str or Path, optional
+        Folder that relative paths (a ``map`` CSV) are relative to; by
+        default the current directory.
 
     Returns
     -------
@@ -369,6 +373,7 @@ def leg_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Leg:
     LegError
         On the first missing, unknown or invalid table or key.
     """
+    base_dir = None if base_dir is None else Path(base_dir)
     known = {*_REQUIRED_TABLES, *_LEGACY_TABLES, *_OPTIONAL_TABLES, *_MUSCLE_ARRAYS}
     unknown = sorted(set(data) - known)
     if unknown:
@@ -394,12 +399,14 @@ def leg_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Leg:
                 raise LegError(source, name, None, "table is missing")
             continue
         table = Table(source, name, data[name])
+        table.base_dir = base_dir
         parts[name] = reader(table)
         table.finish()
     pam = parts.get("pam")
-    pam_defaults = dataclasses.asdict(pam) if pam is not None else None
+    pam_defaults = ({f.name: getattr(pam, f.name) for f in dataclasses.fields(pam)}
+                    if pam is not None else None)
     if muscle_layout:
-        muscles = read_muscles(source, data["muscle"], pam_defaults)
+        muscles = read_muscles(source, data["muscle"], pam_defaults, base_dir)
         springs = read_springs(source, data.get("spring", []))
         limits = parts["limits"]
         check_muscle_paths(source, muscles, parts["segments"].l2,
@@ -439,7 +446,7 @@ def load_leg(path: str | Path) -> Leg:
         If the file is missing, is not TOML, or any table or key is invalid.
     """
     path = Path(path)
-    return _parse(_read_leg_text(path), str(path))
+    return _parse(_read_leg_text(path), str(path), path.parent)
 
 
 def _read_leg_text(path: Path) -> str:
@@ -480,7 +487,7 @@ def _read_leg_text(path: Path) -> str:
                        f"byte {exc.start})") from None
 
 
-def _parse(text: str, source: str) -> Leg:
+def _parse(text: str, source: str, base_dir: Path | None = None) -> Leg:
     # A UTF-8 byte-order mark (some Windows editors write one) is not TOML: drop it.
     text = text.removeprefix("\ufeff")
     try:
@@ -491,8 +498,11 @@ def _parse(text: str, source: str) -> Leg:
         raise LegError(source, None, None, "not a leg file: arrays or inline tables nested "
                        "too deeply for the TOML parser (a leg file nests only a few levels)"
                        ) from None
-    return leg_from_dict(data, source)
+    return leg_from_dict(data, source, base_dir)
 
+
+#: The folder of pamleg's data files: a shipped leg's relative paths start here.
+_DATA_DIR = Path(str(resources.files("pamleg").joinpath("data")))
 
 #: The legs pamleg ships (``pamleg leg --list``), name -> file in ``pamleg/data``.
 SHIPPED_LEGS: Mapping[str, str] = MappingProxyType({
@@ -543,7 +553,7 @@ def shipped_leg(name: str = "reference") -> Leg:
     -------
     Leg
     """
-    return _parse(shipped_leg_text(name), f"<{name} leg>")
+    return _parse(shipped_leg_text(name), f"<{name} leg>", _DATA_DIR)
 
 
 def reference_leg_text() -> str:

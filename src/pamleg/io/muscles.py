@@ -12,16 +12,18 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..errors import LegError
+from ..errors import ForceDataError, LegError
 from ..forcelaw import LAWS
 from ..geometry.paths import attachment_points, path_arrays
-from ..model import BODIES, JOINTS, Attachment, Muscle, Spring
+from ..model import BODIES, JOINTS, Attachment, LawParams, Muscle, Spring
 from ..model import ranges as R
-from ..muscle import STRETCH_TOLERANCE, MuscleState, free_contraction, state_names
+from ..muscle import STRETCH_TOLERANCE, MuscleState, state_names
+from .forcemap import force_map_from_data, read_force_data
 from .tables import Table
 
 __all__ = ["AXIS_CLEARANCE", "MAX_BRAID_DEG", "check_muscle_paths", "check_taut_somewhere",
@@ -38,8 +40,11 @@ _NAME = re.compile(r"^[A-Za-z0-9_-]+$")
 _PAM_KEYS = ("d0", "alpha0_deg", "p_max", "max_contraction")
 
 
-def pam_parameters(t: Table, defaults: Mapping[str, float] | None) -> dict[str, float]:
-    """``d0``, ``alpha0`` (rad), ``p_max``, ``max_contraction`` from `t`, else `defaults`.
+def pam_parameters(t: Table, defaults: Mapping[str, Any] | None) -> dict[str, Any]:
+    """``d0``, ``alpha0`` (rad), ``p_max``, ``max_contraction``, ``law``, ``law_params``.
+
+    Each from `t`, else from `defaults`; the law's own keys are inherited only
+    by a muscle of the same law as ``[pam]``.
 
     Parameters
     ----------
@@ -74,10 +79,82 @@ def pam_parameters(t: Table, defaults: Mapping[str, float] | None) -> dict[str, 
     else:
         t.used.add("alpha0_deg")
         alpha0 = d["alpha0"]
-    return {"d0": d0, "alpha0": alpha0,
-            "p_max": get("p_max", "p_max", positive=True, within=R.P_MAX),
-            "max_contraction": get("max_contraction", "max_contraction", positive=True,
-                                   below=1.0, within=R.MAX_CONTRACTION)}
+    out: dict[str, Any] = {
+        "d0": d0, "alpha0": alpha0,
+        "p_max": get("p_max", "p_max", positive=True, within=R.P_MAX),
+        "max_contraction": get("max_contraction", "max_contraction", positive=True,
+                               below=1.0, within=R.MAX_CONTRACTION)}
+    out["law"], out["law_params"] = _law(t, d, out)
+    return out
+
+
+def _law(t: Table, defaults: Mapping[str, Any], common: Mapping[str, Any]
+         ) -> tuple[str, LawParams]:
+    """The table's ``law`` and that law's own keys (docs/force-laws.md), else `defaults`'."""
+    default_law = defaults.get("law", "chou")
+    law_name = t.string("law", default_law, choices=tuple(LAWS))
+    law = LAWS[law_name]
+    inherited = defaults.get("law_params", LawParams()) if law_name == default_law else LawParams()
+    params: dict[str, Any] = {}
+    for spec in law.parameters:
+        if spec.key in t.data or spec.key not in inherited:
+            if spec.key not in t.data:
+                raise t.fail(spec.key, f"missing (law {law_name!r} needs {spec.key}, "
+                             f"{spec.unit}: {spec.doc})")
+            params[spec.key] = t.number(spec.key, within=spec.within)
+        else:
+            params[spec.key] = inherited[spec.key]
+    if law_name == "map":
+        params["map"] = _force_map(t, inherited)
+        if common["p_max"] > params["map"].p_max * (1 + 1e-12):
+            raise t.fail("p_max", f"{common['p_max']:g} Pa is above the highest pressure the "
+                         f"map measured ({params['map'].p_max:g} Pa); the map law does not "
+                         "extrapolate in pressure")
+    lp = LawParams(params)
+    if law_name == "sarosi":
+        _check_no_tension_at_zero_pressure(t, law, lp, common)
+    return law_name, lp
+
+
+def _force_map(t: Table, inherited: Mapping[str, Any]):  # noqa: ANN202 - ForceMap
+    """The ``map`` CSV (relative to the leg file) and its ``map_rest_length``."""
+    if "map" not in t.data and "map" in inherited:
+        if "map_rest_length" in t.data:
+            raise t.fail("map_rest_length", "give it with the map it belongs to (this table "
+                         "uses [pam]'s map)")
+        return inherited["map"]
+    name = t.string("map")
+    rest = t.optional_number("map_rest_length", positive=True, within=R.LENGTH)
+    path = Path(name)
+    if not path.is_absolute() and t.base_dir is not None:
+        path = t.base_dir / path
+    try:
+        return force_map_from_data(read_force_data(path), rest, source=name)
+    except ForceDataError as exc:
+        raise t.fail("map", str(exc)) from None
+
+
+def _check_no_tension_at_zero_pressure(t: Table, law: Any, lp: LawParams,
+                                       common: Mapping[str, Any]) -> None:
+    """Sárosi's ``b exp(c eps) + f`` must be <= 0 wherever the muscle may be."""
+    eps = np.linspace(-STRETCH_TOLERANCE, common["max_contraction"], 201)[:, None]
+    probe = _Probe(lp, common)
+    S = law.surface(eps, np.zeros_like(eps), [probe])[0][:, 0]
+    if np.any(S > 1e-9):
+        i = int(np.argmax(S))
+        raise t.fail("f", f"the law gives {S[i]:.3g} N of tension at zero pressure (b exp(c "
+                     f"eps) + f > 0 at contraction {eps[i, 0]:.3g}); a muscle gives none "
+                     "without pressure")
+
+
+class _Probe:
+    """The parameters of a muscle being read, for evaluating its law before it exists."""
+
+    def __init__(self, law_params: LawParams, common: Mapping[str, Any]):
+        self.law_params = law_params
+        self.l0 = 1.0
+        for k, v in common.items():
+            setattr(self, k, v)
 
 
 def _attachment(t: Table, key: str) -> Attachment:
@@ -98,8 +175,8 @@ def _attachment(t: Table, key: str) -> Attachment:
     return Attachment(body, along, across)
 
 
-def read_muscles(source: str, tables: Any, pam: Mapping[str, float] | None
-                 ) -> tuple[Muscle, ...]:
+def read_muscles(source: str, tables: Any, pam: Mapping[str, Any] | None,
+                 base_dir: Path | None = None) -> tuple[Muscle, ...]:
     """Read the ``[[muscle]]`` array of tables.
 
     Parameters
@@ -110,6 +187,8 @@ def read_muscles(source: str, tables: Any, pam: Mapping[str, float] | None
         The parsed array.
     pam : mapping or None
         Defaults from ``[pam]`` (see :func:`pam_parameters`).
+    base_dir : Path, optional
+        Folder a ``map`` path is relative to (the leg file's).
 
     Returns
     -------
@@ -129,6 +208,7 @@ def read_muscles(source: str, tables: Any, pam: Mapping[str, float] | None
     muscles: list[Muscle] = []
     for i, data in enumerate(tables, start=1):
         t = Table(source, f"muscle[{i}]", data)
+        t.base_dir = base_dir
         name = t.string("name")
         if not _NAME.match(name):
             raise t.fail("name", f"must be letters, digits, '_' or '-', got {name!r}")
@@ -141,9 +221,8 @@ def read_muscles(source: str, tables: Any, pam: Mapping[str, float] | None
                          "a joint")
         l0 = t.number("l0", positive=True, within=R.LENGTH)
         params = pam_parameters(t, pam if pam is not None else {})
-        law = t.string("law", "chou", choices=tuple(LAWS))
         t.finish()
-        muscles.append(Muscle(name, origin, insertion, l0, law=law, **params))
+        muscles.append(Muscle(name, origin, insertion, l0, **params))
     return tuple(muscles)
 
 
@@ -236,10 +315,14 @@ def check_taut_somewhere(source: str, table: str, muscle: Muscle, shortest: floa
         Naming `table` and ``l0``.
     """
     law = LAWS[muscle.law]
-    state = int(law.state(np.array([[longest]]), np.zeros((1, 1)), [muscle])[0, 0])
-    if state == MuscleState.OK:
+    # the 'ok' lengths are one interval; for Chou's law it reaches up to the
+    # stretch bound, for a measured map only up to the map's longest length
+    lengths = np.linspace(shortest, longest, 65)[::-1, None]
+    states = law.state(lengths, np.zeros_like(lengths), [muscle])[:, 0]
+    if np.any(states == MuscleState.OK):
         return
-    pull = min(muscle.max_contraction, float(free_contraction(muscle.alpha0)))
+    state = int(states[0])
+    pull = min(muscle.max_contraction, float(law.free_contraction([muscle])[0]))
     raise LegError(source, table, "l0",
                    f"the PAM is never taut over the joint limits: {state_names(state)} "
                    f"everywhere (its length {shortest:.4g}-{longest:.4g} m is a contraction "

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 from ..errors import LegError
@@ -20,6 +21,8 @@ class Table:
             raise LegError(source, name, None, "must be a table")
         self.data = data
         self.used: set[str] = set()
+        #: Folder that relative paths in this table are relative to (the leg file's).
+        self.base_dir: Path | None = None
 
     def fail(self, key: str | None, what: str) -> LegError:
         return LegError(self.source, self.name, key, what)

@@ -5,6 +5,8 @@ objects from a leg file and the physics packages (:mod:`pamleg.geometry`,
 :mod:`pamleg.forcelaw`, :mod:`pamleg.stiffness`) evaluate them.
 """
 
+from .forcemap import ForceData, ForceMap, LawParams
 from .muscles import BODIES, JOINTS, Attachment, Muscle, Spring, spanned_joints
 
-__all__ = ["BODIES", "JOINTS", "Attachment", "Muscle", "Spring", "spanned_joints"]
+__all__ = ["BODIES", "JOINTS", "Attachment", "ForceData", "ForceMap", "LawParams", "Muscle",
+           "Spring", "spanned_joints"]

@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..muscle import beta_coefficients
+from .forcemap import LawParams
 
 __all__ = ["PAM", "JointGeometry"]
 
@@ -30,12 +31,18 @@ class PAM:
         Highest admissible gauge pressure.
     max_contraction : float
         Largest contraction the muscle can reach (fraction of rest length).
+    law : str
+        Force law of both PAMs (:data:`pamleg.forcelaw.LAWS`, ``'chou'``: Eq. 2).
+    law_params : LawParams
+        That law's own parameters (empty for ``'chou'``).
     """
 
     d0: float
     alpha0: float
     p_max: float
     max_contraction: float
+    law: str = "chou"
+    law_params: LawParams = field(default_factory=LawParams)
 
     @property
     def beta1(self) -> float:

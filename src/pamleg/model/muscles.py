@@ -16,7 +16,9 @@ knee, trunk-shank both (bi-articular).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+
+from .forcemap import LawParams
 
 __all__ = ["BODIES", "JOINTS", "Attachment", "Muscle", "Spring", "spanned_joints"]
 
@@ -88,6 +90,8 @@ class Muscle:
         Largest contraction the muscle reaches (fraction of ``l0``).
     law : str
         Name of the force law in :data:`pamleg.forcelaw.LAWS` (``'chou'``, Eq. 2).
+    law_params : LawParams
+        The law's own parameters beyond the ones above (empty for ``'chou'``).
     """
 
     name: str
@@ -99,6 +103,7 @@ class Muscle:
     p_max: float
     max_contraction: float
     law: str = "chou"
+    law_params: LawParams = field(default_factory=LawParams)
 
     @property
     def joints(self) -> tuple[str, ...]:
