@@ -164,3 +164,15 @@ def test_map_flags_lengths_outside_the_measurement():
     shorter = np.array([[m.l0 * (1 - 0.25)]])
     assert law.state(shorter, np.array([[3e5]]), [m])[0, 0] == MuscleState.SLACK
     assert law.force(shorter, np.array([[6e5]]), [m])[0, 0] == 0.0
+
+
+def test_map_surface_small_and_large_paths_agree(monkeypatch):
+    """The gathered path (few points) and the per-coefficient path (many) give the same numbers."""
+    import pamleg.forcelaw.map as fm
+    rng = np.random.default_rng(13)
+    eps, p = rng.uniform(-0.02, 0.23, 3000), rng.uniform(0.0, 7e5, 3000)
+    small = fm.map_surface(_MAP, eps, p)
+    monkeypatch.setattr(fm, "_GATHER_LIMIT", 10)
+    large = fm.map_surface(_MAP, eps, p)
+    for a, b in zip(small, large, strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)

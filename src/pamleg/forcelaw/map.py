@@ -89,6 +89,10 @@ def hermite_table(fmap: ForceMap) -> tuple[NDArray, NDArray, NDArray]:
     return P, E, Q
 
 
+#: Up to this many points the surface gathers each point's 16 coefficients at once.
+_GATHER_LIMIT = 1 << 14
+
+
 def _basis(t: NDArray) -> tuple[NDArray, NDArray]:
     """Cubic Hermite basis ``(H00, H01, H10, H11)`` and its derivative, ``(4, ...)``."""
     t2, t3 = t * t, t * t * t
@@ -122,15 +126,20 @@ def map_surface(fmap: ForceMap, eps: NDArray, pressure: NDArray
     hp, he = P[i + 1] - P[i], E[j + 1] - E[j]
     bp, dbp = _basis((pc - P[i]) / hp)
     be, dbe = _basis((ec - E[j]) / he)
-    S = np.zeros(eps.shape)
-    S_p, S_e, S_ep = np.zeros(eps.shape), np.zeros(eps.shape), np.zeros(eps.shape)
-    for a in range(4):
-        for b in range(4):
-            q = Q[i, j, a, b]
-            S += q * bp[a] * be[b]
-            S_p += q * dbp[a] * be[b]
-            S_e += q * bp[a] * dbe[b]
-            S_ep += q * dbp[a] * dbe[b]
+    if eps.size <= _GATHER_LIMIT:  # few points (a simulation step): one gather, four einsums
+        q = Q[i, j]
+        S, S_p, S_e, S_ep = (np.einsum("a...,...ab,b...->...", u, q, v)
+                             for u, v in ((bp, be), (dbp, be), (bp, dbe), (dbp, dbe)))
+    else:  # many points: coefficient by coefficient, without a (..., 4, 4) gather
+        S = np.zeros(eps.shape)
+        S_p, S_e, S_ep = np.zeros(eps.shape), np.zeros(eps.shape), np.zeros(eps.shape)
+        for a in range(4):
+            for b in range(4):
+                q = Q[i, j, a, b]
+                S += q * bp[a] * be[b]
+                S_p += q * dbp[a] * be[b]
+                S_e += q * bp[a] * dbe[b]
+                S_ep += q * dbp[a] * dbe[b]
     S_p, S_e, S_ep = S_p / hp, S_e / he, S_ep / (hp * he)
     # beyond the grid: the C1 linear continuation (the state flags it)
     dp, de = pressure - pc, eps - ec
