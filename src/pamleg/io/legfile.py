@@ -509,6 +509,7 @@ SHIPPED_LEGS: Mapping[str, str] = MappingProxyType({
     "reference": "reference_leg.toml",
     "biarticular": "biarticular_leg.toml",
     "antagonistic": "antagonistic_leg.toml",
+    "dmsp10": "dmsp10_leg.toml",
 })
 
 
