@@ -35,8 +35,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hypothesis import assume
 from hypothesis import strategies as st
 
+import pamleg
 from pamleg.leg import SHIPPED_LEGS, shipped_leg_text
 
 #: Wall-clock bound of one in-process run, s.
@@ -45,6 +47,15 @@ TIME_LIMIT = 10.0
 MEMORY_LIMIT = 2 << 30
 
 SHIPPED = tuple(SHIPPED_LEGS)
+#: Commands a shipped leg cannot run yet, not fuzzed on it (every other leg runs them):
+#: the dmsp10 leg's Sárosi law is not affine in pressure, and `plan`, `realisable`,
+#: `simulate` and `landing-study` (their pressure planning) and `reproduce` (its stiffness
+#: planning and realisable sets) need a pressure-affine law until issue 11's planner for
+#: any law lands (src/pamleg/planning, src/pamleg/plan.py).
+NOT_YET: dict[str, tuple[str, ...]] = {
+    "dmsp10": ("plan", "realisable", "simulate", "landing-study", "reproduce")}
+#: The measured DMSP-10-250 force map shipped in the package (``fit-pam``'s typical input).
+DMSP10_MAP = Path(pamleg.__file__).parent / "data" / "festo-dmsp-10-250-force-map.csv"
 BASE_LEGS: dict[str, dict[str, Any]] = {n: tomllib.loads(shipped_leg_text(n)) for n in SHIPPED}
 
 # --------------------------------------------------------------------- TOML writer
@@ -414,6 +425,36 @@ def _f_reproduce(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> li
     return ["--out", str(tmp / "out")]
 
 
+def _f_fit_pam(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[str]:
+    """A force-data CSV (the shipped map, a part of it, or mangled rows) and fit-pam's flags."""
+    rows = [ln for ln in DMSP10_MAP.read_text(encoding="utf-8").splitlines()
+            if ln and ln[0].isdigit()]
+    law = draw(st.sampled_from(("chou", "tondu", "sarosi", "map")))
+    if typical or draw(st.booleans()):
+        keep = rows if draw(st.booleans()) else rows[::2]
+    else:
+        keep = draw(st.lists(st.sampled_from(rows), max_size=12))
+        for _ in range(draw(st.integers(0, 3))):
+            cells = [draw(numbers(0.0, 7e5)), draw(numbers(0.15, 0.3)), draw(numbers(0, 600))]
+            keep.append(",".join(cells))
+    header = "pressure_pa,length_m,force_n" if typical else draw(st.sampled_from((
+        "pressure_pa,length_m,force_n", "force_n,pressure_pa,length_m", "pressure_pa,length_m",
+        "p,l,F", "")))
+    path = tmp / "force.csv"
+    path.write_text("\n".join([header, *keep]) + "\n", encoding="utf-8")
+    args = [str(path), "--law", law if typical else draw(st.sampled_from((law, "nope", "")))]
+    if draw(st.integers(0, 3)) == 0:
+        args += ["--rest-length", _pick(draw, typical, "0.25", numbers(0.1, 0.4))]
+    if (law in ("chou", "tondu") and draw(st.integers(0, 3)) == 0) or (
+            not typical and draw(st.integers(0, 5)) == 0):
+        args += ["--d0", _pick(draw, typical, "0.01", numbers(1e-3, 0.05))]
+    if draw(st.integers(0, 3)) == 0:
+        args += ["--validate", str(DMSP10_MAP if typical or draw(st.booleans()) else path)]
+    if draw(st.integers(0, 7)) == 0:
+        args += ["--out", str(tmp / "out")]
+    return args
+
+
 #: JSON paths where ``null`` is the contract (fnmatch patterns; ``[]`` is a list item).
 #: Each entry cites where the contract says so.
 PLAN_NULLS = (
@@ -492,6 +533,8 @@ COMMANDS: dict[str, Command] = {
     "landing-study": Command(_f_landing_study, nulls=(
         "trials[].landing.*", "trials[].steps", "trials[].realised", "trials[].realised.*",
         "answers.*", "scales[].factor"), outputs=True, weight=0, seconds=60.0),
+    # issue 11: a force-data CSV instead of a leg; no null in its contract
+    "fit-pam": Command(_f_fit_pam, leg=False, outputs=True),
 }
 
 
@@ -506,6 +549,8 @@ def argvs(draw: st.DrawFn, command: str, leg: LegCase, tmp: Path, *, typical: bo
           ) -> list[str]:
     """The full argv of `command` on `leg` (written to ``tmp/leg.toml`` if it has data)."""
     cmd = COMMANDS[command]
+    if cmd.leg:
+        assume(command not in NOT_YET.get(leg.base, ()))
     argv = [command]
     if cmd.leg:
         if leg.data is None:

@@ -295,7 +295,7 @@ def test_legacy_flag_on_legacy_leg_still_works(write_leg, run_main, leg_dict):
 def test_leg_list(run_main):
     r = run_main("leg", "--list")
     assert r.returncode == 0 and r.stderr == ""
-    assert r.stdout == "reference\nbiarticular\nantagonistic\n"
+    assert r.stdout == "reference\nbiarticular\nantagonistic\ndmsp10\n"
     assert tuple(r.stdout.splitlines()) == tuple(pamleg.leg.SHIPPED_LEGS)
 
 
