@@ -198,3 +198,13 @@ def test_shipped_map_numbers_are_finite(run_main):
     r = run_main("fit-pam", DMSP10_MAP, "--law", "tondu", "--json")
     out = _strict(r.stdout)
     assert all(math.isfinite(v) for v in out["params"].values())
+
+
+def test_docs_list_the_flag_ranges():
+    from pamleg.model.ranges import DIAMETER, LENGTH
+
+    doc = (Path(__file__).resolve().parents[1] / "docs/cli.md").read_text(encoding="utf-8")
+    for name, r, flag in (("LENGTH", LENGTH, "--rest-length"), ("DIAMETER", DIAMETER, "--d0")):
+        row = next(line for line in doc.splitlines() if line.startswith(f"| `{name}`"))
+        assert r.text() in row and flag in row, row
+    assert "## fit-pam" in doc

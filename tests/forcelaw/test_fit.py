@@ -265,3 +265,15 @@ def test_dmsp10_leg_is_fit_law_on_the_shipped_map():
     mine = tomllib.loads(pamleg.shipped_leg_text("dmsp10"))
     assert {k: v for k, v in mine.items() if k != "pam"} == \
         {k: v for k, v in ref.items() if k != "pam"}
+
+
+def test_readme_table_is_what_the_code_computes(quality):
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    for law, (rms, top, _, held) in quality.items():
+        row = next(ln for ln in readme.splitlines() if ln.startswith(f"| {law} |"))
+        numbers = [float(x) for x in re.findall(r"\d+\.\d+", row)]
+        if law == "map":
+            assert "by construction" in row and numbers == [pytest.approx(held, abs=0.051)]
+        else:
+            assert numbers == [pytest.approx(top, abs=0.051), pytest.approx(rms, abs=0.051),
+                               pytest.approx(held, abs=0.051)], row
