@@ -705,7 +705,8 @@ def _outside_limits(argv: Sequence[str], info: LegInfo) -> str | None:
             value = float(text) if text is not None else None
         except ValueError:
             continue
-        if value is not None and not lo <= value <= hi:
+        # the CLI allows 1e-9 deg of rounding at the ends (cli._common.posture_from_args)
+        if value is not None and not lo - 1e-9 <= value <= hi + 1e-9:
             return f"{flag} {text} outside [{lo:g}, {hi:g}]"
     return None
 

@@ -277,3 +277,19 @@ def test_readme_table_is_what_the_code_computes(quality):
         else:
             assert numbers == [pytest.approx(top, abs=0.051), pytest.approx(rms, abs=0.051),
                                pytest.approx(held, abs=0.051)], row
+
+
+def test_the_zero_pressure_rule_binds_on_the_shipped_map():
+    """The fit's threshold at rest length is set by the 3 % stretch the leg allows:
+    b exp(-0.03 c) + f = 0 (s = 0): the largest zero-pressure value on [-0.03, 0.9]."""
+    p = fit_law(read_force_data(DMSP10_MAP), "sarosi").params
+    assert p["b"] > 0 and p["c"] < 0
+    # within 0.01 N of the bound (s >= 0 converges onto it), of terms of about 200 N
+    assert p["b"] * math.exp(-STRETCH_TOLERANCE * p["c"]) + p["f"] == pytest.approx(0, abs=0.01)
+
+
+def test_pamleg_leg_dmsp10_prints_the_file(run_pamleg):
+    proc = run_pamleg("leg", "dmsp10")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == (ROOT / "src/pamleg/data/dmsp10_leg.toml").read_text(encoding="utf-8")
+    assert 'law = "sarosi"' in proc.stdout
