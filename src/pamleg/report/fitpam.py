@@ -78,7 +78,23 @@ def fit_figure(fit: FitResult, data: ForceData, heldout: ForceData | None = None
     ax.set(ylabel="force F (N)", ylim=(-0.03 * top, 1.08 * top),
            title=f"{LAWS[fit.law].title}\nfitted to {len(data)} measured points, rest length "
                  f"{l0:g} m")
-    ax.legend(loc="upper right")
+    from matplotlib.lines import Line2D
+
+    grey = "0.35"
+    handles, labels = ax.get_legend_handles_labels()
+    handles += [Line2D([], [], color=grey, lw=1.0, label="law at a fitted pressure")]
+    if heldout is not None:
+        handles += [Line2D([], [], color=grey, lw=1.0, ls="--",
+                           label="law at a held-out pressure")]
+    legend = ax.legend(handles=handles, loc="upper right")
+    for h in legend.legend_handles:  # the markers in grey: the colour is the pressure
+        if isinstance(h, Line2D):
+            continue
+        face = h.get_facecolor()
+        if len(face) and face[0][3] > 0:
+            h.set_facecolor(grey)
+        else:
+            h.set_edgecolor(grey)
     rx.axhline(0.0, color=style.COLORS["limit"], lw=0.8)
     rx.set(xlabel="contraction ε = (l0 − l) / l0", ylabel="predicted − measured (N)")
     if fit.law == "map":
