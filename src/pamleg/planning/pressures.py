@@ -16,6 +16,12 @@ as the foot force they correspond to, ``J^-T (tau(p) - tau_needed)`` (N),
 times ``torque_weight`` (1/m): with the default 1/m, 1 N of foot-force error
 counts as much as 1 N/m of foot-stiffness error.
 
+For a law not affine in pressure (Sárosi's, a measured map) the same
+bounded least squares is solved on the linearisation at each iterate of a
+bounded Gauss-Newton iteration (:mod:`pamleg.planning.newton`,
+:func:`pamleg.stiffness.linearised_terms`); the realised stiffness and
+torque, hence ``exact`` and the reasons, are the true law's at the solution.
+
 Before solving, each sample is diagnosed (:class:`PlanReason`): the request
 may need a coupling ``K12`` of a sign no muscle can give, more equations than
 there are muscles, a negative pressure or one above ``p_max``; the planner
@@ -33,10 +39,27 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._linalg2 import inv2
 from ..ellipse import Ellipse, axis_error, ellipse_from_stiffness, foot_stiffness_from_joint
+from ..forcelaw import get_law
+from ..geometry.paths import MusclePaths, muscle_paths
 from ..muscle import state_names
-from ..stiffness import affine_terms, muscle_states, spring_stiffness, spring_torque
+from ..stiffness import (
+    AffineTerms,
+    affine_terms,
+    evaluate_muscles,
+    linearised_terms,
+    muscle_states,
+    spring_stiffness,
+    spring_torque,
+)
 from . import _kernels
 from .bvls import bounded_lstsq
+from .newton import (
+    RESTART_ITER,
+    GaussNewtonResult,
+    bounded_gauss_newton,
+    pressure_thresholds,
+    restart_points,
+)
 
 __all__ = ["EXACT_RTOL", "PlanReason", "PressurePlan", "solve_pressures"]
 
@@ -323,7 +346,8 @@ def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa:
     Parameters
     ----------
     leg : Leg
-        Any muscle set whose laws are affine in pressure.
+        Any muscle set, any force laws (laws not affine in pressure by bounded
+        Gauss-Newton steps, :mod:`pamleg.planning.newton`).
     knee, hip : array_like, rad, ``(n,)``
         Regular postures.
     J : array_like, m/rad, ``(n, 2, 2)``
@@ -444,18 +468,12 @@ def _bounded(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN001
     `unconstrained`, if given, is the unbounded square solution the compiled
     path found (NaN where singular or a muscle is held): it is not solved again.
     """
+    if not all(get_law(m.law).pressure_affine for m in leg.muscles):
+        return _bounded_newton(leg, knee, hip, J, Jinv, K_t, tau_t, torque_weight, G, K_F_t,
+                               norm_t)
     terms = affine_terms(leg, knee, hip)
     M = len(terms.names)
-    m_rows = 3 if tau_t is None else 5
-    # the weighted system A p = b, (n, m, M) and (n, m), filled row by row
-    A = np.empty(knee.shape + (m_rows, M))
-    b = np.empty(knee.shape + (m_rows,))
-    _rows(Jinv[..., None, :, :], terms.C, np.moveaxis(A, -2, 0))           # foot stiffness
-    _rows(Jinv, K_t - terms.K0, np.moveaxis(b, -1, 0))
-    if tau_t is not None:                                                  # foot force
-        JinvT = np.swapaxes(Jinv, -1, -2)
-        A[..., 3:, :] = torque_weight * np.einsum("...ij,...mj->...im", JinvT, terms.T)
-        b[..., 3:] = torque_weight * np.einsum("...ij,...j->...i", JinvT, tau_t - terms.tau0)
+    A, b = _system(terms, Jinv, K_t, tau_t, torque_weight)
     # a muscle that is not 'ok' at a posture (slack, over-contracted, over-stretched:
     # geometric) cannot be used there: it is held at 0 Pa, as in the realisable set
     # (inside 0..p_max the state does not depend on the pressure: computed once)
@@ -477,10 +495,151 @@ def _bounded(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN001
     exact = np.sqrt(np.sum((K_F_real - K_F_t) ** 2, axis=(-1, -2))) <= EXACT_RTOL * norm_t
     if tau_t is not None:
         exact &= _torque_met(tau_t, tau_real)
-    reason, which = _diagnose(A, b, terms, K_t, unconstrained, exact, held)
+    reason, which = _diagnose(A, b, terms.C * terms.p_max[:, None, None], terms.K0,
+                              terms.p_max, K_t, unconstrained, exact, held)
     return {"p": p, "unconstrained": unconstrained, "active": sol.active,
             "residual": sol.residual, "K_real": K_real, "tau_real": tau_real, "state": state,
             "K_F_real": K_F_real, "reason": reason, "which": which}
+
+
+def _system(terms: AffineTerms, Jinv: NDArray, K_t: NDArray, tau_t: NDArray | None,
+            torque_weight: float) -> tuple[NDArray, NDArray]:
+    """The weighted system ``A p = b`` of the affine `terms`, ``(n, m, M)`` and ``(n, m)``.
+
+    Rows: the foot stiffness ``(E11, sqrt2 E12, E22)`` of ``J^-T (K_q(p) - K_t) J^-1``
+    (Eq. 16), and with `tau_t` the foot force ``J^-T (tau(p) - tau_t)`` times the weight.
+    """
+    M = terms.C.shape[-3]
+    m_rows = 3 if tau_t is None else 5
+    A = np.empty(Jinv.shape[:-2] + (m_rows, M))
+    b = np.empty(Jinv.shape[:-2] + (m_rows,))
+    _rows(Jinv[..., None, :, :], terms.C, np.moveaxis(A, -2, 0))           # foot stiffness
+    _rows(Jinv, K_t - terms.K0, np.moveaxis(b, -1, 0))
+    if tau_t is not None:                                                  # foot force
+        JinvT = np.swapaxes(Jinv, -1, -2)
+        A[..., 3:, :] = torque_weight * np.einsum("...ij,...mj->...im", JinvT, terms.T)
+        b[..., 3:] = torque_weight * np.einsum("...ij,...j->...i", JinvT, tau_t - terms.tau0)
+    return A, b
+
+
+def _bounded_newton(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN001
+                    Jinv: NDArray, K_t: NDArray, tau_t: NDArray | None, torque_weight: float,
+                    G: NDArray | None, K_F_t: NDArray, norm_t: NDArray) -> dict[str, NDArray]:
+    """:func:`_bounded` for laws not affine in pressure: bounded Gauss-Newton steps.
+
+    The iteration (:mod:`pamleg.planning.newton`) starts at ``p_max``, solves
+    the same bounded least squares on the linearisation
+    (:func:`pamleg.stiffness.linearised_terms`) at each iterate, never lets the
+    true residual grow, and works on ``[threshold, p_max]`` per muscle (below
+    its pressure threshold a muscle gives no tension, as at 0 Pa).  The
+    realised stiffness and torque are the true law's at the solution; a
+    muscle left at its threshold is reported at 0 Pa (the same, no, tension).
+    The diagnosis uses the linearisation at the solution.
+    """
+    M = len(leg.muscles)
+    paths = muscle_paths(leg, knee, hip)
+    state = muscle_states(leg.muscles, paths.length, np.zeros_like(paths.length))
+    held = state != 0
+    p_max = np.array([m.p_max for m in leg.muscles])
+    upper = np.where(held, 0.0, p_max)
+    lower = np.minimum(pressure_thresholds(leg, paths.length, held), upper)
+    scale = norm_t.copy()
+    if tau_t is not None:
+        scale += torque_weight * np.sqrt(np.sum(np.einsum("...ji,...j->...i", Jinv, tau_t) ** 2,
+                                                axis=-1))
+
+    def linearise(p: NDArray, p_jac: NDArray, idx: NDArray) -> tuple[NDArray, NDArray]:
+        sub = MusclePaths(paths.names, paths.length[idx], paths.moment_arm[idx],
+                          paths.hessian[idx])
+        terms = linearised_terms(leg, knee[idx], hip[idx], p, paths=sub)
+        A, b = _system(terms, Jinv[idx], K_t[idx], None if tau_t is None else tau_t[idx],
+                       torque_weight)
+        r = np.einsum("...ij,...j->...i", A, p) - b
+        lifted = np.flatnonzero(np.any(p_jac != p, axis=-1))
+        if lifted.size:  # the columns near a threshold, taken above it
+            tl = linearised_terms(leg, knee[idx[lifted]], hip[idx[lifted]], p_jac[lifted],
+                                  paths=MusclePaths(sub.names, sub.length[lifted],
+                                                    sub.moment_arm[lifted],
+                                                    sub.hessian[lifted]))
+            A[lifted] = _system(tl, Jinv[idx[lifted]], K_t[idx[lifted]],
+                                None if tau_t is None else tau_t[idx[lifted]],
+                                torque_weight)[0]
+        return r, np.where(held[idx][:, None, :], 0.0, A)
+
+    atol = 1e-3 * EXACT_RTOL * scale
+    sol = bounded_gauss_newton(linearise, upper, lower, upper, atol=atol)
+    # a measured law need not be monotone in pressure (its dF/dl may fall again
+    # at high pressure), so p_max need not lead to the exact solution: start
+    # again from a neighbouring sample's exact solution (the samples of a plan
+    # are a path), then from the points of a fixed grid in the box; keep the best
+    starts: list[NDArray | None] = [None, None, *restart_points(M)]
+    for frac in starts:
+        rest = np.flatnonzero(sol.residual > atol)
+        if rest.size == 0:
+            break
+        lo, hi = lower[rest], upper[rest]
+        if frac is None:  # the nearest sample before or after, if it was solved
+            solved = sol.residual <= atol
+            prev, nxt = np.maximum(rest - 1, 0), np.minimum(rest + 1, len(knee) - 1)
+            seed = np.where(solved[prev], prev, np.where(solved[nxt], nxt, -1))
+            rest, lo, hi, seed = rest[seed >= 0], lo[seed >= 0], hi[seed >= 0], seed[seed >= 0]
+            if rest.size == 0:
+                continue
+            x0 = sol.x[seed]
+        else:
+            x0 = lo + frac * (hi - lo)
+
+        def lin_rest(p: NDArray, p_jac: NDArray, i: NDArray, rest: NDArray = rest
+                     ) -> tuple[NDArray, NDArray]:
+            return linearise(p, p_jac, rest[i])
+
+        again = bounded_gauss_newton(lin_rest, x0, lo, hi, atol=atol[rest],
+                                     max_iter=RESTART_ITER)
+        better = np.flatnonzero(again.residual < sol.residual[rest])
+        if better.size:
+            sol = _take(sol, rest[better], again, better)
+    at_threshold = (sol.x <= lower) & (lower > 0.0)
+    p = np.where(held | at_threshold, 0.0, sol.x)
+    active = np.where((p == 0.0) | (sol.x <= lower), -1,
+                      np.where(sol.x >= upper, 1, 0)).astype(np.int8)
+    # the realised stiffness and torque: the true law at the reported pressures
+    true = linearised_terms(leg, knee, hip, p, paths=paths)
+    K_real = true.K0 + (p[..., None, None] * true.C).sum(axis=-3)
+    tau_real = true.tau0 + (p[..., None] * true.T).sum(axis=-2)
+    A_t, b_t = _system(true, Jinv, K_t, tau_t, torque_weight)
+    residual = np.sqrt(np.sum((np.einsum("...ij,...j->...i", A_t, p) - b_t) ** 2, axis=-1))
+    K_F_real = foot_stiffness_from_joint(J, K_real if G is None else K_real - G)
+    exact = np.sqrt(np.sum((K_F_real - K_F_t) ** 2, axis=(-1, -2))) <= EXACT_RTOL * norm_t
+    if tau_t is not None:
+        exact &= _torque_met(tau_t, tau_real)
+    # what the request asks for without bounds: the final linearisation's square solve
+    unconstrained = sol.x.copy()
+    rest = np.flatnonzero((np.any((active != 0) & ~held, axis=-1)) | ~exact)
+    if rest.size:
+        unconstrained[rest] = _unconstrained(sol.A[rest], sol.b[rest])
+    K0 = evaluate_muscles(leg, knee, hip, np.zeros(M)).K_q  # the true zero-pressure stiffness
+    # what each muscle adds to K_q at p_max, by the true law (its coupling's sign:
+    # a measured law's dK/dp, hence the linearisation's, may change sign)
+    top = evaluate_muscles(leg, knee, hip, np.broadcast_to(p_max, knee.shape + (M,)))
+    g = top.paths.moment_arm
+    reach = (top.force_slope[..., None, None] * g[..., :, None] * g[..., None, :]
+             + top.force[..., None, None] * top.paths.hessian)
+    reason, which = _diagnose(sol.A, sol.b, reach, K0, p_max, K_t, unconstrained, exact, held,
+                              lower=lower)
+    return {"p": p, "unconstrained": unconstrained, "active": active, "residual": residual,
+            "K_real": K_real, "tau_real": tau_real, "state": state, "K_F_real": K_F_real,
+            "reason": reason, "which": which}
+
+
+def _take(sol: GaussNewtonResult, where: NDArray, other: GaussNewtonResult, which: NDArray
+          ) -> GaussNewtonResult:
+    """`sol` with the samples `where` replaced by `other`'s samples `which`."""
+    out = {}
+    for name in ("x", "residual", "iterations", "converged", "A", "b"):
+        a = getattr(sol, name).copy()
+        a[where] = getattr(other, name)[which]
+        out[name] = a
+    return GaussNewtonResult(**out)
 
 
 #: Where the realised foot stiffness is within this relative error of the
@@ -537,8 +696,10 @@ def _outside_span(A: NDArray, b: NDArray) -> NDArray:
     return resid2 > (1e-9 * np.linalg.norm(b, axis=-1)) ** 2
 
 
-def _diagnose(A: NDArray, b: NDArray, terms: Any, K_t: NDArray, unconstrained: NDArray,
-              exact: NDArray, held: NDArray) -> tuple[NDArray, NDArray]:
+def _diagnose(A: NDArray, b: NDArray, reach: NDArray, K0: NDArray, p_max: NDArray,
+              K_t: NDArray,
+              unconstrained: NDArray, exact: NDArray, held: NDArray,
+              lower: NDArray | None = None) -> tuple[NDArray, NDArray]:
     """:class:`PlanReason` and the muscle it names, per sample (first that applies).
 
     Only the samples not realised exactly are examined.  `held` marks the
@@ -548,7 +709,11 @@ def _diagnose(A: NDArray, b: NDArray, terms: Any, K_t: NDArray, unconstrained: N
     pressure below 0 or above p_max; elsewhere the unbounded solutions are
     none or a family: the muscles cannot meet every condition when ``b``
     leaves the span of ``A`` (TOO_FEW_MUSCLES), else no single muscle is
-    named (OUTSIDE).
+    named (OUTSIDE).  `reach` is what each muscle adds to ``K_q`` at ``p_max``
+    (``p_max C_m`` for an affine law), ``(n, M, 2, 2)``, `K0` the stiffness at
+    zero pressure; `A`, `b` the (final) linearisation; with
+    `lower` (a pressure threshold per muscle and sample) "negative" means
+    below it: less tension than none.
     """
     n = A.shape[0]
     reason = np.full(n, PlanReason.OK, dtype=np.int8)
@@ -569,10 +734,10 @@ def _diagnose(A: NDArray, b: NDArray, terms: Any, K_t: NDArray, unconstrained: N
             todo = todo & ~mask
 
         # the coupling: what K12 the muscles can add to K0's, against what is asked
-        need12 = K_t[idx, 0, 1] - terms.K0[idx, 0, 1]
-        c12 = terms.C[idx, :, 0, 1] * terms.p_max                          # (k, M)
+        need12 = K_t[idx, 0, 1] - K0[idx, 0, 1]
+        c12 = reach[idx, :, 0, 1]                                          # (k, M)
         # a mono-articular muscle's K12 is rounding noise: not a coupling
-        noise = 1e-9 * np.abs(terms.C[idx] * terms.p_max[:, None, None]).max(axis=(-3, -2, -1))
+        noise = 1e-9 * np.abs(reach[idx]).max(axis=(-3, -2, -1))
         can_up = np.any(c12 > noise[:, None], axis=-1)
         can_down = np.any(c12 < -noise[:, None], axis=-1)
         tiny = 1e-12 * (np.abs(K_t[idx]).max(axis=(-1, -2)) + 1e-300)
@@ -590,9 +755,9 @@ def _diagnose(A: NDArray, b: NDArray, terms: Any, K_t: NDArray, unconstrained: N
         if np.any(ask):
             few[ask] = _outside_span(A[ask], b[ask])
         mark(few, PlanReason.TOO_FEW_MUSCLES)
-        p_max = terms.p_max
+        low = 0.0 if lower is None else lower[idx]
         with np.errstate(invalid="ignore"):
-            neg, over = x < -1e-9 * p_max, x > p_max * (1 + 1e-9)
+            neg, over = x < low - 1e-9 * p_max, x > p_max * (1 + 1e-9)
         mark(np.any(neg, -1), PlanReason.NEGATIVE_PRESSURE, np.argmax(neg, -1))
         mark(np.any(over, -1), PlanReason.ABOVE_P_MAX, np.argmax(over, -1))
         reason[idx], which[idx] = r, w

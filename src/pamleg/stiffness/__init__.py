@@ -7,10 +7,12 @@ from .muscleset import (
     evaluate_muscles,
     leg_stiffness,
     leg_torque,
+    linearised_terms,
     muscle_states,
     spring_stiffness,
     spring_torque,
 )
 
 __all__ = ["AffineTerms", "MuscleSetState", "affine_terms", "evaluate_muscles",
-           "leg_stiffness", "leg_torque", "muscle_states", "spring_stiffness", "spring_torque"]
+           "leg_stiffness", "leg_torque", "linearised_terms", "muscle_states",
+           "spring_stiffness", "spring_torque"]

@@ -12,7 +12,9 @@ restoring stiffness at constant pressure:
 bi-articular muscle is what gives it an off-diagonal term.  For a law affine
 in pressure both are affine in the pressures:
 ``K_q(p) = K0 + sum_m p_m C_m`` and ``tau(p) = tau0 + sum_m p_m T_m``
-(:func:`affine_terms`), which planning and the realisable set use.
+(:func:`affine_terms`), which planning and the realisable set use; for any
+law :func:`linearised_terms` gives the same terms for the tangent in pressure
+at given pressures (the Newton steps of planning).
 """
 
 from __future__ import annotations
@@ -31,7 +33,8 @@ from ..muscle import state_names
 from . import _kernels
 
 __all__ = ["AffineTerms", "MuscleSetState", "affine_terms", "evaluate_muscles",
-           "leg_stiffness", "leg_torque", "muscle_states", "spring_stiffness", "spring_torque"]
+           "leg_stiffness", "leg_torque", "linearised_terms", "muscle_states",
+           "spring_stiffness", "spring_torque"]
 
 
 def _law_groups(muscles: Sequence[Muscle]) -> list[tuple[object, list[int]]]:
@@ -301,7 +304,8 @@ def leg_torque(leg, knee: ArrayLike, hip: ArrayLike,  # noqa: ANN001 - Leg
 class AffineTerms:
     """``K_q(p) = K0 + sum_m p_m C_m`` and ``tau(p) = tau0 + sum_m p_m T_m``.
 
-    Valid for pressure-affine laws on ``0 <= p <= p_max``.  Axes: postures
+    Exact for pressure-affine laws on ``0 <= p <= p_max``; for any law, the
+    tangent in pressure at given pressures (:func:`linearised_terms`).  Axes: postures
     ``S``, muscles ``M`` (labels :attr:`names`), joints (knee, hip).
 
     Attributes
@@ -366,9 +370,72 @@ def affine_terms(leg, knee: ArrayLike, hip: ArrayLike) -> AffineTerms:  # noqa: 
         parts = law.affine_coefficients(l[..., idx], [muscles[i] for i in idx])
         for out, part in zip((F0, f, dF0, df), parts, strict=True):
             out[..., idx] = part
+    return _assemble(leg, paths, p_max, K_springs, tau_springs, F0, f, dF0, df)
+
+
+def _assemble(leg, paths: MusclePaths, p_max: NDArray, K_springs: NDArray,  # noqa: ANN001
+              tau_springs: NDArray, F0: NDArray, f: NDArray, dF0: NDArray, df: NDArray
+              ) -> AffineTerms:
+    """:class:`AffineTerms` of muscles with tension ``F = F0(l) + p f(l)`` (ERRATA 23).
+
+    ``C_m = (df/dl) g g^T + f H``, ``K0 = sum (dF0/dl) g g^T + F0 H + diag(k)``,
+    ``T_m = -f g``, ``tau0 = -sum F0 g + spring torque``: the one place where
+    the per-muscle terms become joint terms, for the affine laws and for the
+    linearisation of any law (:func:`linearised_terms`).
+    """
     g, H = paths.moment_arm, paths.hessian
     gg = g[..., :, None] * g[..., None, :]                               # (..., M, 2, 2)
     C = df[..., None, None] * gg + f[..., None, None] * H
     K0 = (dF0[..., None, None] * gg + F0[..., None, None] * H).sum(axis=-3) + K_springs
     tau0 = -(F0[..., None] * g).sum(axis=-2) + tau_springs
-    return AffineTerms(leg.muscle_names, K0, C, tau0, -f[..., None] * g, p_max, l)
+    return AffineTerms(leg.muscle_names, K0, C, tau0, -f[..., None] * g, p_max, paths.length)
+
+
+def linearised_terms(leg, knee: ArrayLike, hip: ArrayLike,  # noqa: ANN001 - Leg
+                     pressures: ArrayLike, *, paths: MusclePaths | None = None
+                     ) -> AffineTerms:
+    """Stiffness and torque of `leg` linearised in the pressures about `pressures`.
+
+    Each muscle's law is replaced by its tangent in pressure at ``p_k``:
+    ``F(l, p) ~ F(l, p_k) + (p - p_k) dF/dp`` and
+    ``dF/dl(l, p) ~ dF/dl(l, p_k) + (p - p_k) d2F/(dl dp)``, which is of the
+    affine form ``F0 + p f`` with ``F0 = F(p_k) - p_k dF/dp``,
+    ``f = dF/dp`` (and likewise for ``dF/dl``).  Hence ``K0 + sum p_k C`` and
+    ``tau0 + sum p_k T`` are the true stiffness and torque at ``p_k``, ``C_m =
+    dK_q/dp_m`` and ``T_m = dtau/dp_m`` are their pressure derivatives there,
+    and for a pressure-affine law the terms are :func:`affine_terms` at any
+    ``p_k`` (to rounding).  The Newton steps of :mod:`pamleg.planning` use it
+    for laws not affine in pressure.
+
+    Parameters
+    ----------
+    leg : Leg
+        Any muscle set, any force laws.
+    knee, hip : array_like, rad
+    pressures : array_like, Pa, ``(..., M)``
+        The pressures ``p_k`` linearised about; broadcast against the postures.
+    paths : MusclePaths, optional
+        The muscle paths at the postures if the caller has them (saves their
+        computation when linearising at many pressures).
+
+    Returns
+    -------
+    AffineTerms
+        With posture shape ``broadcast(knee, hip, pressures[..., 0]).shape``.
+    """
+    muscles = leg.muscles
+    p = _pressures(pressures, len(muscles))
+    shape = np.broadcast_shapes(np.shape(knee), np.shape(hip), p.shape[:-1])
+    knee = np.broadcast_to(np.asarray(knee, float), shape)
+    hip = np.broadcast_to(np.asarray(hip, float), shape)
+    if paths is None or paths.length.shape != shape + (len(muscles),):
+        paths = muscle_paths(leg, knee, hip)
+    p = np.broadcast_to(p, shape + (len(muscles),))
+    l = paths.length
+    F = _per_law(muscles, "force", l, p)
+    dF = _per_law(muscles, "force_length_slope", l, p)
+    Fp = _per_law(muscles, "force_pressure_slope", l, p)
+    Fpl = _per_law(muscles, "force_length_pressure_slope", l, p)
+    K_springs = np.broadcast_to(np.diag(spring_stiffness(leg.springs)), shape + (2, 2))
+    return _assemble(leg, paths, np.array([m.p_max for m in muscles]), K_springs,
+                     spring_torque(leg.springs, knee, hip), F - p * Fp, Fp, dF - p * Fpl, Fpl)
