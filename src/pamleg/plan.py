@@ -9,11 +9,12 @@ stops there.  This module goes on to the muscles, per take-off sample:
 2. the diagonal a leg with one mono-articular PAM per joint can produce:
    ``diag(K_q)`` (the paper's choice, Eq. 22) or the best diagonal of
    :func:`best_diagonal`;
-3. the PAM pressures that produce it, in closed form: the exact stiffness is
-   affine in pressure, ``K = c p + k``
+3. the PAM pressures that produce it, in closed form for a pressure-affine
+   law: the exact stiffness is affine in pressure, ``K = c p + k``
    (:meth:`pamleg.joint.JointPosture.pressure_coefficients`), so
    ``p = (K - k) / c``; NaN where ``c = 0`` (a slack muscle) or the quotient
-   is not finite;
+   is not finite; for another law (Sárosi's, a measured map) ``K(p) = K`` is
+   solved by bisection on ``0 .. p_max`` (:func:`_solve_pressure`);
 4. feasibility per sample and joint: a finite pressure in ``0 .. p_max`` at
    which the muscle state (:meth:`pamleg.joint.JointPosture.at`) is ``ok``,
    with the reason (:class:`Reason`) where not;
@@ -27,7 +28,8 @@ stops there.  This module goes on to the muscles, per take-off sample:
    ``J^T (-f)``, and the spring rest angle that would close the gap on average
    (:class:`SpringPreload`).
 
-Everything is vectorised over samples (no loop over points, no root finding);
+Everything is vectorised over samples (no loop over points; root finding
+only for a law not affine in pressure, and then in lock-step over samples);
 :func:`plan_stiffness` is the core, :func:`plan_takeoff_stiffness` applies it
 to the samples of :func:`pamleg.takeoff.plan_takeoff`.
 
@@ -74,7 +76,8 @@ from .ellipse import (
     stiffness_error,
 )
 from .errors import PlanError
-from .joint import joint_posture
+from .forcelaw import get_law
+from .joint import JointPosture, joint_posture
 from .kinematics import geometric_stiffness, jacobian, require_regular
 from .leg import Leg, StiffnessSchedule
 from .planning.loads import ground_reaction, joint_torque_from_force
@@ -338,6 +341,42 @@ def _pressure(K: NDArray, c: NDArray, k: NDArray) -> NDArray:
     return np.where((c != 0.0) & np.isfinite(p), p, np.nan)
 
 
+#: Bisection steps of :func:`_solve_pressure`: ``p_max 2^-60`` is below rounding.
+PRESSURE_BISECTIONS = 60
+
+
+def _solve_pressure(posture: JointPosture, K: NDArray, k: float, p_max: float) -> NDArray:
+    """The pressure at which the joint's exact stiffness is `K`, for any law; NaN if none.
+
+    Inside ``0 .. p_max`` the stiffness ``K(p)`` of the joint posture (Eqs.
+    2-9 with the leg's law) is solved for ``p`` by bisection on the bracket
+    ``[0, p_max]`` where ``K(0) = k`` (no tension at 0 Pa) and ``K(p_max)``
+    lie on either side of `K` (:data:`PRESSURE_BISECTIONS` steps, vectorised,
+    so it needs no monotonicity: it finds a crossing; a law with a threshold is
+    flat below it, which bisection does not mind).  Outside the bracket there
+    is no pressure in range: the pressure reported is that of the secant
+    through ``(0, k)`` and ``(p_max, K(p_max))``, ``p = (K - k) p_max /
+    (K(p_max) - k)`` (for an affine law the closed form of :func:`_pressure`),
+    below 0 or above ``p_max`` as the request is below or above what the
+    muscle gives, and NaN where ``K(p_max) = k`` (a slack muscle).
+    """
+    K = np.asarray(K, float)
+    top = posture.at(p_max).stiffness
+    f_lo, f_hi = k - K, top - K
+    inside = (f_lo <= 0.0) & (f_hi >= 0.0) | (f_lo >= 0.0) & (f_hi <= 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        secant = _pressure(K, (top - k) / p_max, np.full(K.shape, float(k)))
+    lo, hi = np.zeros(K.shape), np.full(K.shape, float(p_max))
+    rising = f_hi >= f_lo  # which end of the bracket is below the request
+    for _ in range(PRESSURE_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        below = (posture.at(mid).stiffness <= K) == rising
+        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+    exact_zero = f_lo == 0.0
+    p = np.where(exact_zero, 0.0, np.where(f_hi == 0.0, p_max, 0.5 * (lo + hi)))
+    return np.where(inside, p, secant)
+
+
 def _reason(p: NDArray, state: NDArray) -> NDArray:
     reason = np.array(_STATE_TO_REASON[state])  # a copy, also for 0-d input
     reason[~np.isfinite(p)] = Reason.NO_PRESSURE
@@ -451,24 +490,34 @@ def _plan_block(leg: Leg, knee: NDArray, hip: NDArray, a: NDArray, b: NDArray,
         G = geometric_stiffness(leg.segments, knee, hip, f)  # ERRATA 7
         K_q = K_q + G
 
-    # The exact stiffness is affine in pressure: K = c p + k (ERRATA 4).
+    # The exact stiffness is affine in pressure for an affine law: K = c p + k
+    # (ERRATA 4); for another law K(p) is solved for p (_solve_pressure).
     # (the geometry of each joint is computed once and evaluated at two pressures)
     pk, ph = joint_posture(leg.knee, leg.pam, knee), joint_posture(leg.hip, leg.pam, hip)
-    (c_knee, _), k_knee0 = pk.pressure_coefficients(), leg.knee.k
-    (c_hip, _), k_hip0 = ph.pressure_coefficients(), leg.hip.k
+    k_knee0, k_hip0 = leg.knee.k, leg.hip.k
+    affine = get_law(leg.pam.law).pressure_affine
+    if affine:
+        (c_knee, _), (c_hip, _) = pk.pressure_coefficients(), ph.pressure_coefficients()
     if diagonal == "plain":  # Eq. (22): the diagonal of K_q
         k_knee, k_hip = K_q[..., 0, 0], K_q[..., 1, 1]
     else:
         if diagonal == "best":
             lower, upper = 0.0, np.inf
         else:  # the stiffness each joint reaches over 0 .. p_max at this posture
-            top_knee = c_knee * leg.pam.p_max + k_knee0
-            top_hip = c_hip * leg.pam.p_max + k_hip0
+            if affine:
+                top_knee = c_knee * leg.pam.p_max + k_knee0
+                top_hip = c_hip * leg.pam.p_max + k_hip0
+            else:
+                top_knee, top_hip = pk.at(leg.pam.p_max).stiffness, ph.at(leg.pam.p_max).stiffness
             lower = np.stack([np.minimum(k_knee0, top_knee), np.minimum(k_hip0, top_hip)], -1)
             upper = np.stack([np.maximum(k_knee0, top_knee), np.maximum(k_hip0, top_hip)], -1)
         k_knee, k_hip = best_diagonal(J, K_q, lower, upper)
-    p_knee = _pressure(k_knee, c_knee, k_knee0)
-    p_hip = _pressure(k_hip, c_hip, k_hip0)
+    if affine:
+        p_knee = _pressure(k_knee, c_knee, k_knee0)
+        p_hip = _pressure(k_hip, c_hip, k_hip0)
+    else:
+        p_knee = _solve_pressure(pk, k_knee, k_knee0, leg.pam.p_max)
+        p_hip = _solve_pressure(ph, k_hip, k_hip0, leg.pam.p_max)
 
     D = np.zeros(J.shape)
     D[..., 0, 0], D[..., 1, 1] = k_knee, k_hip

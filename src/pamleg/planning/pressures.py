@@ -244,7 +244,10 @@ class PressurePlan:
             if reason == PlanReason.MUSCLE_STATE:
                 text += f" {state_names(self.state[i, m])}"
             elif reason in (PlanReason.NEGATIVE_PRESSURE, PlanReason.ABOVE_P_MAX):
-                text += f": {self.unconstrained[i, m] / 1e6:.3g} MPa"
+                x = self.unconstrained[i, m]
+                text += f": {x / 1e6:.3g} MPa"
+                if reason == PlanReason.NEGATIVE_PRESSURE and x >= 0.0:
+                    text += ", below the pressure at which it starts to pull"
             text += ")"
         return text
 

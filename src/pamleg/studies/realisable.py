@@ -7,6 +7,14 @@ the pressure box.  A foot ellipse (Eq. 20) is realisable exactly at that
 posture when its ``J^T K_F J`` (ERRATA 6) lies in the zonotope.  Muscles that
 are not ``ok`` at the posture (slack, over-contracted, over-stretched) are
 held at 0 Pa and left out of the set.
+
+The set is a zonotope only for pressure-affine laws (``chou``, ``tondu``).
+For a law not affine in pressure (``sarosi``, ``map``) the image of the
+pressure box is curved, and a zonotope of some linearisation would say
+"realisable" for ellipses no pressure realises: :func:`realisable_set`
+refuses such a leg with one line naming the muscle and its law
+(:class:`pamleg.errors.PlanError`; ``pamleg realisable`` exits 2), and
+``pamleg plan`` (which solves any law) answers for a given ellipse.
 """
 
 from __future__ import annotations
@@ -18,6 +26,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._zonotope import Zonotope, box_image
 from ..ellipse import ellipse_to_joint
+from ..errors import PlanError
+from ..forcelaw import get_law
 from ..kinematics import require_regular
 from ..muscle import MuscleState
 from ..stiffness import affine_terms, evaluate_muscles
@@ -102,7 +112,7 @@ def realisable_set(leg, knee: float, hip: float, *, scale: float,  # noqa: ANN00
     Parameters
     ----------
     leg : Leg
-        Muscles with pressure-affine force laws.
+        Muscles with pressure-affine force laws (others: PlanError).
     knee, hip : float, rad
         A regular posture.
     scale : float, m
@@ -120,11 +130,20 @@ def realisable_set(leg, knee: float, hip: float, *, scale: float,  # noqa: ANN00
     ------
     ValueError
         If `scale` is not positive or a ratio is below 1.
+    PlanError
+        If a muscle's force law is not affine in pressure (see the module docstring).
     SingularPostureError
         If the knee is straight.
     """
     if not (np.isfinite(scale) and scale > 0.0):
         raise ValueError(f"scale must be positive and finite, got {scale}")
+    for m in leg.muscles:
+        law = get_law(m.law)
+        if not law.pressure_affine:
+            raise PlanError(f"{leg.source}: muscle {m.name!r} follows law {m.law!r}, which is "
+                            "not affine in pressure: the realisable set is a zonotope only "
+                            "for pressure-affine laws (chou, tondu); `pamleg plan` solves "
+                            "any law for a given ellipse")
     theta_e = np.arange(72) * (np.pi / 72) if theta_e is None else np.asarray(theta_e, float)
     ratio = np.linspace(1.0, 5.0, 41) if ratio is None else np.asarray(ratio, float)
     if np.any(~np.isfinite(ratio)) or np.any(ratio < 1.0):
