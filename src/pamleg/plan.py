@@ -150,7 +150,8 @@ class Reason(IntEnum):
 
 _DESCRIPTIONS = {
     Reason.OK: "feasible",
-    Reason.NO_PRESSURE: "no finite pressure gives it (slack muscle)",
+    Reason.NO_PRESSURE: "no finite pressure gives it (slack muscle, or a stiffness "
+                        "the law skips at its pressure threshold)",
     Reason.NEGATIVE_PRESSURE: "needs a pressure below 0",
     Reason.ABOVE_P_MAX: "needs a pressure above p_max",
     Reason.SLACK: "muscle slack",
@@ -343,6 +344,8 @@ def _pressure(K: NDArray, c: NDArray, k: NDArray) -> NDArray:
 
 #: Bisection steps of :func:`_solve_pressure`: ``p_max 2^-60`` is below rounding.
 PRESSURE_BISECTIONS = 60
+#: :func:`_solve_pressure` accepts a pressure whose stiffness is the request to this.
+_K_RTOL = 1e-9
 
 
 def _solve_pressure(posture: JointPosture, K: NDArray, k: float, p_max: float) -> NDArray:
@@ -353,7 +356,10 @@ def _solve_pressure(posture: JointPosture, K: NDArray, k: float, p_max: float) -
     ``[0, p_max]`` where ``K(0) = k`` (no tension at 0 Pa) and ``K(p_max)``
     lie on either side of `K` (:data:`PRESSURE_BISECTIONS` steps, vectorised,
     so it needs no monotonicity: it finds a crossing; a law with a threshold is
-    flat below it, which bisection does not mind).  Outside the bracket there
+    flat below it, which bisection does not mind).  Where ``K(p)`` jumps over
+    the request (Sárosi's ``dF/dl`` jumps at the pressure threshold, so
+    stiffness between the spring's and the muscle's at its threshold is not
+    reachable) the result is NaN: no pressure gives it.  Outside the bracket there
     is no pressure in range: the pressure reported is that of the secant
     through ``(0, k)`` and ``(p_max, K(p_max))``, ``p = (K - k) p_max /
     (K(p_max) - k)`` (for an affine law the closed form of :func:`_pressure`),
@@ -372,9 +378,11 @@ def _solve_pressure(posture: JointPosture, K: NDArray, k: float, p_max: float) -
         mid = 0.5 * (lo + hi)
         below = (posture.at(mid).stiffness <= K) == rising
         lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
-    exact_zero = f_lo == 0.0
-    p = np.where(exact_zero, 0.0, np.where(f_hi == 0.0, p_max, 0.5 * (lo + hi)))
-    return np.where(inside, p, secant)
+    p = np.where(f_lo == 0.0, 0.0, np.where(f_hi == 0.0, p_max, np.where(rising, hi, lo)))
+    # a law whose dF/dl jumps at its pressure threshold (Sarosi's) has a gap in K(p):
+    # there the bisection closes on the jump and no pressure gives the request
+    met = np.abs(posture.at(p).stiffness - K) <= _K_RTOL * np.maximum(np.abs(K), np.abs(top))
+    return np.where(inside, np.where(met, p, np.nan), secant)
 
 
 def _reason(p: NDArray, state: NDArray) -> NDArray:

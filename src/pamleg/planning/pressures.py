@@ -144,7 +144,8 @@ class PressurePlan:
         The pressures the request asks for without bounds (the solution of
         the square system); NaN where it has no unique solution.
     active : ndarray of int8, ``(n, M)``
-        -1 at 0 Pa, +1 at p_max, 0 inside.
+        -1 at the lowest pressure (0 Pa, or the pressure threshold of a law
+        that has one), +1 at p_max, 0 inside.
     K_q_target, K_q_realised : ndarray, N m/rad, ``(n, 2, 2)``
     K_F_target : ndarray, N/m, ``(n, 2, 2)``
         The requested foot stiffness (without load term).
@@ -534,10 +535,11 @@ def _bounded_newton(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN00
     the same bounded least squares on the linearisation
     (:func:`pamleg.stiffness.linearised_terms`) at each iterate, never lets the
     true residual grow, and works on ``[threshold, p_max]`` per muscle (below
-    its pressure threshold a muscle gives no tension, as at 0 Pa).  The
-    realised stiffness and torque are the true law's at the solution; a
-    muscle left at its threshold is reported at 0 Pa (the same, no, tension).
-    The diagnosis uses the linearisation at the solution.
+    its pressure threshold a muscle gives no tension, as at 0 Pa; the lower
+    bound is the threshold's pulling side, where a law such as Sárosi's already
+    has its length stiffness ``dF/dl``, which jumps there).  The realised
+    stiffness and torque are the true law's at the solution.  The diagnosis
+    uses the linearisation at the solution.
     """
     M = len(leg.muscles)
     paths = muscle_paths(leg, knee, hip)
@@ -601,10 +603,8 @@ def _bounded_newton(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN00
         better = np.flatnonzero(again.residual < sol.residual[rest])
         if better.size:
             sol = _take(sol, rest[better], again, better)
-    at_threshold = (sol.x <= lower) & (lower > 0.0)
-    p = np.where(held | at_threshold, 0.0, sol.x)
-    active = np.where((p == 0.0) | (sol.x <= lower), -1,
-                      np.where(sol.x >= upper, 1, 0)).astype(np.int8)
+    p = np.where(held, 0.0, sol.x)
+    active = np.where(held | (p <= lower), -1, np.where(p >= upper, 1, 0)).astype(np.int8)
     # the realised stiffness and torque: the true law at the reported pressures
     true = linearised_terms(leg, knee, hip, p, paths=paths)
     K_real = true.K0 + (p[..., None, None] * true.C).sum(axis=-3)
