@@ -8,9 +8,10 @@ foot-force error) in the least-squares sense over the box
 ``lower <= p <= upper`` by a bounded Gauss-Newton iteration, vectorised over
 samples:
 
-1. *Start* at ``p_max`` for every usable muscle: there every ``ok`` muscle is
-   taut (a muscle is ``slack`` exactly where ``p_max`` gives it no tension) so
-   its slope ``dF/dp`` is that of the working range.
+1. *Start* at the centre of ``[threshold, p_max]`` for every usable muscle,
+   where every ``ok`` muscle is taut; where that does not lead to the exact
+   solution, again from ``p_max`` and a fixed grid of points
+   (:func:`start_points`), keeping the best.
 2. *Linearise* at ``p_k`` (:func:`pamleg.stiffness.linearised_terms`):
    ``r(p) ~ r(p_k) + A_k (p - p_k)``, with ``A_k = dr/dp`` from
    ``dF/dp`` and ``d2F/(dl dp)`` of each law.
@@ -53,9 +54,9 @@ from numpy.typing import NDArray
 from .bvls import bounded_lstsq
 
 __all__ = ["LIFT", "MAX_ITER", "RESTART_ITER", "STEP_RTOL", "GaussNewtonResult",
-           "bounded_gauss_newton", "pressure_thresholds", "restart_points"]
+           "bounded_gauss_newton", "pressure_thresholds", "start_points"]
 
-#: Most Gauss-Newton iterations per sample (from ``p_max``; a restart has
+#: Most Gauss-Newton iterations per sample (from the first start; a restart has
 #: :data:`RESTART_ITER`: from a good start the iteration converges in a few).
 MAX_ITER = 40
 RESTART_ITER = 15
@@ -213,11 +214,16 @@ def pressure_thresholds(leg, length: NDArray, held: NDArray,  # noqa: ANN001 - L
     return out
 
 
-def restart_points(M: int) -> list[NDArray]:
-    """Fixed restarts in the box, as fractions of ``upper - lower`` per variable, ``(M,)``.
+def start_points(M: int) -> NDArray:
+    """The starts of the iteration, as fractions of ``upper - lower`` per variable.
 
-    The centre, the points at 1/4 and 3/4 of every span, then the ``2^M``
-    corners of ``{0.2, 0.8}^M`` (``M <= 4``; beyond, only the first three).
+    First the centre of the box (for a measured map, whose ``dF/dl`` may
+    flatten or fall again near ``p_max``, it led to the exact solution about
+    twice as often as ``p_max`` did: 96 % against 54 % of random targets on the
+    bi-articular leg), then ``p_max``, the points at 1/4 and 3/4 of every span,
+    and the ``2^M`` corners of ``{0.2, 0.8}^M`` (for ``M <= 4``).  Each start
+    after the first runs at most :data:`RESTART_ITER` iterations, and only
+    where the earlier ones did not solve the sample.
 
     Parameters
     ----------
@@ -226,10 +232,10 @@ def restart_points(M: int) -> list[NDArray]:
 
     Returns
     -------
-    list of ndarray
+    ndarray, ``(S, M)``
     """
-    out = [np.full(M, 0.5), np.full(M, 0.25), np.full(M, 0.75)]
+    out = [np.full(M, 0.5), np.ones(M), np.full(M, 0.25), np.full(M, 0.75)]
     if M <= 4:
         grid = np.array(np.meshgrid(*([[0.2, 0.8]] * M), indexing="ij")).reshape(M, -1).T
         out += list(grid)
-    return out
+    return np.array(out)

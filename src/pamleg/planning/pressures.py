@@ -51,14 +51,15 @@ from ..stiffness import (
     spring_stiffness,
     spring_torque,
 )
-from . import _kernels
+from . import _kernels, _newton_kernel
 from .bvls import bounded_lstsq
 from .newton import (
+    MAX_ITER,
     RESTART_ITER,
     GaussNewtonResult,
     bounded_gauss_newton,
     pressure_thresholds,
-    restart_points,
+    start_points,
 )
 
 __all__ = ["EXACT_RTOL", "PlanReason", "PressurePlan", "solve_pressures"]
@@ -403,9 +404,14 @@ def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa:
            "K_real": np.empty((n, 2, 2)), "tau_real": np.empty((n, 2)),
            "state": np.empty((n, M), np.int8), "K_F_real": np.empty((n, 2, 2)),
            "reason": np.full(n, PlanReason.OK, np.int8), "which": np.full(n, -1, np.int64)}
-    fast = _kernels.square_plan(leg, knee, hip, Jinv, K_t, tau_t, torque_weight,
-                                spring_stiffness(leg.springs),
-                                spring_torque(leg.springs, knee, hip))
+    springs = (spring_stiffness(leg.springs), spring_torque(leg.springs, knee, hip))
+    fast = _kernels.square_plan(leg, knee, hip, Jinv, K_t, tau_t, torque_weight, *springs)
+    newton = None
+    if fast is None:  # laws not affine in pressure: the compiled Gauss-Newton
+        newton = _newton_kernel.newton_plan(leg, knee, hip, Jinv, K_t, tau_t, torque_weight,
+                                            *springs, _newton_atol(norm_t, Jinv, tau_t,
+                                                                   torque_weight))
+        fast = None if newton is None else newton[:6]
     if fast is None:
         rest = np.arange(n)
     else:  # fill every sample from the kernel; those it could not solve are redone below
@@ -428,7 +434,8 @@ def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa:
         sub = _bounded(leg, knee[rest], hip[rest], J[rest], Jinv[rest], K_t[rest],
                        None if tau_t is None else tau_t[rest], torque_weight,
                        None if G is None else G[rest], K_F_target[rest], norm_t[rest],
-                       None if fast is None else out["unconstrained"][rest])
+                       None if fast is None or newton is not None
+                       else out["unconstrained"][rest])
         for key, value in sub.items():
             out[key][rest] = value
 
@@ -526,12 +533,26 @@ def _system(terms: AffineTerms, Jinv: NDArray, K_t: NDArray, tau_t: NDArray | No
     return A, b
 
 
+def _newton_atol(norm_t: NDArray, Jinv: NDArray, tau_t: NDArray | None,
+                 torque_weight: float) -> NDArray:
+    """Residual norm at which the Gauss-Newton iteration has solved a sample.
+
+    ``1e-3 EXACT_RTOL`` of the request's size in the rows (the foot stiffness,
+    plus the weighted foot force), so that a solved sample is ``exact``.
+    """
+    scale = norm_t.copy()
+    if tau_t is not None:
+        scale += torque_weight * np.sqrt(np.sum(np.einsum("...ji,...j->...i", Jinv, tau_t) ** 2,
+                                                axis=-1))
+    return 1e-3 * EXACT_RTOL * scale
+
+
 def _bounded_newton(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN001
                     Jinv: NDArray, K_t: NDArray, tau_t: NDArray | None, torque_weight: float,
                     G: NDArray | None, K_F_t: NDArray, norm_t: NDArray) -> dict[str, NDArray]:
     """:func:`_bounded` for laws not affine in pressure: bounded Gauss-Newton steps.
 
-    The iteration (:mod:`pamleg.planning.newton`) starts at ``p_max``, solves
+    The iteration (:mod:`pamleg.planning.newton`) starts inside the box, solves
     the same bounded least squares on the linearisation
     (:func:`pamleg.stiffness.linearised_terms`) at each iterate, never lets the
     true residual grow, and works on ``[threshold, p_max]`` per muscle (below
@@ -548,10 +569,6 @@ def _bounded_newton(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN00
     p_max = np.array([m.p_max for m in leg.muscles])
     upper = np.where(held, 0.0, p_max)
     lower = np.minimum(pressure_thresholds(leg, paths.length, held), upper)
-    scale = norm_t.copy()
-    if tau_t is not None:
-        scale += torque_weight * np.sqrt(np.sum(np.einsum("...ji,...j->...i", Jinv, tau_t) ** 2,
-                                                axis=-1))
 
     def linearise(p: NDArray, p_jac: NDArray, idx: NDArray) -> tuple[NDArray, NDArray]:
         sub = MusclePaths(paths.names, paths.length[idx], paths.moment_arm[idx],
@@ -571,15 +588,14 @@ def _bounded_newton(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN00
                                 torque_weight)[0]
         return r, np.where(held[idx][:, None, :], 0.0, A)
 
-    atol = 1e-3 * EXACT_RTOL * scale
-    sol = bounded_gauss_newton(linearise, upper, lower, upper, atol=atol)
-    # a measured law need not be monotone in pressure (its dF/dl may fall again
-    # at high pressure), so p_max need not lead to the exact solution: start
-    # again from a neighbouring sample's exact solution (the samples of a plan
-    # are a path), then from the points of a fixed grid in the box; keep the best
-    starts: list[NDArray | None] = [None, None, *restart_points(M)]
-    for frac in starts:
-        rest = np.flatnonzero(sol.residual > atol)
+    atol = _newton_atol(norm_t, Jinv, tau_t, torque_weight)
+    # the starts of newton.start_points, each where the earlier ones did not solve
+    # the sample, keeping the best; then (the samples of a plan are a path) from a
+    # neighbouring sample's exact solution
+    sol = None
+    starts: list[NDArray | None] = [*start_points(M), None, None]
+    for k, frac in enumerate(starts):
+        rest = np.arange(len(knee)) if sol is None else np.flatnonzero(sol.residual > atol)
         if rest.size == 0:
             break
         lo, hi = lower[rest], upper[rest]
@@ -599,7 +615,10 @@ def _bounded_newton(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN00
             return linearise(p, p_jac, rest[i])
 
         again = bounded_gauss_newton(lin_rest, x0, lo, hi, atol=atol[rest],
-                                     max_iter=RESTART_ITER)
+                                     max_iter=MAX_ITER if k == 0 else RESTART_ITER)
+        if sol is None:
+            sol = again
+            continue
         better = np.flatnonzero(again.residual < sol.residual[rest])
         if better.size:
             sol = _take(sol, rest[better], again, better)
