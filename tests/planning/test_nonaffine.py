@@ -323,3 +323,35 @@ def test_cli_realisable_refuses_a_map_leg_in_one_line(run_main, tmp_path):
     r = run_main("realisable", "--leg", path, "--knee-deg", "-60", "--hip-deg", "30")
     assert r.returncode == 2
     assert r.stderr.count("\n") == 1 and "not affine in pressure" in r.stderr
+
+
+# ------------------------------------------------------------------ compiled twin
+
+
+@pytest.mark.parametrize("law", sorted(LAWS))
+def test_compiled_gauss_newton_agrees_with_numpy(bi, law, monkeypatch):
+    from pamleg.planning import _newton_kernel
+
+    leg = with_law(bi, law, LAWS[law])
+    if not _newton_kernel.applies(leg, 10**6):  # pragma: no cover - numba missing
+        pytest.skip("no compiled kernel here")
+    tk = plan_takeoff(bi)
+    knee, hip = np.tile(tk.knee, 2), np.tile(tk.hip, 2)  # 402 >= MIN_BATCH samples
+    J = jacobian(bi.segments, knee, hip)
+    p_known = _known(leg, knee, hip, np.random.default_rng(8))
+    st = evaluate_muscles(leg, knee, hip, p_known)
+    infeasible = np.arange(knee.size) % 7 == 0  # some samples need more than p_max
+    K_t = np.where(infeasible[:, None, None], 3.0 * st.K_q, st.K_q)
+    for torque in (None, st.torque):
+        fast = solve_pressures(leg, knee, hip, J, K_t, torque_needed=torque)
+        monkeypatch.setattr(_newton_kernel, "MIN_BATCH", 10**12)
+        ref = solve_pressures(leg, knee, hip, J, K_t, torque_needed=torque)
+        monkeypatch.undo()
+        np.testing.assert_allclose(fast.pressures, ref.pressures, rtol=0, atol=1e-9 * 6e5)
+        np.testing.assert_array_equal(fast.exact, ref.exact)
+        np.testing.assert_array_equal(fast.reason, ref.reason)
+        np.testing.assert_array_equal(fast.state, ref.state)
+        np.testing.assert_allclose(fast.K_q_realised, ref.K_q_realised, rtol=1e-9, atol=1e-9)
+        if torque is None:  # the map's restarts find nearly all (see bench_forcelaw.py)
+            assert np.mean(fast.exact[~infeasible]) > 0.99
+            assert not np.any(fast.exact[infeasible] & (law == "sarosi"))

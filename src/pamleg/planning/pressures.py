@@ -590,25 +590,14 @@ def _bounded_newton(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN00
 
     atol = _newton_atol(norm_t, Jinv, tau_t, torque_weight)
     # the starts of newton.start_points, each where the earlier ones did not solve
-    # the sample, keeping the best; then (the samples of a plan are a path) from a
-    # neighbouring sample's exact solution
+    # the sample, keeping the best (a sample's result depends on it alone)
     sol = None
-    starts: list[NDArray | None] = [*start_points(M), None, None]
-    for k, frac in enumerate(starts):
+    for k, frac in enumerate(start_points(M)):
         rest = np.arange(len(knee)) if sol is None else np.flatnonzero(sol.residual > atol)
         if rest.size == 0:
             break
         lo, hi = lower[rest], upper[rest]
-        if frac is None:  # the nearest sample before or after, if it was solved
-            solved = sol.residual <= atol
-            prev, nxt = np.maximum(rest - 1, 0), np.minimum(rest + 1, len(knee) - 1)
-            seed = np.where(solved[prev], prev, np.where(solved[nxt], nxt, -1))
-            rest, lo, hi, seed = rest[seed >= 0], lo[seed >= 0], hi[seed >= 0], seed[seed >= 0]
-            if rest.size == 0:
-                continue
-            x0 = sol.x[seed]
-        else:
-            x0 = lo + frac * (hi - lo)
+        x0 = lo + frac * (hi - lo)
 
         def lin_rest(p: NDArray, p_jac: NDArray, i: NDArray, rest: NDArray = rest
                      ) -> tuple[NDArray, NDArray]:
