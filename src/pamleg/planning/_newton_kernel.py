@@ -2,10 +2,10 @@
 
 Per sample, in one loop: the muscle paths (:mod:`pamleg.stiffness._kernels`),
 the geometric muscle states, each muscle's pressure threshold, and the
-iteration of :func:`pamleg.planning.newton.bounded_gauss_newton` from
-``p_max`` with the same trust region, the same tolerances and the same
-lifted Jacobian columns, on the same rows as
-:func:`pamleg.planning.pressures._system`.  The bounded linear least squares
+iteration of :func:`pamleg.planning.newton.bounded_gauss_newton` from the
+same starts (:func:`pamleg.planning.newton.start_points`) with the same trust
+region, the same tolerances and the same lifted Jacobian columns, on the same
+rows as :func:`pamleg.planning.pressures._system`.  The bounded linear least squares
 of a step is solved exactly by enumerating the faces of the box (``3^M``
 candidates: each variable at its lower bound, free or at its upper bound;
 the free ones by the normal equations), which for ``M <= 4`` muscles is
@@ -22,9 +22,9 @@ the bisection of :func:`pamleg.planning.newton.pressure_thresholds`; the two
 agree to about 1e-9 Pa.
 
 A sample is left to the NumPy path (``ok`` false) when a muscle is not
-``ok`` at the posture, when the iteration from ``p_max`` does not reach the
-exact solution (the NumPy path then restarts from other points), or when a
-linear system is singular.  ``tests/planning/test_nonaffine.py`` compares the
+``ok`` at the posture (the NumPy path holds it at 0 Pa), or when no start
+reaches the exact solution (the NumPy path then gives the bounded fit and its
+diagnosis).  ``tests/planning/test_nonaffine.py`` compares the
 two paths.
 """
 
@@ -161,9 +161,9 @@ def _threshold(code, m, p_max, mc, P, Q, cc):  # pragma: no cover - compiled
     """
     if code == _CHOU:
         return 0.0
-    if _surface(code, m, 1e-300, mc, P, Q, cc)[0] > 0.0:
-        return 0.0
     if code == _SAROSI:
+        if mc[m, 1] > 0.0:  # S(0+) > 0
+            return 0.0
         lo = -mc[m, 1] / mc[m, 0]
     else:
         # the first node that pulls: node values need only the first row of each cell
