@@ -435,7 +435,8 @@ def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa:
                        None if tau_t is None else tau_t[rest], torque_weight,
                        None if G is None else G[rest], K_F_target[rest], norm_t[rest],
                        None if fast is None or newton is not None
-                       else out["unconstrained"][rest])
+                       else out["unconstrained"][rest],
+                       None if newton is None else out["p"][rest])
         for key, value in sub.items():
             out[key][rest] = value
 
@@ -473,7 +474,8 @@ def _torque_met(tau_t: NDArray, tau: NDArray) -> NDArray:
 def _bounded(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN001
              Jinv: NDArray, K_t: NDArray, tau_t: NDArray | None, torque_weight: float,
              G: NDArray | None, K_F_t: NDArray, norm_t: NDArray,
-             unconstrained: NDArray | None = None) -> dict[str, NDArray]:
+             unconstrained: NDArray | None = None, start: NDArray | None = None
+             ) -> dict[str, NDArray]:
     """The bounded least squares in NumPy for the samples given, with their diagnosis.
 
     `unconstrained`, if given, is the unbounded square solution the compiled
@@ -481,7 +483,7 @@ def _bounded(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN001
     """
     if not all(get_law(m.law).pressure_affine for m in leg.muscles):
         return _bounded_newton(leg, knee, hip, J, Jinv, K_t, tau_t, torque_weight, G, K_F_t,
-                               norm_t)
+                               norm_t, start)
     terms = affine_terms(leg, knee, hip)
     M = len(terms.names)
     A, b = _system(terms, Jinv, K_t, tau_t, torque_weight)
@@ -549,7 +551,8 @@ def _newton_atol(norm_t: NDArray, Jinv: NDArray, tau_t: NDArray | None,
 
 def _bounded_newton(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN001
                     Jinv: NDArray, K_t: NDArray, tau_t: NDArray | None, torque_weight: float,
-                    G: NDArray | None, K_F_t: NDArray, norm_t: NDArray) -> dict[str, NDArray]:
+                    G: NDArray | None, K_F_t: NDArray, norm_t: NDArray,
+                    start: NDArray | None = None) -> dict[str, NDArray]:
     """:func:`_bounded` for laws not affine in pressure: bounded Gauss-Newton steps.
 
     The iteration (:mod:`pamleg.planning.newton`) starts inside the box, solves
@@ -560,7 +563,10 @@ def _bounded_newton(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN00
     bound is the threshold's pulling side, where a law such as Sárosi's already
     has its length stiffness ``dF/dl``, which jumps there).  The realised
     stiffness and torque are the true law's at the solution.  The diagnosis
-    uses the linearisation at the solution.
+    uses the linearisation at the solution.  Rows of `start` that are finite
+    are the compiled iteration's result from every start (it found no exact
+    solution there): they are taken as they are, only linearised for the
+    diagnosis, which is what this iteration would have returned.
     """
     M = len(leg.muscles)
     paths = muscle_paths(leg, knee, hip)
@@ -592,8 +598,22 @@ def _bounded_newton(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN00
     # the starts of newton.start_points, each where the earlier ones did not solve
     # the sample, keeping the best (a sample's result depends on it alone)
     sol = None
+    done = np.zeros(len(knee), bool)
+    if start is not None:  # the compiled path's results: linearised there, no iteration
+        done = np.all(np.isfinite(start), axis=-1)
+        sol = bounded_gauss_newton(linearise, np.where(done[:, None], start, upper), lower,
+                                   upper, atol=atol, max_iter=0)
     for k, frac in enumerate(start_points(M)):
-        rest = np.arange(len(knee)) if sol is None else np.flatnonzero(sol.residual > atol)
+        if sol is None:
+            rest = np.arange(len(knee))
+        else:
+            rest = np.flatnonzero((sol.residual > atol) & ~done)
+            if k == 0:  # the first start on these samples: take it whatever it gives
+                sol = _take(sol, rest, bounded_gauss_newton(
+                    lambda p, p_jac, i, rest=rest: linearise(p, p_jac, rest[i]),
+                    lower[rest] + frac * (upper[rest] - lower[rest]), lower[rest],
+                    upper[rest], atol=atol[rest]), np.arange(rest.size))
+                continue
         if rest.size == 0:
             break
         lo, hi = lower[rest], upper[rest]
