@@ -16,6 +16,7 @@ from .compute import Computation
 from .errata import with_errata_appendix
 from .figures import COLUMN_WIDTH_IN, CSS_PX_PER_IN
 from .paper import PAPER
+from .real_muscle import real_muscle_html
 
 __all__ = ["dynamics_html", "findings", "render_html"]
 
@@ -318,7 +319,8 @@ def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[Fig
                 pngs: dict[str, bytes], extra_note: str | None = None,
                 plan_names: Sequence[str] = (), beyond: Sequence = (),
                 beyond_names: Sequence[str] = (), dynamics=None,  # noqa: ANN001
-                dynamics_names: Sequence[str] = (), dynamics_note: str | None = None) -> str:
+                dynamics_names: Sequence[str] = (), dynamics_note: str | None = None,
+                real=None, real_names: Sequence[str] = ()) -> str:  # noqa: ANN001
     """The report page.
 
     Parameters
@@ -342,6 +344,10 @@ def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[Fig
         Names of that section's artifacts.
     dynamics_note : str, optional
         Why the section "Dynamics" is missing, if it is.
+    real : RealMuscle, optional
+        The section "A real DMSP-10" (:mod:`pamleg.report.real_muscle`).
+    real_names : sequence of str
+        Names of that section's artifacts.
 
     Returns
     -------
@@ -360,7 +366,7 @@ def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[Fig
             "</figcaption></figure>")
     paper_figs = [f for a, f in zip(artifacts, figs, strict=True)
                   if a.name not in plan_names and a.name not in beyond_names
-                  and a.name not in dynamics_names]
+                  and a.name not in dynamics_names and a.name not in real_names]
     dyn_html = dynamics_html(dynamics, [f for a, f in zip(artifacts, figs, strict=True)
                                         if a.name in dynamics_names], dynamics_note)
     beyond_figs = [f for a, f in zip(artifacts, figs, strict=True) if a.name in beyond_names]
@@ -373,6 +379,10 @@ def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[Fig
                        "below is planned for its [study] held ellipse over its take-off with "
                        "one bounded solve per sample for the full K_q (and, second, the "
                        "torque too).</p>" + _beyond_table(beyond) + "".join(beyond_figs))
+    real_html = ""
+    if real is not None:
+        real_html = real_muscle_html(real, [f for a, f in zip(artifacts, figs, strict=True)
+                                            if a.name in real_names], _table)
     plan_figs = [f for a, f in zip(artifacts, figs, strict=True) if a.name in plan_names]
     plan = ""
     if plan_figs or extra_note:
@@ -403,6 +413,6 @@ def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[Fig
         "<h2>Findings beyond the paper</h2>"
         f"<ul>{items}</ul>"
         "<h3>Requested vs realised ellipse at the landing states (ERRATA 6)</h3>"
-        + _realised_table(c) + plan + beyond_html + dyn_html +
+        + _realised_table(c) + plan + beyond_html + real_html + dyn_html +
         "<p class=\"small\">pamleg reproduce; figures as PNG (inlined), SVG and CSV beside this "
         "file.</p></body></html>\n")

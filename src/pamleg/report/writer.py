@@ -25,6 +25,7 @@ from .compute import Computation, compute
 from .dynamics import Dynamics, compute_dynamics
 from .html import render_html
 from .muscleset import beyond_figures
+from .real_muscle import real_muscle_json, real_muscle_parts
 from .sim import sim_figures
 
 __all__ = [
@@ -173,7 +174,7 @@ def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = Fal
     stream = (sys.stderr if sys.stderr.isatty() else None) if progress is True else (
         progress or None)
     # compute, figures, planner, dynamics, rendering (re-counted per figure below), writing
-    bar = _Progress(4 + len(_figures.BUILDERS) + 1, stream)
+    bar = _Progress(5 + len(_figures.BUILDERS) + 1, stream)
     try:
         c = compute(leg, n_values=n_values, n_grid=n_grid)
         bar.step("computing the studies")
@@ -182,6 +183,9 @@ def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = Fal
         beyond_figs, beyond = _beyond_parts(leg)
         plan_figs = plan_figs + beyond_figs
         bar.step("stiffness planning")
+        real_figs, real = real_muscle_parts()  # "A real DMSP-10", on the shipped legs
+        plan_figs = plan_figs + real_figs
+        bar.step("a real DMSP-10")
         dyn_figs, dyn, dyn_note = _dynamics_parts(leg)
         plan_figs = plan_figs + dyn_figs
         bar.step("simulating the jumps")
@@ -206,10 +210,13 @@ def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = Fal
         pngs = {n[:-4]: b for n, b in files.items() if n.endswith(".png")}
         files["report.html"] = render_html(
             c, cls, arts + plan_figs, pngs, note,
-            plan_names=[a.name for a in plan_figs if a not in beyond_figs + dyn_figs],
+            plan_names=[a.name for a in plan_figs
+                        if a not in beyond_figs + dyn_figs + real_figs],
             beyond=beyond, beyond_names=[a.name for a in beyond_figs],
             dynamics=dyn, dynamics_names=[a.name for a in dyn_figs],
-            dynamics_note=dyn_note).encode("utf-8")
+            dynamics_note=dyn_note, real=real,
+            real_names=[a.name for a in real_figs]).encode("utf-8")
+        files["real_muscle.json"] = real_muscle_json(real)
         written = write_output(out, files, command="reproduce", leg=leg.source)
         bar.step("writing")
     finally:
