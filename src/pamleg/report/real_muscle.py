@@ -12,6 +12,7 @@ import json
 import math
 from collections.abc import Sequence
 from html import escape
+from pathlib import Path
 
 import numpy as np
 
@@ -340,7 +341,7 @@ def _fit_table(rm: RealMuscle, table) -> str:  # noqa: ANN001 - html._table
         params = ", ".join(f"{k} = {v:.4g}" for k, v in f.params.items()) or "(the map itself)"
         rows.append([f.law, params, f"{1e3 * f.rest_length:.1f}", f"{f.rms:.2f}",
                      f"{f.max_error_pct:.2f}"])
-    return table(("law", "fitted parameters (SI: m, Pa, N/Pa, N)", "rest length (mm)",
+    return table(("law", "fitted parameters (leg-file keys, SI or _deg)", "rest length (mm)",
                   "rms error (N)", "max error (% of the largest force)"), rows,
                  num=[False, False, True, True, True])
 
@@ -348,7 +349,8 @@ def _fit_table(rm: RealMuscle, table) -> str:  # noqa: ANN001 - html._table
 def _range_table(rm: RealMuscle, table) -> str:  # noqa: ANN001
     rows = [["the paper (Section 4)", "—",
              "{:g}–{:g}".format(*PAPER["stiffness_range"]["knee"]), "—",
-             "{:g}–{:g}".format(*PAPER["stiffness_range"]["hip"]), "—", "—", "—", "—", "—"]]
+             "{:g}–{:g}".format(*PAPER["stiffness_range"]["hip"]), "—", "—", "—", "—", "—",
+             "—"]]
     for o in rm.legs:
         s = o.summary()
         rows.append([o.name, o.law, _rng(o, "knee"), _rng(o, "knee", "exact"), _rng(o, "hip"),
@@ -359,14 +361,16 @@ def _range_table(rm: RealMuscle, table) -> str:  # noqa: ANN001
                      "{:.1f}–{:.1f} / {:.1f}–{:.1f}".format(
                          *(100 * np.array(s["knee"]["contraction"])),
                          *(100 * np.array(s["hip"]["contraction"]))),
-                     f"{o.range.not_ok('knee')} / {o.range.not_ok('hip')}"])
+                     f"{o.range.not_ok('knee')} / {o.range.not_ok('hip')}",
+                     f"{s['knee']['torque_pmax_min']:.2f} / {s['hip']['torque_pmax_min']:.2f}"])
     return table(("leg", "law", "knee, paper form (N·m/rad)", "knee, exact (N·m/rad)",
                   "hip, paper form (N·m/rad)", "hip, exact (N·m/rad)",
                   "pulls at every posture from (kPa, knee / hip)",
                   "take-off points without tension (knee / hip)",
                   "contraction over the take-off (%, knee / hip)",
-                  "points not ok (knee / hip)"), rows,
-                 num=[False, False, True, True, True, True, True, True, True, True])
+                  "points not ok (knee / hip)",
+                  "smallest muscle torque at p_max (N·m, knee / hip)"), rows,
+                 num=[False, False] + [True] * 9)
 
 
 def _landing_table(rm: RealMuscle, table) -> str:  # noqa: ANN001
@@ -416,6 +420,16 @@ def _design_table(rm: RealMuscle, table) -> str:  # noqa: ANN001
                      "—"])
     return table(("joint", "leg-file key", "reference (mm)", "redesigned (mm)", "change (mm)"),
                  rows, num=[False, False, True, True, True])
+
+
+def _contrast_words(rm: RealMuscle) -> str:
+    c, m = rm.contrast
+    return (f"at the knee muscle's rest length ({1e3 * c.l0:.1f} mm) and p_max "
+            f"({c.p_max / 1e3:g} kPa) it pulls {m.force:.0f} N where Chou's law gives "
+            f"{c.force:.0f} N, its force falls by {m.slope / 1e3:.1f} kN/m of shortening "
+            f"(Chou: {c.slope / 1e3:.1f} kN/m), and it stops pulling at "
+            f"{100 * m.free_contraction:.1f} % contraction (Chou: "
+            f"{100 * c.free_contraction:.1f} %).")
 
 
 def headline(rm: RealMuscle) -> list[str]:
@@ -472,13 +486,18 @@ def headline(rm: RealMuscle) -> list[str]:
     ns = new.summary()
     within = all(abs(new.bounds(j, "paper")[1] / PAPER["stiffness_range"][j][1] - 1)
                  <= TOLERANCE for j in _JOINTS)
-    ext = {j: 1e3 * d.extension[d.chosen[j][0]] for j in _JOINTS}
-    sc = {j: d.lever_scale[d.chosen[j][1]] for j in _JOINTS}
+    words = []
+    for joint, where in (("knee", "thigh"), ("hip", "body")):
+        r_key, t_key = ("r2", "t2") if joint == "knee" else ("h2", "t4")
+        base, ch = getattr(c.leg, joint), d.changes[joint]
+        words.append(
+            f"the {joint} muscle's {where} attachment {1e3 * (ch[r_key] - base.params[r_key]):.0f}"
+            f" mm further from the {joint} ({r_key}), its rest length "
+            f"{1e3 * base.l0:.1f} → {1e3 * ch['l0']:.1f} mm and its lever {t_key} "
+            f"{1e3 * base.params[t_key]:.1f} → {1e3 * ch[t_key]:.1f} mm")
     out.append(
-        f"A geometry for the real muscle: lengthening the knee muscle and its thigh "
-        f"attachment by {ext['knee']:.0f} mm with the knee lever × {sc['knee']:.3g}, and the "
-        f"hip's by {ext['hip']:.0f} mm with the hip lever × {sc['hip']:.3g}, gives knee "
-        f"{_rng(new, 'knee')} and hip {_rng(new, 'hip')} N·m/rad "
+        f"A geometry for the real muscle: with {words[0]}, and {words[1]}, the measured "
+        f"muscle gives knee {_rng(new, 'knee')} and hip {_rng(new, 'hip')} N·m/rad "
         + ("(within " if within else "(not within ") + f"{100 * TOLERANCE:g} % of the paper's "
         "maxima); the muscle then pulls at every posture from "
         f"{_kpa(ns['knee']['threshold_pressure'])} / {_kpa(ns['hip']['threshold_pressure'])} "
@@ -514,8 +533,8 @@ def real_muscle_html(rm: RealMuscle, figures: Sequence[str],
         "<h2>A real DMSP-10</h2>"
         "<p>The paper models its FESTO DMSP-10 by Chou's ideal law (Eq. 2), and so does the "
         "reference leg.  A measured DMSP-10-250 (Martens &amp; Boblan 2017, shipped as "
-        f"<code>{escape(rm.data.source)}</code>) pulls harder near its rest length, stiffens "
-        "faster with shortening and stops pulling near 21 % contraction.  Below, the paper's "
+        f"<code>{escape(Path(rm.data.source).name)}</code>) is another muscle: "
+        + escape(_contrast_words(rm)) + "  Below, the paper's "
         f"results are recomputed on the reference leg with the measured muscle ({escape(names)}"
         ") beside Chou's, through the same functions as above.  The measured legs keep the "
         "reference geometry, springs and [landing] pressures.</p>"
@@ -523,9 +542,10 @@ def real_muscle_html(rm: RealMuscle, figures: Sequence[str],
         "<h3>The force laws against the measured map</h3>" + _fit_table(rm, table) + fit_fig +
         "<h3>Fig. 6 and the stiffness range over the take-off</h3>"
         "<p>Ranges over every take-off sample and pressures 0..p_max (muscle states 'ok'), "
-        "pamleg.takeoff.stiffness_range.  A point without tension is one where the muscle "
-        "is 'ok' (inside its lengths and pressures) but the measured force is zero: below "
-        "its pressure threshold at that contraction.</p>"
+        f"pamleg.takeoff.stiffness_range (pressure grid step "
+        f"{rm.chou.range.pressure[1] / 1e3:g} kPa).  A point without tension is one where "
+        "the muscle is 'ok' (inside its lengths and pressures) but the measured force is "
+        "zero: below its pressure threshold at that contraction.</p>"
         + _range_table(rm, table) + f06 + over +
         "<h3>The landing states (Section 6, Table 1)</h3>"
         "<p>pamleg.landing.landing_states at each leg's [landing] pressures; a, b, θe of "

@@ -52,6 +52,7 @@ full like the others.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from collections.abc import Mapping, Sequence
@@ -61,6 +62,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..forcelaw import get_law
 from ..io.forcemap import read_force_data
 from ..io.legfile import _DATA_DIR, leg_from_dict
 from ..joint import JointResult, evaluate_joint, joint_posture
@@ -82,11 +84,13 @@ __all__ = [
     "DesignSearch",
     "LawFit",
     "LegOutcome",
+    "MuscleContrast",
     "RealMuscle",
     "design_search",
     "fit_laws",
     "leg_outcome",
     "measured_leg",
+    "muscle_contrast",
     "real_muscle_study",
 ]
 
@@ -633,6 +637,55 @@ def design_search(measured: Leg, target: Mapping[str, tuple[float, float]], *,
                         changes, levers_only, outcome)
 
 
+# --------------------------------------------------------------------------- the muscle
+
+
+@dataclass(frozen=True)
+class MuscleContrast:
+    """One leg's knee muscle at its rest length and ``p_max``: what the law says there.
+
+    Attributes
+    ----------
+    law : str
+    l0 : float, m
+    p_max : float, Pa
+    force : float, N
+        Tension at ``l = l0``.
+    slope : float, N/m
+        ``dF/dl`` there: how fast the force falls as the muscle shortens.
+    free_contraction : float
+        Contraction past which it gives no tension at ``p_max``.
+    """
+
+    law: str
+    l0: float
+    p_max: float
+    force: float
+    slope: float
+    free_contraction: float
+
+
+def muscle_contrast(leg: Leg, name: str = "knee") -> MuscleContrast:
+    """The force, stiffness and free contraction of one of `leg`'s muscles at rest and ``p_max``.
+
+    Parameters
+    ----------
+    leg : Leg
+    name : str
+        The muscle.
+
+    Returns
+    -------
+    MuscleContrast
+    """
+    m = leg.muscle(name)
+    law = get_law(m.law)
+    l, p = np.array([m.l0]), np.array([m.p_max])  # (M,) with M = 1
+    f = float(law.force(l, p, [m])[0])
+    s = float(law.force_length_slope(l, p, [m])[0])
+    return MuscleContrast(m.law, m.l0, m.p_max, f, s, float(law.free_contraction([m])[0]))
+
+
 # --------------------------------------------------------------------------- all
 
 
@@ -652,6 +705,8 @@ class RealMuscle:
         The measured-muscle legs: the map itself, then ``dmsp10`` if shipped.
     design : DesignSearch
         The geometry change on the map leg.
+    contrast : tuple of MuscleContrast
+        The knee muscle of Chou's leg, then of the map leg.
     """
 
     data: ForceData
@@ -659,6 +714,7 @@ class RealMuscle:
     chou: LegOutcome
     measured: tuple[LegOutcome, ...]
     design: DesignSearch
+    contrast: tuple[MuscleContrast, ...]
 
     @property
     def legs(self) -> tuple[LegOutcome, ...]:
@@ -677,6 +733,7 @@ class RealMuscle:
             {"law": f.law, "params": f.params, "rest_length": f.rest_length, "rms": f.rms,
              "max_error_pct": f.max_error_pct} for f in self.fits]
         return {
+            "muscle": [dataclasses.asdict(c) for c in self.contrast],
             "fits": fits,
             "legs": [o.summary() for o in self.legs],
             "design": {
@@ -713,7 +770,8 @@ def real_muscle_study(target: Mapping[str, tuple[float, float]]) -> RealMuscle:
         fitted = shipped_leg("dmsp10")
         measured.append(leg_outcome(f"dmsp10 ({fitted.pam.law} fit)", fitted))
     design = design_search(mleg, target)
-    return RealMuscle(data, fit_laws(data), chou, tuple(measured), design)
+    contrast = (muscle_contrast(chou.leg), muscle_contrast(mleg))
+    return RealMuscle(data, fit_laws(data), chou, tuple(measured), design, contrast)
 
 
 def state_words(codes: NDArray) -> str:
