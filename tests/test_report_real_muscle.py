@@ -17,7 +17,6 @@ import pytest
 
 import pamleg
 from pamleg.landing import landing_states
-from pamleg.output import render_artifact
 from pamleg.report import writer as writer_mod
 from pamleg.report.paper import PAPER
 from pamleg.report.real_muscle import headline, real_muscle_figures, real_muscle_json
@@ -73,6 +72,11 @@ def test_ranges_equal_stiffness_range_on_the_same_legs(study):
             for form in ("paper", "exact"):
                 assert outcome.bounds(joint, form) == rng.bounds(joint, form)
     assert study.measured[0].law == "map" and study.chou.law == "chou"
+    if "dmsp10" in pamleg.SHIPPED_LEGS:  # the shipped leg with a law fitted to the map
+        fitted = stiffness_range(pamleg.shipped_leg("dmsp10"))
+        assert study.measured[1].leg is pamleg.shipped_leg("dmsp10")
+        for joint in JOINTS:
+            assert study.measured[1].bounds(joint, "paper") == fitted.bounds(joint, "paper")
 
 
 def test_measured_muscle_changes_the_range(study):
@@ -255,13 +259,11 @@ def test_headline_is_computed(study):
 # --------------------------------------------------------------------------- figures
 
 
-def test_figures_exist_with_their_data(artifacts, study):
-    for name in FIGURES:
+def test_figures_exist_with_their_data(artifacts, study, built):
+    for name in FIGURES + (("real_force_laws",) if study.fits else ()):
         assert name in artifacts
-        art = artifacts[name]
-        files = render_artifact(art)
-        assert files[f"{name}.png"][:8] == b"\x89PNG\r\n\x1a\n"
-        assert art.data.shape[0] > 1
+        assert artifacts[name].data.shape[0] > 1
+        assert (built / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     fig06 = artifacts["real_fig06_stiffness_pressure"]
     col = fig06.columns.index("knee DMSP-10 map max (N m/rad)")
     assert np.nanmax(fig06.data[:, col]) == pytest.approx(

@@ -28,7 +28,6 @@ __all__ = ["PAPER_COLOR", "real_muscle_figures", "real_muscle_html", "real_muscl
 #: Colour of the paper's published values in this section's figures.
 PAPER_COLOR = "black"
 _JOINTS = ("knee", "hip")
-_LEG_HATCH = ("////", None, None, None)  # Chou hatched, the measured legs filled
 
 
 def _figure(width: float, height: float):
@@ -116,38 +115,49 @@ def _fig06(rm: RealMuscle) -> FigureArtifact:
     from matplotlib.colors import to_rgb
 
     legs = rm.legs
-    fig = _figure(COLUMN_WIDTH_IN, 4.9)
-    axes = fig.subplots(1, 2)
+    rows = ((legs[0], *rm.measured), (legs[0], rm.design.outcome))  # as built; redesigned
+    fig = _figure(COLUMN_WIDTH_IN, 8.2)
+    axes = fig.subplots(2, 2, sharex=True)
     cols, data = ["pressure (Pa)"], [legs[0].range.pressure]
     n_p = max(o.range.pressure.size for o in legs)
-    for ax, joint in zip(axes, _JOINTS, strict=True):
-        for i, o in enumerate(legs):
-            part = getattr(o.range, joint)
-            K = np.where(part["state"] == 0, part["paper"], np.nan)
-            lo, hi = np.nanmin(K, axis=0), np.nanmax(K, axis=0)
-            rgb = to_rgb(_leg_color(i))
-            hatch = _LEG_HATCH[min(i, len(_LEG_HATCH) - 1)]
-            look = ({"facecolor": "none", "edgecolor": (*rgb, 0.8), "hatch": hatch, "lw": 0.6}
-                    if hatch else {"facecolor": (*rgb, 0.28), "lw": 0})
-            p = o.range.pressure / 1e6
-            ax.fill_between(p, lo, hi, **look, label=f"{o.name}: over the take-off")
-            ax.plot(p, hi, color=_leg_color(i), lw=1.2)
-            cols += [f"{joint} {o.name} min (N m/rad)", f"{joint} {o.name} max (N m/rad)"]
-            data += [_pad(lo, n_p), _pad(hi, n_p)]
-        lo, hi = PAPER["stiffness_range"][joint]
-        for v in (lo, hi):
-            ax.axhline(v, color=PAPER_COLOR, ls="--", lw=1.1)
-        ax.plot([], [], color=PAPER_COLOR, ls="--", lw=1.1, label="the paper's range (Section 4)")
-        ax.set(xlabel="PAM pressure p (MPa)", ylabel=f"{joint} stiffness K (N·m/rad)",
-               title=f"({'ab'[_JOINTS.index(joint)]}) {joint}, paper form")
-    _legend_below(fig, ncols=2)
+    done = set()
+    for r, row in enumerate(rows):
+        for k, joint in enumerate(_JOINTS):
+            ax = axes[r, k]
+            for o in row:
+                i = legs.index(o)
+                part = getattr(o.range, joint)
+                K = np.where(part["state"] == 0, part["paper"], np.nan)
+                lo, hi = np.nanmin(K, axis=0), np.nanmax(K, axis=0)
+                rgb = to_rgb(_leg_color(i))
+                look = ({"facecolor": "none", "edgecolor": (*rgb, 0.8), "hatch": "////",
+                         "lw": 0.6} if i == 0 else {"facecolor": (*rgb, 0.25), "lw": 0})
+                p = o.range.pressure / 1e6
+                ax.fill_between(p, lo, hi, **look, label=o.name)
+                ax.plot(p, hi, color=_leg_color(i), lw=1.3)
+                if (o.name, joint) not in done:
+                    done.add((o.name, joint))
+                    cols += [f"{joint} {o.name} min (N m/rad)",
+                             f"{joint} {o.name} max (N m/rad)"]
+                    data += [_pad(lo, n_p), _pad(hi, n_p)]
+            for v in PAPER["stiffness_range"][joint]:
+                ax.axhline(v, color=PAPER_COLOR, ls="--", lw=1.1)
+            ax.plot([], [], color=PAPER_COLOR, ls="--", lw=1.1,
+                    label="the paper's range (Section 4)")
+            which = "as built" if r == 0 else "redesigned geometry"
+            ax.set(ylabel=f"{joint} stiffness K (N·m/rad)",
+                   title=f"({'abcd'[2 * r + k]}) {joint}, {which}")
+            if r == 1:
+                ax.set_xlabel("PAM pressure p (MPa)")
+    _legend_below(fig, ncols=3)
     text = "; ".join(f"{o.name}: knee {_rng(o, 'knee')}, hip {_rng(o, 'hip')}" for o in legs)
     return FigureArtifact(
         "real_fig06_stiffness_pressure", "Fig. 6 with a real DMSP-10: stiffness against pressure",
         "Knee and hip stiffness (the paper's constant-arm form of Eqs. 5, 8) over every "
-        "take-off sample at each pressure (band: min to max over the samples, muscle states "
-        "'ok' only), for Chou's law and for the measured DMSP-10-250 map; dashed: the paper's "
-        f"ranges.  Ranges (N·m/rad): {text}.",
+        "take-off sample at each pressure (band: min to max over the samples, line: the max; "
+        "muscle states 'ok' only).  Top: the reference leg with Chou's law (hatched) and with "
+        "the measured DMSP-10-250; bottom: Chou's beside the measured muscle on the "
+        f"redesigned geometry.  Dashed: the paper's ranges.  Ranges (N·m/rad): {text}.",
         fig, tuple(cols), np.column_stack(data))
 
 
@@ -454,7 +464,9 @@ def headline(rm: RealMuscle) -> list[str]:
         f"{'{:g}–{:g}'.format(*PAPER['stiffness_range']['hip'])}); the measured DMSP-10 on "
         f"the same leg gives knee {_rng(m, 'knee')} and hip {_rng(m, 'hip')} N·m/rad, "
         f"{ratio['knee']:.1f}× and {ratio['hip']:.1f}× the paper's maxima (exact form: knee "
-        f"{_rng(m, 'knee', 'exact')}, hip {_rng(m, 'hip', 'exact')}).")
+        f"{_rng(m, 'knee', 'exact')}, hip {_rng(m, 'hip', 'exact')})"
+        + "".join(f"; {o.name}: knee {_rng(o, 'knee')}, hip {_rng(o, 'hip')}"
+                  for o in rm.measured[1:]) + ".")
     s = m.summary()
     out.append(
         "Where the real muscle pulls: it gives no tension at "

@@ -14,6 +14,7 @@ from typing import TextIO
 
 from ..artifacts import Claim, FigureArtifact
 from ..errors import LegError
+from ..forcelaw import get_law
 from ..leg import SHIPPED_LEGS, Leg, shipped_leg
 from ..output import OutputError, check_output_dir, csv_bytes, render_artifact, write_output
 from ..studies.muscle_sets import MuscleSetComparison, compare_muscle_sets
@@ -88,6 +89,12 @@ def _beyond_parts(leg: Leg) -> tuple[list[FigureArtifact], list[MuscleSetCompari
     if all(leg is not other for other in shipped.values()):
         legs["this leg"] = leg
     legs.update(shipped)
+    # The realisable sets need pressure-affine laws; a measured muscle (the dmsp10
+    # leg) is the section "A real DMSP-10"'s.
+    legs = {k: v for k, v in legs.items()
+            if all(get_law(m.law).pressure_affine for m in v.muscles)}
+    if not legs:
+        return [], []
     comparisons = compare_muscle_sets(legs)
     return beyond_figures(comparisons), comparisons
 

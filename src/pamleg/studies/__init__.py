@@ -52,6 +52,7 @@ from ..leg import Leg
 from ..model.ranges import MAX_STUDY_SAMPLES, STUDY_GRID
 from ..takeoff import StiffnessRange, TakeoffPlan, plan_takeoff, stiffness_range
 from .intervals import Feasibility, Interval, feasible_intervals
+from .real_muscle import RealMuscle, real_muscle_study
 from .sweeps import CRITERIA, JOINTS, Family, Sweep, families, stiffness_bounds, sweep
 from .trends import RatioEffect, Realisation, Trend, ratio_effect, realised_ellipse, trend
 
@@ -63,12 +64,14 @@ __all__ = [
     "Interval",
     "Realisation",
     "RatioEffect",
+    "RealMuscle",
     "Studies",
     "Sweep",
     "Trend",
     "families",
     "feasible_intervals",
     "ratio_effect",
+    "real_muscle_study",
     "realised_ellipse",
     "run_studies",
     "stiffness_bounds",
