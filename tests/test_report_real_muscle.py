@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -292,3 +293,20 @@ def test_fit_figure_when_the_laws_can_be_fitted(artifacts, study):
         col = art.columns.index(f"{f.law} residual (N)")
         np.testing.assert_allclose(art.data[:, col], f.residuals)
     assert math.isfinite(art.data.sum())
+
+
+def test_readme_quotes_the_computed_headline(study):
+    """The README's paragraph "A real DMSP-10" states the numbers this study computes."""
+    readme = Path(__file__).resolve().parents[1] / "README.md"
+    if not readme.exists():
+        pytest.skip("no README beside the tests")
+    text = readme.read_text("utf-8").split("### A real DMSP-10", 1)[1].split("\n## ", 1)[0]
+    text = " ".join(text.split())
+    for o in (study.chou, study.measured[0], study.design.outcome):
+        for joint in JOINTS:
+            lo, hi = o.bounds(joint, "paper")
+            assert f"{lo:.2f}-{hi:.2f}" in text, (o.name, joint)
+    m = study.measured[0]
+    assert f"{100 * m.no_tension('knee'):.0f} % (knee)" in text
+    assert f"{m.threshold_pressure('knee') / 1e3:.0f} kPa" in text
+    assert f"{100 * m.plan_summary()['feasible']:.0f} %" in text
