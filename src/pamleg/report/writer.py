@@ -14,7 +14,7 @@ from typing import TextIO
 
 from ..artifacts import Claim, FigureArtifact
 from ..errors import LegError
-from ..forcelaw import get_law
+from ..forcelaw import LAWS
 from ..leg import SHIPPED_LEGS, Leg, shipped_leg
 from ..output import OutputError, check_output_dir, csv_bytes, render_artifact, write_output
 from ..studies.muscle_sets import MuscleSetComparison, compare_muscle_sets
@@ -86,13 +86,14 @@ def _beyond_parts(leg: Leg) -> tuple[list[FigureArtifact], list[MuscleSetCompari
             shipped[name] = shipped_leg(name)
         except LegError:
             continue
-    if all(leg is not other for other in shipped.values()):
+        if not all(LAWS[m.law].pressure_affine for m in shipped[name].muscles):
+            # the realisable set is a zonotope only for laws affine in pressure; the
+            # measured muscle's leg (dmsp10, Sárosi's law) is not compared here
+            del shipped[name]
+    if (all(leg is not other for other in shipped.values())
+            and all(LAWS[m.law].pressure_affine for m in leg.muscles)):  # as above
         legs["this leg"] = leg
     legs.update(shipped)
-    # The realisable sets need pressure-affine laws; a measured muscle (the dmsp10
-    # leg) is the section "A real DMSP-10"'s.
-    legs = {k: v for k, v in legs.items()
-            if all(get_law(m.law).pressure_affine for m in v.muscles)}
     if not legs:
         return [], []
     comparisons = compare_muscle_sets(legs)
