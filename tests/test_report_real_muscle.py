@@ -31,7 +31,8 @@ from pamleg.takeoff import stiffness_range
 from test_report_layout import MIN_FONT_PT, _settle, _visible_texts
 
 JOINTS = ("knee", "hip")
-FIGURES = ("real_fig06_stiffness_pressure", "real_stiffness_over_takeoff", "real_design_grid")
+FIGURES = ("real_force_laws", "real_fig06_stiffness_pressure", "real_stiffness_over_takeoff",
+           "real_design_grid")
 
 
 @pytest.fixture(scope="module")
@@ -113,13 +114,12 @@ def test_plan_feasibility_is_pamleg_plans(study):
 
     for outcome in study.legs:
         st = outcome.leg.study
-        if outcome.plan is None:
-            with pytest.raises(TypeError):
-                plan_takeoff_stiffness(outcome.leg, st.a, st.b, st.theta_e)
-            continue
         direct = plan_takeoff_stiffness(outcome.leg, st.a, st.b, st.theta_e)
-        assert outcome.plan_summary()["feasible"] == direct.feasible_fraction
-    assert study.chou.plan is not None
+        s = outcome.plan_summary()
+        assert s["feasible"] == direct.feasible_fraction
+        assert s["knee"] == float(np.mean(direct.feasible_knee))
+        n_bad = sum(n for r in s["reasons"].values() for n in r.values())
+        assert n_bad == int(np.sum(~direct.feasible_knee) + np.sum(~direct.feasible_hip))
 
 
 def test_pull_pressure_is_where_the_force_starts(study):
@@ -175,14 +175,12 @@ def test_an_attachment_off_the_thigh_is_not_admissible():
 # --------------------------------------------------------------------------- fits
 
 
-def test_fit_errors_are_fit_laws():
-    fit = pytest.importorskip("pamleg.forcelaw.fit")
-    from pamleg.studies.real_muscle import fit_laws
+def test_fit_errors_are_fit_laws(study):
+    from pamleg.forcelaw.fit import fit_law
 
-    study_fits = fit_laws(_data())
-    assert [f.law for f in study_fits] == ["chou", "tondu", "sarosi", "map"]
-    for f in study_fits:
-        direct = fit.fit_law(_data(), f.law)
+    assert [f.law for f in study.fits] == ["chou", "tondu", "sarosi", "map"]
+    for f in study.fits:
+        direct = fit_law(_data(), f.law)
         assert f.rms == pytest.approx(direct.rms, rel=1e-9)
         assert f.max_error_pct == pytest.approx(direct.max_error_pct, rel=1e-9)
         assert f.force.shape == (f.pressure.size, f.contraction.size)
@@ -261,7 +259,7 @@ def test_headline_is_computed(study):
 
 
 def test_figures_exist_with_their_data(artifacts, study, built):
-    for name in FIGURES + (("real_force_laws",) if study.fits else ()):
+    for name in FIGURES:
         assert name in artifacts
         assert artifacts[name].data.shape[0] > 1
         assert (built / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -283,10 +281,7 @@ def test_figures_are_legible_and_inside_their_canvas(artifacts):
             name
 
 
-def test_fit_figure_when_the_laws_can_be_fitted(artifacts, study):
-    if study.fits is None:
-        assert "real_force_laws" not in artifacts
-        return
+def test_fit_figure_shows_each_law_and_its_residuals(artifacts, study):
     art = artifacts["real_force_laws"]
     for f in study.fits:
         assert any(re.search(rf"^{f.law}: rms", ax.get_title()) for ax in art.figure.axes)

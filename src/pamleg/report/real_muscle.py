@@ -53,13 +53,11 @@ def _legend_below(fig, ncols: int) -> None:
 # --------------------------------------------------------------------------- figures
 
 
-def _fit_figure(rm: RealMuscle) -> FigureArtifact | None:
+def _fit_figure(rm: RealMuscle) -> FigureArtifact:
     from matplotlib.cm import ScalarMappable
     from matplotlib.colors import Normalize
 
     fits = rm.fits
-    if not fits:
-        return None
     data = rm.data
     fig = _figure(COLUMN_WIDTH_IN, 6.2)
     axes = fig.subplots(2, len(fits), sharex=True, sharey="row",
@@ -287,13 +285,11 @@ def real_muscle_figures(rm: RealMuscle) -> list[FigureArtifact]:
     Returns
     -------
     list of FigureArtifact
-        ``real_force_laws`` (when the laws could be fitted),
-        ``real_fig06_stiffness_pressure``, ``real_stiffness_over_takeoff``,
+        ``real_force_laws``, ``real_fig06_stiffness_pressure``, ``real_stiffness_over_takeoff``,
         ``real_design_grid``.
     """
     style.apply()
-    fit = _fit_figure(rm)
-    return ([fit] if fit is not None else []) + [_fig06(rm), _over_takeoff(rm), _design(rm)]
+    return [_fit_figure(rm), _fig06(rm), _over_takeoff(rm), _design(rm)]
 
 
 def real_muscle_parts() -> tuple[list[FigureArtifact], RealMuscle]:
@@ -343,9 +339,6 @@ def _states(flags: np.ndarray) -> str:
 
 
 def _fit_table(rm: RealMuscle, table) -> str:  # noqa: ANN001 - html._table
-    if not rm.fits:
-        return ("<p>The force laws could not be fitted: this pamleg has no "
-                "<code>pamleg.forcelaw.fit</code>.</p>")
     rows = []
     for f in rm.fits:
         params = ", ".join(f"{k} = {v:.4g}" for k, v in f.params.items()) or "(the map itself)"
@@ -403,9 +396,6 @@ def _plan_table(rm: RealMuscle, table) -> str:  # noqa: ANN001
     rows = []
     for o in rm.legs:
         s = o.plan_summary()
-        if s is None:
-            rows.append([o.name, o.law, "—", "—", "—", f"not planned: {o.plan_error}"])
-            continue
         why = "; ".join(f"{j}: " + ", ".join(f"{k} at {n}" for k, n in r.items())
                         for j, r in s["reasons"].items() if r) or "—"
         rows.append([o.name, o.law, _pct(s["feasible"]), _pct(s["knee"]), _pct(s["hip"]), why])
@@ -492,8 +482,7 @@ def headline(rm: RealMuscle) -> list[str]:
     plans = []
     for o in rm.legs:
         ps = o.plan_summary()
-        plans.append(f"{o.name}: " + ("not planned (" + str(o.plan_error) + ")" if ps is None
-                                      else f"{_pct(ps['feasible'])} of the samples feasible"))
+        plans.append(f"{o.name}: {_pct(ps['feasible'])} of the samples feasible")
     out.append("pamleg plan for the [study] held ellipse: " + "; ".join(plans) + ".")
     ns = new.summary()
     within = all(abs(new.bounds(j, "paper")[1] / PAPER["stiffness_range"][j][1] - 1)
@@ -537,7 +526,7 @@ def real_muscle_html(rm: RealMuscle, figures: Sequence[str],
         HTML.
     """
     figs = list(figures)
-    fit_fig = figs.pop(0) if rm.fits else ""
+    fit_fig = figs.pop(0)
     f06, over, grid = (figs + ["", "", ""])[:3]
     items = "".join(f"<li>{escape(s)}</li>" for s in headline(rm))
     names = ", ".join(o.name for o in rm.measured)

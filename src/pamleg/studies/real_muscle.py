@@ -63,6 +63,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..forcelaw import get_law
+from ..forcelaw.fit import fit_law
 from ..io.forcemap import read_force_data
 from ..io.legfile import _DATA_DIR, leg_from_dict
 from ..joint import JointResult, evaluate_joint, joint_posture
@@ -194,16 +195,8 @@ class LawFit:
     force: NDArray
 
 
-def _fit_law():  # noqa: ANN202 - the fitting entry point, or None before pamleg has it
-    try:
-        from ..forcelaw.fit import fit_law
-    except ImportError:
-        return None
-    return fit_law
-
-
 def fit_laws(data: ForceData, laws: Sequence[str] = FIT_LAWS, n_curve: int = 61
-             ) -> tuple[LawFit, ...] | None:
+             ) -> tuple[LawFit, ...]:
     """Fit each law to `data` (in-sample) and tabulate its curves.
 
     Parameters
@@ -216,12 +209,8 @@ def fit_laws(data: ForceData, laws: Sequence[str] = FIT_LAWS, n_curve: int = 61
 
     Returns
     -------
-    tuple of LawFit, or None
-        None if this pamleg has no :func:`pamleg.forcelaw.fit.fit_law`.
+    tuple of LawFit
     """
-    fit_law = _fit_law()
-    if fit_law is None:
-        return None
     out = []
     P = data.pressures
     for law in laws:
@@ -262,10 +251,8 @@ class LegOutcome:
     landing : LandingStates
     landing_tension : dict of str to ndarray of bool
         Per joint, ``(states,)``: the muscle pulls at the landing pressure.
-    plan : StiffnessPlan or None
-        ``pamleg plan`` for the ``[study]`` held ellipse (None if it failed).
-    plan_error : str or None
-        Why the plan failed.
+    plan : StiffnessPlan
+        ``pamleg plan`` for the ``[study]`` held ellipse.
     """
 
     name: str
@@ -275,8 +262,7 @@ class LegOutcome:
     torque_pmax: dict[str, NDArray]
     landing: LandingStates
     landing_tension: dict[str, NDArray]
-    plan: StiffnessPlan | None
-    plan_error: str | None
+    plan: StiffnessPlan
 
     @property
     def law(self) -> str:
@@ -395,19 +381,17 @@ class LegOutcome:
                                   ).length / geom.l0
         return float(eps.min()), float(eps.max())
 
-    def plan_summary(self) -> dict[str, Any] | None:
+    def plan_summary(self) -> dict[str, Any]:
         """Feasibility of the stiffness plan.
 
         Returns
         -------
-        dict or None
+        dict
             ``feasible`` (fraction of samples with both joints feasible),
             ``knee``, ``hip`` (per joint), ``reasons`` {joint: {label: count}}
-            of the infeasible samples; None if the plan failed.
+            of the infeasible samples.
         """
         p = self.plan
-        if p is None:
-            return None
         reasons = {}
         for joint in _JOINTS:
             labels, counts = np.unique(p.reason_labels(joint), return_counts=True)
@@ -447,7 +431,6 @@ class LegOutcome:
             "ok": ld.ok.tolist(),
             "pulls": {j: self.landing_tension[j].tolist() for j in _JOINTS}}
         out["plan"] = self.plan_summary()
-        out["plan_error"] = self.plan_error
         return out
 
 
@@ -483,11 +466,8 @@ def leg_outcome(name: str, leg: Leg, takeoff: TakeoffPlan | None = None) -> LegO
     land = landing_states(leg)
     land_tension = {"knee": land.knee_joint.force > 0.0, "hip": land.hip_joint.force > 0.0}
     st = leg.require("study")
-    try:
-        plan, err = plan_takeoff_stiffness(leg, st.a, st.b, st.theta_e, takeoff=tk), None
-    except TypeError as exc:  # a planner that solves only pressure-affine laws
-        plan, err = None, str(exc)
-    return LegOutcome(name, leg, rng, tension, torque, land, land_tension, plan, err)
+    plan = plan_takeoff_stiffness(leg, st.a, st.b, st.theta_e, takeoff=tk)
+    return LegOutcome(name, leg, rng, tension, torque, land, land_tension, plan)
 
 
 # --------------------------------------------------------------------------- design
@@ -698,7 +678,7 @@ class RealMuscle:
     data : ForceData
         The measured DMSP-10-250 map (:data:`MAP_FILE`).
     fits : tuple of LawFit, or None
-        Each of :data:`FIT_LAWS` fitted to `data` (None if this pamleg cannot fit).
+        Each of :data:`FIT_LAWS` fitted to `data`.
     chou : LegOutcome
         The reference leg (Chou's law).
     measured : tuple of LegOutcome
@@ -710,7 +690,7 @@ class RealMuscle:
     """
 
     data: ForceData
-    fits: tuple[LawFit, ...] | None
+    fits: tuple[LawFit, ...]
     chou: LegOutcome
     measured: tuple[LegOutcome, ...]
     design: DesignSearch
@@ -729,7 +709,7 @@ class RealMuscle:
         dict
         """
         d = self.design
-        fits = None if self.fits is None else [
+        fits = [
             {"law": f.law, "params": f.params, "rest_length": f.rest_length, "rms": f.rms,
              "max_error_pct": f.max_error_pct} for f in self.fits]
         return {
