@@ -18,7 +18,13 @@ import numpy as np
 
 from .. import style
 from ..artifacts import FigureArtifact
-from ..studies.real_muscle import TOLERANCE, LegOutcome, RealMuscle, real_muscle_study
+from ..studies.real_muscle import (
+    SEARCH_STRIDE,
+    TOLERANCE,
+    LegOutcome,
+    RealMuscle,
+    real_muscle_study,
+)
 from .figures import COLUMN_WIDTH_IN
 from .paper import PAPER
 
@@ -267,11 +273,11 @@ def _design(rm: RealMuscle) -> FigureArtifact:
         "The measured-muscle leg with each joint's muscle and its fixed attachment lengthened "
         "(rest length set so the most extended take-off posture keeps its contraction) and "
         "its lever scaled, on a grid (pamleg.studies.real_muscle.design_search, every "
-        "4th take-off sample): the largest paper-form stiffness over the take-off against the "
-        "paper's maximum (1 = the paper's).  Star: the chosen design (within the tolerance, "
-        "the largest stiffness reachable at every posture); circle: the best with the levers "
-        "only.  Not admissible: a muscle not 'ok' somewhere, or the knee attachment off the "
-        "thigh.",
+        f"{SEARCH_STRIDE}th take-off sample): the largest paper-form stiffness over the "
+        "take-off against the paper's maximum (1 = the paper's).  Star: the chosen design "
+        "(within the tolerance, the largest stiffness reachable at every posture); circle: "
+        "the best with the levers only.  Not admissible: a muscle not 'ok' somewhere, or "
+        "the knee attachment off the thigh.",
         fig, tuple(cols), np.column_stack(data))
 
 
@@ -422,6 +428,49 @@ def _design_table(rm: RealMuscle, table) -> str:  # noqa: ANN001
                  rows, num=[False, False, True, True, True])
 
 
+def _design_options_table(rm: RealMuscle, table) -> str:  # noqa: ANN001
+    """The chosen design beside the best with the levers alone, on the search grid."""
+    d = rm.design
+    rows = []
+    for joint in _JOINTS:
+        for label, (i, j) in (("levers only", d.levers_only[joint]),
+                              ("chosen", d.chosen[joint])):
+            rows.append([joint, label, f"{1e3 * d.extension[i]:.0f}", f"{d.lever_scale[j]:.3g}",
+                         f"{d.max_paper[joint][i, j]:.2f}",
+                         f"{100 * d.error(joint)[i, j]:+.1f}",
+                         f"{d.reachable[joint][i, j]:.2f}",
+                         f"{100 * d.max_contraction[joint][i, j]:.1f}"])
+    return table(("joint", "design", "lengthened by (mm)", "lever scale",
+                  "largest K (N·m/rad, paper form)", "vs the paper's maximum (%)",
+                  "K reachable at every posture (N·m/rad)", "largest contraction (%)"),
+                 rows, num=[False, False, True, True, True, True, True, True])
+
+
+def _lengthening_words(rm: RealMuscle) -> str:
+    """What lengthening the muscle adds to shortening the lever, from the search grid."""
+    d = rm.design
+    gain = {j: 100 * (d.max_contraction[j][d.levers_only[j]] - d.max_contraction[j][d.chosen[j]])
+            for j in _JOINTS}
+    reach = {j: d.reachable[j][d.chosen[j]] - d.reachable[j][d.levers_only[j]] for j in _JOINTS}
+    near = {j: abs(d.error(j)[d.levers_only[j]]) <= TOLERANCE for j in _JOINTS}
+    # "most of the work": the lengthening moves the largest contraction by less than a
+    # tenth of the reference leg's contraction span over the take-off
+    span = {j: rm.measured[0].contraction(j) for j in _JOINTS}
+    small = all(gain[j] < 10 * (span[j][1] - span[j][0]) for j in _JOINTS)
+    out = (("The lever does most of the work: lengthening lowers" if small else
+            "Lengthening lowers") + " the largest contraction over the take-off by "
+           + " and ".join(f"{gain[j]:.1f} points ({j})" for j in _JOINTS)
+           + " and changes the stiffness reachable at every posture by "
+           + " and ".join(f"{reach[j]:+.2f} N·m/rad ({j})" for j in _JOINTS) + ".")
+    step = float(np.min(np.diff(d.lever_scale))) if d.lever_scale.size > 1 else math.nan
+    for j in _JOINTS:
+        if not near[j]:
+            out += (f"  With the levers alone the closest {j} grid point is "
+                    f"{100 * d.error(j)[d.levers_only[j]]:+.1f} % off the paper's maximum "
+                    f"(lever step {step:.3g}).")
+    return out
+
+
 def _contrast_words(rm: RealMuscle) -> str:
     c, m = rm.contrast
     return (f"at the knee muscle's rest length ({1e3 * c.l0:.1f} mm) and p_max "
@@ -563,5 +612,9 @@ def real_muscle_html(rm: RealMuscle, figures: Sequence[str],
         "still pulls.  The search below tries both on a grid and keeps, among the designs "
         f"within {100 * TOLERANCE:g} % of the paper's maximum with every muscle state 'ok', "
         "the one whose least stiff posture reaches the highest stiffness.</p>"
-        + _design_table(rm, table) + grid)
+        + _design_table(rm, table) +
+        f"<p>On the search grid (every {SEARCH_STRIDE}th take-off sample), the chosen "
+        "design beside the best with the levers alone.  " + escape(_lengthening_words(rm))
+        + "</p>"
+        + _design_options_table(rm, table) + grid)
 
