@@ -574,9 +574,7 @@ def real_muscle_html(rm: RealMuscle, figures: Sequence[str],
     str
         HTML.
     """
-    figs = list(figures)
-    fit_fig = figs.pop(0)
-    f06, over, grid = (figs + ["", "", ""])[:3]
+    fit_fig, f06, over, grid = (list(figures) + ["", "", "", ""])[:4]
     items = "".join(f"<li>{escape(s)}</li>" for s in headline(rm))
     names = ", ".join(o.name for o in rm.measured)
     return (
