@@ -149,6 +149,10 @@ def test_geometry_change_brings_the_ranges_back(study):
         assert redesigned.not_ok(joint) == 0
         # the longer muscle works at smaller contractions than the reference geometry
         assert d.outcome.contraction(joint)[1] < study.measured[0].contraction(joint)[1]
+        # and pulls at the landing pressures in at least as many states
+        assert (d.outcome.landing_tension[joint].sum()
+                >= study.measured[0].landing_tension[joint].sum())
+        assert d.outcome.threshold_pressure(joint) < study.measured[0].threshold_pressure(joint)
 
 
 def test_chosen_design_is_admissible_and_on_the_grid(study):

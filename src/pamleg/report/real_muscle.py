@@ -446,6 +446,19 @@ def _design_options_table(rm: RealMuscle, table) -> str:  # noqa: ANN001
                  rows, num=[False, False, True, True, True, True, True, True])
 
 
+def _fit_words(rm: RealMuscle) -> str:
+    """The best and worst fitted law (the map interpolates, so it is left out)."""
+    fits = [f for f in rm.fits if f.law != "map"]
+    best = min(fits, key=lambda f: f.max_error_pct)
+    worst = max(fits, key=lambda f: f.max_error_pct)
+    return (f"Each law fitted to all {len(rm.data)} measured points "
+            "(pamleg.forcelaw.fit.fit_law, in-sample errors).  The "
+            f"closest is {best.law}'s, max error {best.max_error_pct:.1f} % of the largest "
+            f"force and rms {best.rms:.1f} N; {worst.law}'s is off by up to "
+            f"{worst.max_error_pct:.1f} %.  The map interpolates its own points (zero error "
+            "there by construction).")
+
+
 def _lengthening_words(rm: RealMuscle) -> str:
     """What lengthening the muscle adds to shortening the lever, from the search grid."""
     d = rm.design
@@ -587,7 +600,8 @@ def real_muscle_html(rm: RealMuscle, figures: Sequence[str],
         ") beside Chou's, through the same functions as above.  The measured legs keep the "
         "reference geometry, springs and [landing] pressures.</p>"
         f"<ul>{items}</ul>"
-        "<h3>The force laws against the measured map</h3>" + _fit_table(rm, table) + fit_fig +
+        "<h3>The force laws against the measured map</h3>"
+        f"<p>{escape(_fit_words(rm))}</p>" + _fit_table(rm, table) + fit_fig +
         "<h3>Fig. 6 and the stiffness range over the take-off</h3>"
         "<p>Ranges over every take-off sample and pressures 0..p_max (muscle states 'ok'), "
         f"pamleg.takeoff.stiffness_range (pressure grid step "
