@@ -361,12 +361,15 @@ def test_svg_bytes_do_not_depend_on_the_hash_seed(tmp_path):
     import os
     import subprocess
 
-    outs = []
-    for seed in ("1", "3"):
+    runs = []
+    for seed in ("1", "3"):  # the two runs side by side (they share nothing)
         out = tmp_path / f"seed{seed}"
         env = {**os.environ, "PYTHONHASHSEED": seed, "PAMLEG_NO_NUMBA": "1"}
-        subprocess.run([sys.executable, "-c", _SEED_SCRIPT, str(out)], check=True, env=env,
-                       timeout=300)
+        runs.append((out, subprocess.Popen([sys.executable, "-c", _SEED_SCRIPT, str(out)],
+                                           env=env)))
+    outs = []
+    for out, proc in runs:
+        assert proc.wait(timeout=300) == 0
         outs.append({p.name: p.read_bytes() for p in sorted(out.glob("*.svg"))})
     assert outs[0].keys() == outs[1].keys() and len(outs[0]) > 10
     assert [n for n in outs[0] if outs[0][n] != outs[1][n]] == []
