@@ -47,13 +47,9 @@ TIME_LIMIT = 10.0
 MEMORY_LIMIT = 2 << 30
 
 SHIPPED = tuple(SHIPPED_LEGS)
-#: Commands a shipped leg cannot run yet, not fuzzed on it (every other leg runs them):
-#: the dmsp10 leg's Sárosi law is not affine in pressure, and `plan`, `realisable`,
-#: `simulate` and `landing-study` (their pressure planning) and `reproduce` (its stiffness
-#: planning and realisable sets) need a pressure-affine law until issue 11's planner for
-#: any law lands (src/pamleg/planning, src/pamleg/plan.py).
-NOT_YET: dict[str, tuple[str, ...]] = {
-    "dmsp10": ("plan", "realisable", "simulate", "landing-study", "reproduce")}
+#: Commands a shipped leg cannot run, not fuzzed on it (every other leg runs them): none
+#: (the dmsp10 leg's Sárosi law runs everywhere; `realisable` refuses it in one line).
+NOT_YET: dict[str, tuple[str, ...]] = {}
 #: The measured DMSP-10-250 force map shipped in the package (``fit-pam``'s typical input).
 DMSP10_MAP = Path(pamleg.__file__).parent / "data" / "festo-dmsp-10-250-force-map.csv"
 BASE_LEGS: dict[str, dict[str, Any]] = {n: tomllib.loads(shipped_leg_text(n)) for n in SHIPPED}
