@@ -124,6 +124,21 @@ def test_bad_law_keys_are_one_line(leg_dict, write_leg, map_dir, run_main, edit,
     assert str(path) in line
 
 
+def test_a_law_pulling_at_zero_pressure_where_the_muscle_is_stretched_is_refused(
+        leg_dict, write_leg, run_main):
+    """The fixture's knee PAM is 0.2 % longer than l0 at a limit: a Sárosi law that gives
+    no tension from rest length on but does at that stretch is refused, naming l0."""
+    leg_dict["pam"].update(law="sarosi", a=1e-3, b=200.0, c=-30.0, d=0.0, e=0.0, f=-200.5)
+    path = write_leg(leg_dict)
+    with pytest.raises(pamleg.LegError) as info:
+        pamleg.load_leg(path)
+    assert (info.value.table, info.value.key) == ("knee", "l0")
+    assert "tension at zero pressure" in str(info.value)
+    _one_line(run_main("takeoff", "--leg", str(path)), "[knee] l0: ", "stretched")
+    leg_dict["pam"]["f"] = -215.0  # no tension at 0 Pa over that stretch either
+    assert pamleg.load_leg(write_leg(leg_dict)).pam.law == "sarosi"
+
+
 def test_laws_are_documented_key_by_key():
     """docs/leg-file.md names every law and each of its keys with its unit."""
     from pathlib import Path

@@ -301,7 +301,7 @@ def test_readme_quotes_the_computed_headline(study):
         pytest.skip("no README beside the tests")
     text = readme.read_text("utf-8").split("### A real DMSP-10", 1)[1].split("\n## ", 1)[0]
     text = " ".join(text.split())
-    for o in (study.chou, study.measured[0], study.design.outcome):
+    for o in (study.chou, *study.measured, study.design.outcome):
         for joint in JOINTS:
             lo, hi = o.bounds(joint, "paper")
             assert f"{lo:.2f}-{hi:.2f}" in text, (o.name, joint)
@@ -309,3 +309,4 @@ def test_readme_quotes_the_computed_headline(study):
     assert f"{100 * m.no_tension('knee'):.0f} % (knee)" in text
     assert f"{m.threshold_pressure('knee') / 1e3:.0f} kPa" in text
     assert f"{100 * m.plan_summary()['feasible']:.0f} %" in text
+    assert f"at {100 * study.measured[1].plan_summary()['feasible']:.0f} % with the" in text

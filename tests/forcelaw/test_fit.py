@@ -39,7 +39,7 @@ def _synthetic(law: str, params: dict[str, float], n_p: int = 7, n_l: int = 9) -
 TRUE = {
     "chou": {"d0": 0.012, "alpha0_deg": 28.0},
     "tondu": {"d0": 0.010, "alpha0_deg": 25.0, "k": 1.6},
-    # b exp(c eps) + f <= 0 at 0 Pa on [-0.03, 0.9] with room to spare (s = 23 N)
+    # b exp(c eps) + f <= 0 at 0 Pa on [0, 0.9] with room to spare
     "sarosi": {"a": 3e-4, "b": 100.0, "c": -15.0, "d": -1.7e-3, "e": 7e-4, "f": -180.0},
 }
 
@@ -130,9 +130,10 @@ def test_fit_quality_on_the_shipped_map(quality):
 
 def test_held_out_pressures(quality):
     """Fit on 9 of the 17 pressures (every other, both ends), predict the other 8:
-    sarosi 6.2 %, map 4.7 % (the worst: 68.75 kPa at rest, between 0 N and 85 N)."""
-    assert quality["sarosi"][3] < 7.0
-    assert quality["map"][3] < 5.0 and quality["map"][2] < quality["sarosi"][2]
+    sarosi 1.8 %, map 4.7 % (the worst: 68.75 kPa at rest, between 0 N and 85 N);
+    both within a few per cent, as Martens & Boblan's < 4.4 % for their model."""
+    assert quality["sarosi"][3] < 2.5 and quality["sarosi"][1] < 2.0
+    assert quality["map"][3] < 5.0
     for law in ("chou", "tondu", "sarosi"):  # held out is no better than in sample by much
         assert quality[law][3] > 0.8 * quality[law][1], law
 
@@ -225,8 +226,9 @@ def test_pam_table_is_accepted_by_the_leg_reader(law, tmp_path):
 
 
 def test_sarosi_fit_gives_no_tension_at_zero_pressure():
+    """From rest length (where the map starts) to 90 % contraction."""
     fit = fit_law(read_force_data(DMSP10_MAP), "sarosi")
-    eps = np.linspace(-STRETCH_TOLERANCE, 0.9, 2001)[:, None]
+    eps = np.linspace(0.0, 0.9, 2001)[:, None]
     m = fit.muscle()
     S = LAWS["sarosi"].surface(eps, np.zeros_like(eps), [m])[0]
     assert np.all(S <= 1e-9)
@@ -279,13 +281,14 @@ def test_readme_table_is_what_the_code_computes(quality):
                                pytest.approx(held, abs=0.051)], row
 
 
-def test_the_zero_pressure_rule_binds_on_the_shipped_map():
-    """The fit's threshold at rest length is set by the 3 % stretch the leg allows:
-    b exp(-0.03 c) + f = 0 (s = 0): the largest zero-pressure value on [-0.03, 0.9]."""
+def test_the_fit_is_not_held_back_by_the_stretched_side():
+    """The zero-pressure rule holds from rest length on, where the map has data; the fit
+    would give tension at 0 Pa if the muscle were stretched 3 %, and a leg whose muscle
+    is stretched there is refused (tests/test_leg_laws.py)."""
     p = fit_law(read_force_data(DMSP10_MAP), "sarosi").params
     assert p["b"] > 0 and p["c"] < 0
-    # within 0.01 N of the bound (s >= 0 converges onto it), of terms of about 200 N
-    assert p["b"] * math.exp(-STRETCH_TOLERANCE * p["c"]) + p["f"] == pytest.approx(0, abs=0.01)
+    assert p["b"] + p["f"] < 0.0  # no tension at rest length and 0 Pa
+    assert p["b"] * math.exp(-STRETCH_TOLERANCE * p["c"]) + p["f"] > 0.0
 
 
 def test_pamleg_leg_dmsp10_prints_the_file(run_pamleg):

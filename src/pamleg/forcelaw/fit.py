@@ -18,13 +18,15 @@ muscle below its threshold and past its free contraction.
   held fixed if given.
 * ``tondu``: the same and ``k``.
 * ``sarosi``: ``a`` ... ``f`` (SI).  The leg reader refuses parameters that
-  give tension at zero pressure, ``b exp(c eps) + f > 0``, anywhere on
-  ``[-STRETCH_TOLERANCE, max_contraction]``; since ``b exp(c eps) + f`` is
-  monotone in ``eps`` its largest value on an interval is at an end, so the
-  fit writes ``f = -max(b exp(c eps_lo), b exp(c eps_hi)) - s`` with
-  ``s >= 0`` and ``[eps_lo, eps_hi] = [-STRETCH_TOLERANCE,
-  MAX_CONTRACTION.hi]``: every fitted parameter set is accepted, whatever
-  ``max_contraction`` a leg gives.
+  give tension at zero pressure, ``b exp(c eps) + f > 0``, anywhere from rest
+  length to ``max_contraction`` (and over any stretch the muscle reaches in
+  its leg); since ``b exp(c eps) + f`` is monotone in ``eps`` its largest
+  value on an interval is at an end, so the fit writes
+  ``f = -max(b exp(c eps_lo), b exp(c eps_hi)) - s`` with ``s >= 0`` and
+  ``[eps_lo, eps_hi] = [0, MAX_CONTRACTION.hi]``: every fitted parameter set
+  is accepted, whatever ``max_contraction`` a leg gives, for a muscle never
+  stretched past its rest length (the measured range: a map starts at rest
+  length).
 * ``map``: no fit; the data (a full grid) becomes the interpolant
   (:func:`pamleg.io.forcemap.force_map_from_data`), so the in-sample error is
   0 by construction and only a held-out set (:meth:`FitResult.validate`)
@@ -72,7 +74,7 @@ DEFAULT_ALPHA0_DEG = 30.0
 #: by more than the printed precision.
 _ALPHA_HI = 54.69
 #: Contractions over which a fitted Sárosi law must give no tension at 0 Pa.
-_SAROSI_EPS = (-STRETCH_TOLERANCE, R.MAX_CONTRACTION.hi)
+_SAROSI_EPS = (0.0, R.MAX_CONTRACTION.hi)
 #: Bounds of Sárosi's rate ``c``: a force changing e-fold per 1 % of contraction
 #: is far steeper than any braided muscle (the law's range allows 1e3).
 _SAROSI_C = 100.0

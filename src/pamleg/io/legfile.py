@@ -39,6 +39,7 @@ from ..model.sim import Mass, Sim
 from ..muscle import STRETCH_TOLERANCE
 from .muscles import (
     check_muscle_paths,
+    check_no_tension_when_stretched,
     check_taut_somewhere,
     legacy_muscles,
     pam_parameters,
@@ -348,6 +349,7 @@ def _check_reach(leg: Leg) -> None:
             raise LegError(leg.source, joint.name, None,
                            "the PAM attachment points coincide inside the joint range")
         check_taut_somewhere(leg.source, joint.name, muscle, float(lengths.min()), longest)
+        check_no_tension_when_stretched(leg.source, joint.name, muscle, longest)
 
 
 def leg_from_dict(data: Mapping[str, Any], source: str = "<dict>",

@@ -26,7 +26,8 @@ from ..muscle import STRETCH_TOLERANCE, MuscleState, state_names
 from .forcemap import force_map_from_data, read_force_data
 from .tables import Table
 
-__all__ = ["AXIS_CLEARANCE", "MAX_BRAID_DEG", "check_muscle_paths", "check_taut_somewhere",
+__all__ = ["AXIS_CLEARANCE", "MAX_BRAID_DEG", "check_muscle_paths",
+           "check_no_tension_when_stretched", "check_taut_somewhere",
            "legacy_muscles", "read_muscles", "read_springs"]
 
 MAX_BRAID_DEG = 54.7  # at or above arctan(sqrt 2) the muscle cannot contract
@@ -136,8 +137,12 @@ def _force_map(t: Table, inherited: Mapping[str, Any]):  # noqa: ANN202 - ForceM
 
 def _check_no_tension_at_zero_pressure(t: Table, law: Any, lp: LawParams,
                                        common: Mapping[str, Any]) -> None:
-    """Sárosi's ``b exp(c eps) + f`` must be <= 0 wherever the muscle may be."""
-    eps = np.linspace(-STRETCH_TOLERANCE, common["max_contraction"], 201)[:, None]
+    """Sárosi's ``b exp(c eps) + f`` must be <= 0 from rest length to ``max_contraction``.
+
+    The stretched side (``eps < 0``) is checked once the muscle's path is known,
+    over the stretch it reaches (:func:`check_no_tension_when_stretched`).
+    """
+    eps = np.linspace(0.0, common["max_contraction"], 201)[:, None]
     probe = _Probe(lp, common)
     S = law.surface(eps, np.zeros_like(eps), [probe])[0][:, 0]
     if np.any(S > 1e-9):
@@ -145,6 +150,44 @@ def _check_no_tension_at_zero_pressure(t: Table, law: Any, lp: LawParams,
         raise t.fail("f", f"the law gives {S[i]:.3g} N of tension at zero pressure (b exp(c "
                      f"eps) + f > 0 at contraction {eps[i, 0]:.3g}); a muscle gives none "
                      "without pressure")
+
+
+def check_no_tension_when_stretched(source: str, table: str, muscle: Muscle,
+                                    longest: float) -> None:
+    """A law must give no tension at zero pressure over the stretch the muscle reaches.
+
+    A law fitted to measured data (Sárosi's) is checked from rest length to
+    ``max_contraction`` when the leg is read; where the muscle is found
+    longer than ``l0`` over the joint limits, its law must give no tension at
+    0 Pa there too (else the tension would jump as the pressure leaves 0).
+
+    Parameters
+    ----------
+    source : str
+    table : str
+        Table for the message.
+    muscle : Muscle
+    longest : float, m
+        The muscle's longest length over the joint limits.
+
+    Raises
+    ------
+    LegError
+        Naming `table` and ``l0``.
+    """
+    law = LAWS[muscle.law]
+    stretch = (muscle.l0 - longest) / muscle.l0
+    if stretch >= 0.0 or not hasattr(law, "surface"):
+        return
+    eps = np.linspace(max(stretch, -STRETCH_TOLERANCE), 0.0, 65)[:, None]
+    S = law.surface(eps, np.zeros_like(eps), [muscle])[0][:, 0]
+    if np.any(S > 1e-9):
+        i = int(np.argmax(S))
+        raise LegError(source, table, "l0",
+                       f"the muscle is stretched to {longest:.4g} m over the joint limits "
+                       f"(contraction {eps[i, 0]:.3g}), where its {muscle.law} law gives "
+                       f"{S[i]:.3g} N of tension at zero pressure; a muscle gives none without "
+                       "pressure: lengthen l0 or fit the law with that stretch")
 
 
 class _Probe:
@@ -435,3 +478,4 @@ def check_muscle_paths(source: str, muscles: Sequence[Muscle], l2: float,
                            f"{math.degrees(kq):.1f} deg, hip {math.degrees(hq):.1f} deg (it must "
                            f"clear every joint it spans by {AXIS_CLEARANCE * 1e3:g} mm)")
         check_taut_somewhere(source, table, m, shortest, longest)
+        check_no_tension_when_stretched(source, table, m, longest)
