@@ -40,10 +40,6 @@ def test_tensions_equal_the_law_at_the_tendon_lengths(models, name, compiled):
     """Every step: T = law(ten_length, p) where ok, 0 elsewhere; ctrl = -T; MuJoCo applies -T."""
     sim = models[name]
     leg = sim.leg
-    if compiled and any(m.law != "chou" for m in leg.muscles):
-        # the compiled step is Chou's law only (sim/engine.py): the dmsp10 leg (Sárosi)
-        # runs the NumPy step, checked by the numpy case
-        pytest.skip("the compiled step needs every muscle on Chou's law")
     s = Simulator(sim, compiled=compiled)
     if compiled and not s.compiled:  # pragma: no cover - numba missing or disabled
         pytest.skip("no compiled step here")
@@ -70,9 +66,6 @@ def test_tensions_equal_the_law_at_the_tendon_lengths(models, name, compiled):
 @pytest.mark.parametrize("name", SHIPPED)
 def test_compiled_and_numpy_steps_agree(models, name):
     sim = models[name]
-    if any(m.law != "chou" for m in sim.leg.muscles):
-        # as above: no compiled step for the dmsp10 leg's Sárosi law
-        pytest.skip("the compiled step needs every muscle on Chou's law")
     runs = []
     for compiled in (False, True):
         s = Simulator(sim, compiled=compiled)

@@ -28,21 +28,32 @@ FMAP = force_map_from_data(read_force_data(DMSP10_MAP))
 #: Sárosi's law with b = 0 (no tension at zero pressure, as the leg reader requires).
 SAROSI = {"a": -9.2194e-5, "b": 0.0, "c": -34.221, "d": -3.2256e-3, "e": 1.092e-3, "f": -60.0}
 LAWS = {"sarosi": SAROSI, "map": {"map": FMAP}}
+#: The tension test also runs Tondu's law (pressure-affine, in the compiled step too).
+TENSION_LAWS = {**LAWS, "tondu": {"k": 1.2}}
 
 
 def _with_law(leg, law: str):
-    muscles = tuple(dataclasses.replace(m, law=law, law_params=LawParams(LAWS[law]))
+    muscles = tuple(dataclasses.replace(m, law=law, law_params=LawParams(TENSION_LAWS[law]))
                     for m in leg.muscles)
     return dataclasses.replace(leg, muscles=muscles)
 
 
-@pytest.mark.parametrize("law", sorted(LAWS))
+@pytest.mark.parametrize("compiled", [False, True], ids=["numpy", "compiled"])
+@pytest.mark.parametrize("law", sorted(TENSION_LAWS))
 @pytest.mark.parametrize("name", ["reference", "biarticular"])
-def test_simulated_tension_is_the_laws_force(name, law):
+def test_simulated_tension_is_the_laws_force(name, law, compiled):
+    """Both steps: NumPy through the law's interface, and the compiled one (Sárosi's)."""
     leg = _with_law(pamleg.shipped_leg(name), law)
     sim = build_model(leg)
-    s = Simulator(sim)
-    assert not s.compiled  # the compiled step is Chou's only
+    if compiled and law == "map":  # the compiled step does not cover a measured map
+        with pytest.raises(ValueError, match="compiled step covers"):
+            Simulator(sim, compiled=True)
+        assert not Simulator(sim).compiled
+        return
+    s = Simulator(sim, compiled=compiled)
+    if compiled and not s.compiled:  # pragma: no cover - numba missing or disabled
+        pytest.skip("no compiled step here")
+    assert s.compiled == compiled
     tk = pamleg.takeoff.plan_takeoff(leg)
     s.reset(tk.knee[0], tk.hip[0])
     rng = np.random.default_rng(7)
