@@ -39,7 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._linalg2 import inv2
 from ..ellipse import Ellipse, axis_error, ellipse_from_stiffness, foot_stiffness_from_joint
-from ..forcelaw import get_law
+from ..forcelaw import all_pressure_affine
 from ..geometry.paths import MusclePaths, muscle_paths
 from ..muscle import state_names
 from ..stiffness import (
@@ -481,7 +481,7 @@ def _bounded(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN001
     `unconstrained`, if given, is the unbounded square solution the compiled
     path found (NaN where singular or a muscle is held): it is not solved again.
     """
-    if not all(get_law(m.law).pressure_affine for m in leg.muscles):
+    if not all_pressure_affine(leg.muscles):
         return _bounded_newton(leg, knee, hip, J, Jinv, K_t, tau_t, torque_weight, G, K_F_t,
                                norm_t, start)
     terms = affine_terms(leg, knee, hip)

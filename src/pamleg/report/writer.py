@@ -14,7 +14,7 @@ from typing import TextIO
 
 from ..artifacts import Claim, FigureArtifact
 from ..errors import LegError
-from ..forcelaw import LAWS
+from ..forcelaw import all_pressure_affine
 from ..leg import SHIPPED_LEGS, Leg, shipped_leg
 from ..output import OutputError, check_output_dir, csv_bytes, render_artifact, write_output
 from ..studies.muscle_sets import MuscleSetComparison, compare_muscle_sets
@@ -86,12 +86,12 @@ def _beyond_parts(leg: Leg) -> tuple[list[FigureArtifact], list[MuscleSetCompari
             shipped[name] = shipped_leg(name)
         except LegError:
             continue
-        if not all(LAWS[m.law].pressure_affine for m in shipped[name].muscles):
+        if not all_pressure_affine(shipped[name].muscles):
             # the realisable set is a zonotope only for laws affine in pressure; the
             # measured muscle's leg (dmsp10, Sárosi's law) is not compared here
             del shipped[name]
     if (all(leg is not other for other in shipped.values())
-            and all(LAWS[m.law].pressure_affine for m in leg.muscles)):  # as above
+            and all_pressure_affine(leg.muscles)):  # as above
         legs["this leg"] = leg
     legs.update(shipped)
     if not legs:
