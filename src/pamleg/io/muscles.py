@@ -142,14 +142,21 @@ def _check_no_tension_at_zero_pressure(t: Table, law: Any, lp: LawParams,
     The stretched side (``eps < 0``) is checked once the muscle's path is known,
     over the stretch it reaches (:func:`check_no_tension_when_stretched`).
     """
-    eps = np.linspace(0.0, common["max_contraction"], 201)[:, None]
-    probe = _Probe(lp, common)
-    S = law.surface(eps, np.zeros_like(eps), [probe])[0][:, 0]
-    if np.any(S > 1e-9):
-        i = int(np.argmax(S))
-        raise t.fail("f", f"the law gives {S[i]:.3g} N of tension at zero pressure (b exp(c "
-                     f"eps) + f > 0 at contraction {eps[i, 0]:.3g}); a muscle gives none "
+    peak = _tension_at_zero_pressure(law, _Probe(lp, common), 0.0, common["max_contraction"])
+    if peak is not None:
+        S, eps = peak
+        raise t.fail("f", f"the law gives {S:.3g} N of tension at zero pressure (b exp(c "
+                     f"eps) + f > 0 at contraction {eps:.3g}); a muscle gives none "
                      "without pressure")
+
+
+def _tension_at_zero_pressure(law: Any, muscle: Any, lo: float, hi: float
+                              ) -> tuple[float, float] | None:
+    """The largest ``S(eps, 0)`` of `law` on ``[lo, hi]`` and where, if it is tension."""
+    eps = np.linspace(lo, hi, 201)[:, None]
+    S = law.surface(eps, np.zeros_like(eps), [muscle])[0][:, 0]
+    i = int(np.argmax(S))
+    return (float(S[i]), float(eps[i, 0])) if S[i] > 1e-9 else None
 
 
 def check_no_tension_when_stretched(source: str, table: str, muscle: Muscle,
@@ -179,14 +186,13 @@ def check_no_tension_when_stretched(source: str, table: str, muscle: Muscle,
     stretch = (muscle.l0 - longest) / muscle.l0
     if stretch >= 0.0 or not hasattr(law, "surface"):
         return
-    eps = np.linspace(max(stretch, -STRETCH_TOLERANCE), 0.0, 65)[:, None]
-    S = law.surface(eps, np.zeros_like(eps), [muscle])[0][:, 0]
-    if np.any(S > 1e-9):
-        i = int(np.argmax(S))
+    peak = _tension_at_zero_pressure(law, muscle, max(stretch, -STRETCH_TOLERANCE), 0.0)
+    if peak is not None:
+        S, eps = peak
         raise LegError(source, table, "l0",
                        f"the muscle is stretched to {longest:.4g} m over the joint limits "
-                       f"(contraction {eps[i, 0]:.3g}), where its {muscle.law} law gives "
-                       f"{S[i]:.3g} N of tension at zero pressure; a muscle gives none without "
+                       f"(contraction {eps:.3g}), where its {muscle.law} law gives "
+                       f"{S:.3g} N of tension at zero pressure; a muscle gives none without "
                        "pressure: lengthen l0 or fit the law with that stretch")
 
 
