@@ -45,8 +45,8 @@ import numpy as np
 from .artifacts import FigureArtifact
 from .errors import PamlegError
 
-__all__ = ["MANIFEST", "OutputError", "check_output_dir", "csv_bytes", "render_artifact",
-           "write_output"]
+__all__ = ["MANIFEST", "OutputError", "add_output_file", "check_output_dir", "csv_bytes",
+           "output_files", "render_artifact", "write_output"]
 
 #: The manifest pamleg writes in every output folder: what it wrote, when, with what.
 MANIFEST = ".pamleg-manifest.json"
@@ -397,6 +397,89 @@ def write_output(out: str | os.PathLike, files: dict[str, bytes], *, command: st
                     with contextlib.suppress(OSError):
                         os.rmdir(p)
     return [Path(out) / name for name in files]
+
+
+def output_files(out: str | os.PathLike) -> dict[str, str] | None:
+    """The files a pamleg output folder's manifest lists, with their SHA-256.
+
+    Parameters
+    ----------
+    out : str or path-like
+
+    Returns
+    -------
+    dict or None
+        Name -> hex digest; None if `out` is not a folder with a valid manifest.
+    """
+    manifest = _read_manifest(_target(out))
+    if manifest is None:
+        return None
+    return {n: str(v.get("sha256", "")) for n, v in manifest["files"].items()
+            if isinstance(v, dict)}
+
+
+def add_output_file(out: str | os.PathLike, name: str, content: bytes, *, command: str,
+                    leg: str | None = None) -> None:
+    """Add one file to a pamleg output folder, atomically, and list it in the manifest.
+
+    For a run that checkpoints as it goes (``pamleg design``): the file is
+    written and fsynced under a hidden temporary name, renamed into place, and
+    then the manifest is rewritten the same way to list it.  A kill at any
+    point leaves the folder a valid pamleg folder: the new file is either
+    listed and complete, or unlisted (a later :func:`write_output` or
+    :func:`check_output_dir` refuses nothing pamleg wrote: an unlisted
+    checkpoint is removed by the command that reads the folder).
+
+    Parameters
+    ----------
+    out : str or path-like
+        A folder :func:`write_output` wrote.
+    name : str
+        A plain file name (not hidden).
+    content : bytes
+    command : str
+    leg : str, optional
+
+    Raises
+    ------
+    OutputError
+        The folder has no manifest, or writing failed.
+    """
+    if not name or name.startswith(".") or os.sep in name or name != os.path.basename(name):
+        raise ValueError(f"not a plain file name for the output set: {name!r}")
+    target = _target(out)
+    manifest = _read_manifest(target)
+    if manifest is None:
+        raise _fail(out, f"it has no valid {MANIFEST}: not a folder pamleg wrote")
+    try:
+        with _signals_deferred():
+            _replace_file(target, name, content)
+            files = {n: v for n, v in manifest["files"].items() if n != name}
+            data = {**manifest, "command": command, "leg": leg,
+                    "time": datetime.now(UTC).isoformat(timespec="seconds"),
+                    "files": {**files, name: {"bytes": len(content),
+                                              "sha256": hashlib.sha256(content).hexdigest()}}}
+            data["files"] = dict(sorted(data["files"].items()))
+            _replace_file(target, MANIFEST, (json.dumps(data, indent=1) + "\n").encode())
+            _fsync_dir(target)
+    except OSError as exc:
+        raise _fail(out, exc.strerror or type(exc).__name__) from None
+
+
+def _replace_file(folder: Path, name: str, content: bytes) -> None:
+    """Write `name` in `folder` under a hidden temporary name, fsync, rename over."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(content)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, folder / name)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
 
 
 def _umask() -> int:

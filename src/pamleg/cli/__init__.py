@@ -24,13 +24,13 @@ from typing import Any, NoReturn
 
 from .. import __version__
 from ..errors import PamlegError
-from . import core, fitpam, landing, plan, realisable, reproduce, sim, simulate, takeoff
+from . import core, design, fitpam, landing, plan, realisable, reproduce, sim, simulate, takeoff
 from ._common import to_jsonable
 
 __all__ = ["MODULES", "Terminated", "build_parser", "main", "to_jsonable"]
 
 #: The command modules, in the order their subcommands are listed.
-MODULES = (core, takeoff, plan, realisable, reproduce, sim, simulate, landing, fitpam)
+MODULES = (core, takeoff, plan, realisable, reproduce, sim, simulate, landing, fitpam, design)
 
 
 _ERRATA_NOTE = ("ERRATA n (in these help texts, the leg files and the report) means item n "

@@ -24,12 +24,23 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import PamlegError
-from ..model.design import CONSTRAINTS, OBJECTIVES, DesignSpec, Variable
-from .legfile import _DATA_DIR, SHIPPED_LEGS, shipped_leg_text
+from ..model.design import (
+    CONSTRAINTS,
+    OBJECTIVES,
+    DesignSpec,
+    LandingSettings,
+    PlanSettings,
+    Variable,
+)
+from ..model.leg import Leg
+from .legfile import _DATA_DIR, SHIPPED_LEGS, leg_from_dict, shipped_leg_text
 
 __all__ = ["SpecError", "load_spec", "spec_from_dict"]
 
-_TOP = ("base", "vary", "constraints", "objectives")
+_TOP = ("base", "vary", "constraints", "objectives", "plan", "landing")
+_PLAN_KEYS = ("a", "b", "theta_e_deg", "loaded", "torque_weight")
+_LANDING_KEYS = ("theta_e_deg", "ratios", "scale_factors", "hip_offsets_deg")
+_MAX_TRIALS = 64
 _MAX_VARIABLES = 64
 _MAX_BYTES = 1 << 20
 
@@ -115,6 +126,144 @@ def _variables(source: str, key: str, rng: Any, data: Mapping[str, Any]) -> list
     return out
 
 
+def _constraint(source: str, key: str, value: Any) -> Any:
+    where = f"[constraints] {key}"
+    if key not in CONSTRAINTS:
+        raise _fail(source, where, f"unknown constraint (known: {', '.join(CONSTRAINTS)})")
+    kind = CONSTRAINTS[key][0]
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise _fail(source, where, f"must be true or false, got {value!r}")
+        return value
+    if kind == "range":
+        if not (isinstance(value, list) and len(value) == 2 and all(_number(v) for v in value)):
+            raise _fail(source, where, f"must be [lo, hi] in N m/rad, got {value!r}")
+        lo, hi = (float(v) for v in value)
+        if not 0.0 <= lo <= hi:
+            raise _fail(source, where, f"must have 0 <= lo <= hi, got [{lo:g}, {hi:g}]")
+        return (lo, hi)
+    if not _number(value):
+        raise _fail(source, where, f"must be a finite number, got {value!r}")
+    value = float(value)
+    if "fraction" in key and not 0.0 <= value <= 1.0:
+        raise _fail(source, where, f"a fraction is within [0, 1], got {value:g}")
+    if value < 0.0:
+        raise _fail(source, where, f"must not be negative, got {value:g}")
+    return value
+
+
+def _plan(source: str, table: Any) -> PlanSettings:
+    if not isinstance(table, dict):
+        raise _fail(source, "[plan]", "must be a table")
+    for key in table:
+        if key not in _PLAN_KEYS:
+            raise _fail(source, f"[plan] {key}", f"unknown key (known: {', '.join(_PLAN_KEYS)})")
+    given = [k for k in ("a", "b", "theta_e_deg") if k in table]
+    if given and len(given) != 3:
+        missing = [k for k in ("a", "b", "theta_e_deg") if k not in table]
+        raise _fail(source, f"[plan] {missing[0]}", "a constant ellipse needs all of a, b "
+                    "and theta_e_deg")
+    out: dict[str, Any] = {}
+    for key in ("a", "b"):
+        if key in table:
+            v = table[key]
+            if not (_number(v) and 1e-4 <= v <= 10.0):
+                raise _fail(source, f"[plan] {key}", f"a semi-axis in m within [0.0001, 10], "
+                            f"got {v!r}")
+            out[key] = float(v)
+    if "theta_e_deg" in table:
+        v = table["theta_e_deg"]
+        if not (_number(v) and -360.0 <= v <= 360.0):
+            raise _fail(source, "[plan] theta_e_deg", f"an angle in deg within [-360, 360], "
+                        f"got {v!r}")
+        out["theta_e"] = math.radians(v)
+    if "loaded" in table:
+        if not isinstance(table["loaded"], bool):
+            raise _fail(source, "[plan] loaded", f"must be true or false, got "
+                        f"{table['loaded']!r}")
+        out["loaded"] = table["loaded"]
+    if "torque_weight" in table:
+        v = table["torque_weight"]
+        if not (_number(v) and 1e-6 <= v <= 1e6):
+            raise _fail(source, "[plan] torque_weight", f"a weight in 1/m within [1e-06, "
+                        f"1e+06], got {v!r}")
+        out["torque_weight"] = float(v)
+    return PlanSettings(**out)
+
+
+def _values(source: str, key: str, v: Any, lo: float, hi: float, unit: str) -> tuple[float, ...]:
+    where = f"[landing] {key}"
+    if not (isinstance(v, list) and v and all(_number(x) for x in v)):
+        raise _fail(source, where, f"must be a non-empty list of numbers, got {v!r}")
+    if len(v) > _MAX_TRIALS:
+        raise _fail(source, where, f"at most {_MAX_TRIALS} values")
+    bad = [x for x in v if not lo <= x <= hi]
+    if bad:
+        raise _fail(source, where, f"{bad[0]!r} is outside [{lo:g}, {hi:g}] {unit}")
+    if len(set(v)) != len(v):
+        raise _fail(source, where, "values must be distinct")
+    return tuple(float(x) for x in v)
+
+
+def _landing(source: str, table: Any) -> LandingSettings:
+    if not isinstance(table, dict):
+        raise _fail(source, "[landing]", "must be a table")
+    for key in table:
+        if key not in _LANDING_KEYS:
+            raise _fail(source, f"[landing] {key}", f"unknown key (known: "
+                        f"{', '.join(_LANDING_KEYS)})")
+    out: dict[str, Any] = {}
+    if "theta_e_deg" in table:
+        out["theta_e"] = tuple(math.radians(x) for x in _values(
+            source, "theta_e_deg", table["theta_e_deg"], 0.0, 180.0, "deg"))
+    if "ratios" in table:
+        out["ratios"] = _values(source, "ratios", table["ratios"], 1.0, 20.0, "")
+    if "scale_factors" in table:
+        out["scale_factors"] = _values(source, "scale_factors", table["scale_factors"], 0.05,
+                                       20.0, "")
+    if "hip_offsets_deg" in table:
+        out["hip_offsets"] = tuple(math.radians(x) for x in _values(
+            source, "hip_offsets_deg", table["hip_offsets_deg"], -30.0, 30.0, "deg"))
+    settings = LandingSettings(**out)
+    if settings.trials > _MAX_TRIALS:
+        raise _fail(source, "[landing]", f"the grid has {settings.trials} trials per candidate, "
+                    f"more than {_MAX_TRIALS}: use fewer values")
+    return settings
+
+
+def _uses(constraints: Mapping[str, Any], objectives: Mapping[str, str], metric: str) -> str | None:
+    """The constraint or objective that needs `metric`, for messages (None: none does)."""
+    if metric in objectives:
+        return f"[objectives] {metric}"
+    for key in constraints:
+        if key.endswith(metric):
+            return f"[constraints] {key}"
+    return None
+
+
+def _check_evaluable(source: str, leg: Leg, plan: PlanSettings,
+                     constraints: Mapping[str, Any], objectives: Mapping[str, str]) -> None:
+    """Refuse a spec whose objectives or constraints the base leg cannot give."""
+    if leg.takeoff is None:
+        raise _fail(source, "base", "the base leg has no [takeoff] table: every figure of a "
+                    "design is scored over its take-off")
+    if plan.a is None and leg.plan is None and leg.study is None:
+        raise _fail(source, "[plan]", "no ellipse to plan for: give a, b and theta_e_deg here, "
+                    "or use a base leg with a [plan] or [study] table")
+    need_body = _uses(constraints, objectives, "torque_fraction")
+    if plan.loaded and need_body is None:
+        need_body = "[plan] loaded"
+    if need_body and leg.body is None:
+        raise _fail(source, need_body, "cannot be evaluated: the base leg has no [body] table "
+                    "(the take-off's ground reaction)")
+    land = _uses(constraints, objectives, "landing_stable_fraction")
+    if land:
+        for table in ("body", "study", "landing"):
+            if getattr(leg, table) is None:
+                raise _fail(source, land, f"cannot be evaluated: the landing trials need the "
+                            f"base leg's [{table}] table")
+
+
 def spec_from_dict(doc: Mapping[str, Any], source: str = "<spec>",
                    base_dir: str | Path | None = None) -> DesignSpec:
     """Build and check a :class:`DesignSpec` from a parsed spec.
@@ -170,13 +319,8 @@ def spec_from_dict(doc: Mapping[str, Any], source: str = "<spec>",
     if len(variables) > _MAX_VARIABLES:
         raise _fail(source, "[vary]", f"at most {_MAX_VARIABLES} varied numbers, got "
                     f"{len(variables)}")
-    constraints = dict(doc.get("constraints", {}))
-    for key, value in constraints.items():
-        if key not in CONSTRAINTS:
-            raise _fail(source, f"[constraints] {key}", f"unknown constraint (known: "
-                        f"{', '.join(CONSTRAINTS)})")
-        if not isinstance(value, bool):
-            raise _fail(source, f"[constraints] {key}", f"must be true or false, got {value!r}")
+    constraints = {key: _constraint(source, key, value)
+                   for key, value in doc.get("constraints", {}).items()}
     objectives = dict(doc.get("objectives", {}))
     if not objectives:
         raise _fail(source, "[objectives]", "missing or empty: name at least one objective "
@@ -187,7 +331,15 @@ def spec_from_dict(doc: Mapping[str, Any], source: str = "<spec>",
                         f"{', '.join(OBJECTIVES)})")
         if value not in ("max", "min"):
             raise _fail(source, f"[objectives] {key}", f'must be "max" or "min", got {value!r}')
-    return DesignSpec(source, base, data, leg_dir, tuple(variables), constraints, objectives)
+    plan = _plan(source, doc.get("plan", {}))
+    landing = _landing(source, doc.get("landing", {}))
+    try:
+        leg = leg_from_dict(data, f"<base leg {base}>", leg_dir)
+    except PamlegError as exc:
+        raise _fail(source, "base", f"the base leg is refused: {exc}") from None
+    _check_evaluable(source, leg, plan, constraints, objectives)
+    return DesignSpec(source, base, data, leg_dir, tuple(variables), constraints, objectives,
+                      plan, landing)
 
 
 def load_spec(path: str | Path) -> DesignSpec:

@@ -11,11 +11,22 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-__all__ = ["CONSTRAINTS", "OBJECTIVES", "DesignSpec", "Variable"]
+__all__ = ["CONSTRAINTS", "OBJECTIVES", "DesignSpec", "LandingSettings", "PlanSettings",
+           "Variable"]
 
-#: Constraints a spec may set, with what each means.
-CONSTRAINTS: Mapping[str, str] = {
-    "muscles_ok": "every muscle `ok` at every take-off sample (true) or not required (false)",
+#: Constraints a spec may set: name -> (kind, what it means).  Kinds: ``bool``
+#: (true: required), ``range`` (``[lo, hi]``), ``min`` / ``max`` (a bound on a figure).
+CONSTRAINTS: Mapping[str, tuple[str, str]] = {
+    "muscles_ok": ("bool", "every muscle `ok` at every take-off sample"),
+    "knee_stiffness": ("range", "at every take-off sample the muscles can give any knee "
+                                "stiffness K_q[knee, knee] in [lo, hi], N m/rad"),
+    "hip_stiffness": ("range", "at every take-off sample the muscles can give any hip "
+                               "stiffness K_q[hip, hip] in [lo, hi], N m/rad"),
+    "min_realised_fraction": ("min", "realised_fraction at least this"),
+    "min_torque_fraction": ("min", "torque_fraction at least this"),
+    "max_error_mean": ("max", "error_mean at most this"),
+    "max_peak_pressure": ("max", "peak_pressure at most this, Pa"),
+    "min_landing_stable_fraction": ("min", "landing_stable_fraction at least this"),
 }
 #: Objectives a spec may ask for (each "max" or "min"), with what each measures.
 OBJECTIVES: Mapping[str, str] = {
@@ -51,6 +62,58 @@ class Variable:
 
 
 @dataclass(frozen=True)
+class PlanSettings:
+    """The take-off pressure plan every candidate is scored by (``[plan]`` of a spec).
+
+    Attributes
+    ----------
+    a, b : float or None, m
+        Constant semi-axes of Eq. (20); None: the base leg's own ellipse
+        (its ``[plan]`` schedule, else its ``[study]`` a, b, theta_e).
+    theta_e : float or None, rad
+    loaded : bool
+        Include the load term ``(dJ^T/dq) f`` (ERRATA 7).
+    torque_weight : float, 1/m
+        Weight of foot-force against foot-stiffness error in the torque plan.
+    """
+
+    a: float | None = None
+    b: float | None = None
+    theta_e: float | None = None
+    loaded: bool = False
+    torque_weight: float = 1.0
+
+
+@dataclass(frozen=True)
+class LandingSettings:
+    """The landing grid of ``landing_stable_fraction`` (``[landing]`` of a spec).
+
+    Every combination is one MuJoCo trial of the ``pam`` controller landing
+    from the candidate's own planned jump (:func:`pamleg.sim.landing.landing_study`).
+
+    Attributes
+    ----------
+    theta_e : tuple of float, rad
+    ratios : tuple of float
+        a/b, each at least 1.
+    scale_factors : tuple of float
+        Multiples of the leg's reference scale (:func:`pamleg.sim.landing.reference_scale`).
+    hip_offsets : tuple of float, rad
+    """
+
+    theta_e: tuple[float, ...] = (1.3089969389957472, 1.5707963267948966, 1.8325957145940461)
+    ratios: tuple[float, ...] = (1.0, 2.0)
+    scale_factors: tuple[float, ...] = (1.0,)
+    hip_offsets: tuple[float, ...] = (0.0,)
+
+    @property
+    def trials(self) -> int:
+        """Number of trials per candidate."""
+        return (len(self.theta_e) * len(self.ratios) * len(self.scale_factors)
+                * len(self.hip_offsets))
+
+
+@dataclass(frozen=True)
 class DesignSpec:
     """A design search.
 
@@ -70,6 +133,8 @@ class DesignSpec:
         Name -> value (:data:`CONSTRAINTS`).
     objectives : Mapping
         Name -> ``'max'`` or ``'min'`` (:data:`OBJECTIVES`).
+    plan : PlanSettings
+    landing : LandingSettings
     """
 
     source: str
@@ -79,6 +144,8 @@ class DesignSpec:
     variables: tuple[Variable, ...]
     constraints: Mapping[str, Any]
     objectives: Mapping[str, str]
+    plan: PlanSettings = PlanSettings()
+    landing: LandingSettings = LandingSettings()
 
     @property
     def names(self) -> tuple[str, ...]:

@@ -1,0 +1,513 @@
+"""Running a design search: batches of candidates on Dask, checkpoints, resume, the front.
+
+The candidates are the first ``samples`` points of the spec's scrambled Sobol
+sequence (:func:`pamleg.design.sample_parameters`); candidate ``i`` is
+always the same leg for the same spec and seed.  They go out in *batches*
+(contiguous index ranges), each evaluated vectorised by one task
+(:func:`pamleg.design.evaluate.evaluate_batch`), sized from a measured probe
+so that a task takes about :data:`BATCH_SECONDS` (Dask's own cost per task is
+0.2-1 ms: one task per candidate would drown in it).  A candidate's figures
+depend on it alone, so the result is the same whatever the batch sizes, the
+number of workers or the order batches finish in.
+
+With a checkpoint folder every finished batch is written there at once
+(:func:`pamleg.output.add_output_file`: atomic, listed in the manifest), so an
+interrupted run resumed from the folder recomputes nothing already written
+and loses nothing.  A worker that dies mid-batch costs only its batch, which
+Dask runs again elsewhere; a batch whose task still fails is split into one
+task per candidate, and a candidate that fails alone is marked ``failed`` with
+the error.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import logging
+import math
+import os
+import re
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import PamlegError
+from ..model.design import DesignSpec
+from ..output import add_output_file, output_files, write_output
+from .candidates import sample_parameters
+from .evaluate import METRICS, BatchOutcome, constraints_met, evaluate_batch, failure_reason
+from .pareto import best_index, pareto_front
+from .result import CandidateStatus, DesignResult
+
+__all__ = ["BATCH_SECONDS", "RUN_FILE", "Progress", "RunError", "RunFolder", "all_candidates",
+           "run_design", "run_fingerprint"]
+
+#: Target wall time of one task, s.
+BATCH_SECONDS = 1.0
+#: Below this estimated total work (s of one core) the run is evaluated in
+#: this process: starting a local cluster would take longer than the run.
+INLINE_SECONDS = 2.0
+#: The run's identity in a checkpoint folder.
+RUN_FILE = "design-run.json"
+#: The consolidated candidates of a finished run (also a checkpoint).
+ALL_FILE = "candidates.npz"
+_BATCH = re.compile(r"^batch-(\d{9})-(\d{9})\.npz$")
+_STALE = re.compile(r"^\.(batch-\d{9}-\d{9}\.npz|\.pamleg-manifest\.json)\.\w+\.tmp$")
+_PROBE_SECONDS = 0.5
+_PROBE_MAX = 256
+
+
+class RunError(PamlegError):
+    """A checkpoint folder that does not belong to this run, or a cluster that cannot be reached."""
+
+
+@dataclass(frozen=True)
+class Progress:
+    """How far a run is.
+
+    Attributes
+    ----------
+    done, total : int
+        Candidates finished (this run and resumed) and in all.
+    seconds : float, s
+        Wall time of this run so far.
+    rate : float, 1/s
+        Candidates finished by this run per second.
+    front : int
+        Size of the Pareto front of the candidates finished so far.
+    """
+
+    done: int
+    total: int
+    seconds: float
+    rate: float
+    front: int
+
+
+def run_fingerprint(spec: DesignSpec, samples: int, seed: int) -> str:
+    """SHA-256 of what decides a run's candidates and figures.
+
+    Parameters
+    ----------
+    spec : DesignSpec
+    samples, seed : int
+
+    Returns
+    -------
+    str
+        Hex digest of the base leg document, the variables, constraints,
+        objectives, plan and landing settings, the sample count and the seed.
+    """
+    doc = {"base": spec.base_data, "variables": [(v.name, v.lo, v.hi) for v in spec.variables],
+           "constraints": {k: list(v) if isinstance(v, tuple) else v
+                           for k, v in spec.constraints.items()},
+           "objectives": dict(spec.objectives), "plan": repr(spec.plan),
+           "landing": repr(spec.landing), "samples": samples, "seed": seed,
+           "metrics": list(METRICS)}
+    return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def _npz(outcome: BatchOutcome) -> bytes:
+    buf = io.BytesIO()
+    np.savez(buf, start=np.int64(outcome.start), metrics=outcome.metrics,
+             status=outcome.status, reasons=np.array(outcome.reasons, dtype=str),
+             seconds=np.float64(outcome.seconds), metric_names=np.array(METRICS, dtype=str))
+    return buf.getvalue()
+
+
+def _from_npz(data: bytes) -> BatchOutcome:
+    with np.load(io.BytesIO(data), allow_pickle=False) as z:
+        if tuple(str(m) for m in z["metric_names"]) != METRICS:
+            raise ValueError("a checkpoint of other figures")
+        return BatchOutcome(int(z["start"]), z["metrics"].astype(float),
+                            z["status"].astype(np.int8), tuple(str(r) for r in z["reasons"]),
+                            float(z["seconds"]))
+
+
+class RunFolder:
+    """The checkpoint folder of a run: its identity, its finished batches.
+
+    Parameters
+    ----------
+    path : str or Path
+    fingerprint : str
+        :func:`run_fingerprint` of the run.
+    """
+
+    def __init__(self, path: str | Path, fingerprint: str):
+        self.path = Path(path)
+        self.fingerprint = fingerprint
+
+    def _identity(self) -> bytes:
+        return (json.dumps({"written_by": "pamleg design", "fingerprint": self.fingerprint},
+                           indent=1) + "\n").encode()
+
+    @staticmethod
+    def clean_stale(path: str | Path) -> None:
+        """Remove the temporary files a kill left in a checkpoint folder (none elsewhere).
+
+        Parameters
+        ----------
+        path : str or Path
+        """
+        folder = Path(path)
+        if output_files(folder) is None:
+            return
+        for entry in folder.iterdir():
+            if _STALE.match(entry.name):
+                entry.unlink(missing_ok=True)
+
+    def begin(self) -> None:
+        """Start a new run: the folder is replaced by the run's identity alone.
+
+        Raises
+        ------
+        OutputError
+            The folder cannot be written.
+        """
+        write_output(self.path, {RUN_FILE: self._identity()}, command="design")
+
+    def resume(self) -> list[BatchOutcome]:
+        """The batches an earlier run of the same spec, samples and seed finished.
+
+        Returns
+        -------
+        list of BatchOutcome
+
+        Raises
+        ------
+        RunError
+            The folder holds no design run, or one of another spec, sample
+            count or seed.
+        """
+        listed = output_files(self.path)
+        if listed is None or RUN_FILE not in listed:
+            raise RunError(f"{self.path}: --resume: no interrupted design run here (no "
+                           f"{RUN_FILE}); start one with --out {self.path}")
+        try:
+            ident = json.loads((self.path / RUN_FILE).read_text("utf-8"))
+        except (OSError, ValueError):
+            raise RunError(f"{self.path}: --resume: {RUN_FILE} is unreadable") from None
+        if ident.get("fingerprint") != self.fingerprint:
+            raise RunError(f"{self.path}: --resume: the folder holds a run of another spec, "
+                           "base leg, --samples or --seed; give the same ones, or start anew "
+                           "without --resume")
+        self.clean_stale(self.path)
+        out = []
+        for name, digest in sorted(listed.items()):
+            if not (_BATCH.match(name) or name == ALL_FILE):
+                continue
+            data = (self.path / name).read_bytes()
+            if hashlib.sha256(data).hexdigest() != digest:
+                continue  # damaged: its candidates are evaluated again
+            try:
+                out.append(_from_npz(data))
+            except (ValueError, KeyError, OSError):
+                continue
+        for extra in self.path.iterdir():  # written but never listed: evaluated again
+            if _BATCH.match(extra.name) and extra.name not in listed:
+                extra.unlink(missing_ok=True)
+        return out
+
+    def add(self, outcome: BatchOutcome) -> None:
+        """Write one finished batch.
+
+        Parameters
+        ----------
+        outcome : BatchOutcome
+        """
+        name = f"batch-{outcome.start:09d}-{outcome.stop:09d}.npz"
+        add_output_file(self.path, name, _npz(outcome), command="design")
+
+    def final_files(self, outcome: BatchOutcome) -> dict[str, bytes]:
+        """The run's identity and every candidate in one checkpoint, for the final set.
+
+        Parameters
+        ----------
+        outcome : BatchOutcome
+            All candidates (start 0).
+
+        Returns
+        -------
+        dict of str to bytes
+        """
+        return {RUN_FILE: self._identity(), ALL_FILE: _npz(outcome)}
+
+
+def _first_run(todo: NDArray) -> int:
+    """Length of the contiguous run of indices `todo` (ascending) starts with."""
+    breaks = np.flatnonzero(np.diff(todo) != 1)
+    return int(breaks[0]) + 1 if breaks.size else int(todo.size)
+
+
+def _ranges(todo: NDArray, size: int) -> list[tuple[int, int]]:
+    """Contiguous runs of the indices `todo` cut into pieces of at most `size`."""
+    out = []
+    if todo.size == 0:
+        return out
+    starts = np.flatnonzero(np.r_[True, np.diff(todo) != 1])
+    ends = np.r_[starts[1:], todo.size]
+    for s, e in zip(starts, ends, strict=True):
+        a, b = int(todo[s]), int(todo[e - 1]) + 1
+        for lo in range(a, b, size):
+            out.append((lo, min(lo + size, b)))
+    return out
+
+
+@contextmanager
+def _dask_client(scheduler: str | None, workers: int) -> Iterator[Any]:
+    """A ``distributed.Client``: on the scheduler at `scheduler`, else on a new local cluster."""
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise RunError(f"--scheduler {scheduler}: cannot connect: "
+                           f"{' '.join(str(exc).split()) or type(exc).__name__}") from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=logging.ERROR,
+                           worker_dashboard_address=None)
+    client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        cluster.close()
+
+
+def _pin_threads() -> None:
+    """One thread per worker for NumPy's BLAS: the workers are the parallelism."""
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+
+
+def _task(spec: DesignSpec, X: NDArray, start: int) -> BatchOutcome:
+    """One Dask task: a batch (module level, so that workers import it by name)."""
+    return evaluate_batch(spec, X, start)
+
+
+class _Collector:
+    """Finished batches, by candidate, with the running front for the progress line."""
+
+    def __init__(self, spec: DesignSpec, X: NDArray):
+        self.spec, self.X = spec, X
+        n = X.shape[0]
+        self.metrics = np.full((n, len(METRICS)), np.nan)
+        self.status = np.full(n, -1, np.int8)
+        self.reasons = [""] * n
+        self.new = 0
+
+    def add(self, o: BatchOutcome, new: bool = True) -> None:
+        if np.any(self.status[o.start:o.stop] >= 0):
+            raise AssertionError(f"candidates {o.start}..{o.stop - 1} finished twice")
+        self.metrics[o.start:o.stop] = o.metrics
+        self.status[o.start:o.stop] = o.status
+        self.reasons[o.start:o.stop] = o.reasons
+        if new:
+            self.new += o.stop - o.start
+
+    @property
+    def done(self) -> int:
+        return int(np.sum(self.status >= 0))
+
+    def todo(self) -> NDArray:
+        return np.flatnonzero(self.status < 0)
+
+    def feasible(self) -> NDArray:
+        values = {k: self.metrics[:, j] for j, k in enumerate(METRICS)}
+        ok = (self.status == CandidateStatus.EVALUATED) & constraints_met(self.spec, values)
+        obj = self._objectives()
+        return ok & np.all(np.isfinite(obj), axis=1)
+
+    def _objectives(self) -> NDArray:
+        return self.metrics[:, [METRICS.index(k) for k in self.spec.objectives]]
+
+    def front(self) -> NDArray:
+        return pareto_front(self._objectives(), tuple(self.spec.objectives.values()),
+                            self.feasible())
+
+
+def run_design(spec: DesignSpec, samples: int, seed: int, *, scheduler: str | None = None,
+               workers: int | None = None, client: Any = None, folder: str | Path | None = None,
+               resume: bool = False, progress: Callable[[Progress], None] | None = None,
+               batch_seconds: float = BATCH_SECONDS, inline: bool | None = None
+               ) -> DesignResult:
+    """Evaluate `samples` candidates of `spec` and keep the Pareto front.
+
+    Parameters
+    ----------
+    spec : DesignSpec
+    samples : int
+        Number of candidates (the first `samples` Sobol points).
+    seed : int
+        Seed of the Sobol scrambling.
+    scheduler : str, optional, keyword-only
+        Address of a running Dask scheduler (``tcp://host:8786``); default a
+        new local cluster of `workers` processes.
+    workers : int, optional, keyword-only
+        Local cluster size (default ``os.cpu_count()``).
+    client : distributed.Client, optional, keyword-only
+        An existing client to run on (then `scheduler` and `workers` are unused).
+    folder : str or Path, optional, keyword-only
+        Checkpoint folder: every finished batch is written there.
+    resume : bool, keyword-only
+        Continue the run checkpointed in `folder` (same spec, samples, seed).
+    progress : callable, optional, keyword-only
+        Called with a :class:`Progress` after each batch (and once at the start).
+    batch_seconds : float, s, keyword-only
+        Target wall time of a task.
+    inline : bool, optional, keyword-only
+        True: evaluate in this process, no cluster; False: always use Dask;
+        default: in this process when the measured work is under
+        :data:`INLINE_SECONDS` of one core and no scheduler or client is given.
+
+    Returns
+    -------
+    DesignResult
+
+    Raises
+    ------
+    RunError
+        A checkpoint folder of another run, or an unreachable scheduler.
+    OutputError
+        The checkpoint folder cannot be written.
+    """
+    if samples < 1:
+        raise ValueError(f"samples must be at least 1, got {samples}")
+    workers = (os.cpu_count() or 1) if workers is None else int(workers)
+    if workers < 1:
+        raise ValueError(f"workers must be at least 1, got {workers}")
+    t0 = time.perf_counter()
+    X = sample_parameters(spec, samples, seed)
+    got = _Collector(spec, X)
+    store = None if folder is None else RunFolder(folder, run_fingerprint(spec, samples, seed))
+    if store is not None:
+        if resume:
+            for o in store.resume():
+                got.add(o, new=False)
+        else:
+            store.begin()
+    elif resume:
+        raise ValueError("resume needs a checkpoint folder")
+
+    last = [0.0]
+
+    def report(force: bool = False) -> None:
+        if progress is None:
+            return
+        now = time.perf_counter() - t0
+        if not force and now - last[0] < 0.25 and got.done < samples:
+            return
+        last[0] = now
+        progress(Progress(got.done, samples, now, got.new / now if now > 0 else 0.0,
+                          int(got.front().size)))
+
+    def finish(o: BatchOutcome) -> None:
+        got.add(o)
+        if store is not None:
+            store.add(o)
+        report()
+
+    report(force=True)
+    # a probe in this process: warms up compiled kernels, measures the cost per candidate
+    todo = got.todo()
+    per, size, spent = None, 1, 0.0
+    while todo.size and inline is not False and spent < _PROBE_SECONDS and size <= _PROBE_MAX:
+        lo = int(todo[0])
+        hi = lo + min(size, _first_run(todo))
+        o = evaluate_batch(spec, X[lo:hi], lo)
+        finish(o)
+        if size > 1 or hi - lo == todo.size:  # the first one pays the warm-up
+            spent += o.seconds
+            per = o.seconds / (hi - lo)
+        size *= 2
+        todo = got.todo()
+    if todo.size:
+        if per is None:
+            per = batch_seconds
+        run_inline = inline if inline is not None else (
+            scheduler is None and client is None and per * todo.size < INLINE_SECONDS)
+        size = max(1, math.ceil(batch_seconds / max(per, 1e-9)))
+        if run_inline:
+            for lo, hi in _ranges(todo, size):
+                finish(evaluate_batch(spec, X[lo:hi], lo))
+        else:
+            n_workers = workers if client is None and scheduler is None else None
+            size = min(size, max(1, math.ceil(todo.size / max(1, (n_workers or 1) * 4))))
+            _pin_threads()
+            if client is not None:
+                _on_dask(client, spec, X, _ranges(todo, size), finish)
+            else:
+                with _dask_client(scheduler, workers) as c:
+                    _on_dask(c, spec, X, _ranges(todo, size), finish)
+    report(force=True)
+    return _result(spec, samples, seed, got, time.perf_counter() - t0)
+
+
+def _on_dask(client: Any, spec: DesignSpec, X: NDArray, ranges: list[tuple[int, int]],
+             finish: Callable[[BatchOutcome], None]) -> None:
+    """Run the batches `ranges` on `client`, splitting a batch whose task fails."""
+    from distributed import as_completed
+
+    [spec_f] = client.scatter([spec], broadcast=True, hash=False)
+    futures = {client.submit(_task, spec_f, X[lo:hi], lo, pure=False): (lo, hi)
+               for lo, hi in ranges}
+    pending = as_completed(list(futures))
+    for fut in pending:
+        lo, hi = futures.pop(fut)
+        try:
+            outcome = fut.result()
+        except Exception as exc:  # noqa: BLE001 - a worker lost too often, or a crash
+            if hi - lo > 1:  # find the candidate: one task each
+                for i in range(lo, hi):
+                    f = client.submit(_task, spec_f, X[i:i + 1], i, pure=False)
+                    futures[f] = (i, i + 1)
+                    pending.add(f)
+                continue
+            outcome = _failed(spec, lo, exc)
+        finish(outcome)
+
+
+def _failed(spec: DesignSpec, index: int, exc: BaseException) -> BatchOutcome:
+    return BatchOutcome(index, np.full((1, len(METRICS)), np.nan),
+                        np.array([CandidateStatus.FAILED], np.int8),
+                        (f"its task failed on the cluster: {failure_reason(exc)}",), 0.0)
+
+
+def _result(spec: DesignSpec, samples: int, seed: int, got: _Collector, seconds: float
+            ) -> DesignResult:
+    feasible = got.feasible()
+    front = got.front()
+    obj = got.metrics[:, [METRICS.index(k) for k in spec.objectives]]
+    best = best_index(obj, tuple(spec.objectives.values()), front)
+    return DesignResult(spec=spec, samples=samples, seed=seed, params=got.X,
+                        metrics=got.metrics, metric_names=METRICS, status=got.status,
+                        reasons=tuple(got.reasons), feasible=feasible, pareto=front, best=best,
+                        seconds=seconds)
+
+
+def all_candidates(result: DesignResult) -> BatchOutcome:
+    """Every candidate of `result` as one batch (the final checkpoint).
+
+    Parameters
+    ----------
+    result : DesignResult
+
+    Returns
+    -------
+    BatchOutcome
+    """
+    return BatchOutcome(0, result.metrics, result.status, result.reasons, result.seconds)
