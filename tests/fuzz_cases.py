@@ -451,6 +451,47 @@ def _f_fit_pam(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list
     return args
 
 
+_DESIGN_VARY = ('"segments.l1" = [0.24, 0.26]', '"muscle.bi.l0" = [0.32, 0.34]',
+                '"spring.knee.k" = [0.0, 1.0]', '"muscle.bi.insertion.at" = [[0.035, 0.012], '
+                '[0.04, 0.016]]', '"knee.t2" = [0.03, 0.05]', '"segments.l9" = [0.1, 0.2]',
+                '"muscle.nobody.l0" = [0.3, 0.4]', '"segments.l1" = [0.3, 0.2]',
+                '"segments.l1" = [0.0, 1e300]', '"muscle.bi.origin.at" = [0.0, 0.1]')
+_DESIGN_EXTRA = ("", "[constraints]\nmuscles_ok = true\n", "[constraints]\nknee_stiffness = "
+                 "[1.0, 5.0]\n", "[constraints]\nmax_peak_pressure = 5e5\n",
+                 "[plan]\na = 0.15\nb = 0.09\ntheta_e_deg = 90\n", "[plan]\na = -1\n",
+                 "[constraints]\nmuscles_ok = 3\n", "[landing]\nratios = [0.1]\n",
+                 "unknown = 1\n")
+
+
+def _f_design(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[str]:
+    """A design spec (mostly valid, on the cheap legs) and the command's flags."""
+    base = draw(st.sampled_from(("biarticular", "reference") if typical else
+                                ("biarticular", "reference", "antagonistic", "nope", "")))
+    if typical:
+        vary = ['"spring.knee.k" = [0.0, 1.0]'] if base == "biarticular" else [
+            '"knee.t2" = [0.035, 0.05]']
+        extra = draw(st.sampled_from(_DESIGN_EXTRA[:5]))
+    else:
+        vary = draw(st.lists(st.sampled_from(_DESIGN_VARY), min_size=0, max_size=3,
+                             unique=True))
+        extra = draw(st.sampled_from(_DESIGN_EXTRA))
+    objectives = draw(st.lists(st.sampled_from(("realised_fraction", "error_mean",
+                                                "peak_pressure", "torque_fraction")),
+                               min_size=1 if typical else 0, max_size=3, unique=True))
+    lines = [f'base = "{base}"', "[vary]", *vary, "[objectives]",
+             *(f'{o} = "{draw(st.sampled_from(("max", "min")))}"' for o in objectives)]
+    path = tmp / "spec.toml"
+    path.write_text("\n".join(lines) + "\n" + extra, encoding="utf-8")
+    args = [str(path), "--samples", _pick(draw, typical, str(draw(st.integers(1, 6))),
+                                          st.sampled_from(("0", "-3", "x", "2.5", "4"))),
+            "--workers", "1", "--seed", str(draw(st.integers(0, 9)))]
+    if draw(st.integers(0, 5)) == 0:
+        args += ["--out", str(tmp / "out")]
+        if draw(st.booleans()):
+            args.append("--resume")
+    return args
+
+
 #: JSON paths where ``null`` is the contract (fnmatch patterns; ``[]`` is a list item).
 #: Each entry cites where the contract says so.
 PLAN_NULLS = (
@@ -531,6 +572,10 @@ COMMANDS: dict[str, Command] = {
         "answers.*", "scales[].factor"), outputs=True, weight=0, seconds=60.0),
     # issue 11: a force-data CSV instead of a leg; no null in its contract
     "fit-pam": Command(_f_fit_pam, leg=False, outputs=True),
+    # issue 12: a design spec instead of a leg; weight 0 (its own test), few small samples;
+    # JSON nulls: no front member (best), an objective the base leg cannot reach (base)
+    "design": Command(_f_design, leg=False, nulls=("best", "base.objectives.*", "base.reason"),
+                      outputs=True, weight=0, seconds=30.0),
 }
 
 

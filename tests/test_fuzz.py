@@ -203,6 +203,20 @@ def test_fuzz_simulate(data):
         _check("simulate", leg, argv, Path(tmp))
 
 
+@_settings(12)
+@given(data=st.data())
+def test_fuzz_design(data):
+    """``design`` (issue 12): generated specs, mostly valid, and its flags; inline runs only.
+
+    Its own test, as simulate's: a weight in the mixed draws would reshuffle their cases.
+    """
+    leg = fc.LegCase("reference", "as shipped")
+    with tempfile.TemporaryDirectory() as tmp:
+        typical = data.draw(st.booleans(), label="typical")
+        argv = data.draw(fc.argvs("design", leg, Path(tmp), typical=typical), label="argv")
+        _check("design", leg, argv, Path(tmp))
+
+
 def test_commands_table_covers_every_subcommand():
     """A command added to the CLI must be added to the fuzz table too."""
     from pamleg.cli import MODULES

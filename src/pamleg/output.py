@@ -276,10 +276,15 @@ def _exchange(a: Path, b: Path) -> None:
         raise OSError(code, os.strerror(code), str(a), None, str(b))
 
 
+def _empty(folder: Path) -> bool:
+    with os.scandir(folder) as entries:
+        return not any(entries)
+
+
 def _swap(staging: Path, target: Path) -> None:
     """Put the complete set `staging` at `target`; afterwards `staging` holds the old set
     or nothing.  Runs with signals deferred."""
-    if not os.path.lexists(target) or not any(os.scandir(target)):
+    if not os.path.lexists(target) or _empty(target):
         os.rename(staging, target)  # POSIX: atomic, also over an empty folder
         return
     try:

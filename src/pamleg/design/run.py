@@ -30,7 +30,7 @@ import os
 import re
 import time
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -60,6 +60,8 @@ RUN_FILE = "design-run.json"
 ALL_FILE = "candidates.npz"
 _BATCH = re.compile(r"^batch-(\d{9})-(\d{9})\.npz$")
 _STALE = re.compile(r"^\.(batch-\d{9}-\d{9}\.npz|\.pamleg-manifest\.json)\.\w+\.tmp$")
+#: Seconds to wait for a scheduler given by address.
+CONNECT_TIMEOUT = 10.0
 _PROBE_SECONDS = 0.5
 _PROBE_MAX = 256
 
@@ -268,7 +270,7 @@ def _dask_client(scheduler: str | None, workers: int) -> Iterator[Any]:
 
     if scheduler is not None:
         try:
-            client = Client(scheduler, timeout="10s")
+            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT}s")
         except (OSError, TimeoutError, ValueError) as exc:
             raise RunError(f"--scheduler {scheduler}: cannot connect: "
                            f"{' '.join(str(exc).split()) or type(exc).__name__}") from None
@@ -390,6 +392,20 @@ def run_design(spec: DesignSpec, samples: int, seed: int, *, scheduler: str | No
     workers = (os.cpu_count() or 1) if workers is None else int(workers)
     if workers < 1:
         raise ValueError(f"workers must be at least 1, got {workers}")
+    if resume and folder is None:
+        raise ValueError("resume needs a checkpoint folder")
+    with ExitStack() as stack:
+        if client is None and scheduler is not None:  # connect first: fail before any work
+            client = stack.enter_context(_dask_client(scheduler, workers))
+        return _run(spec, samples, seed, client=client, workers=workers, folder=folder,
+                    resume=resume, progress=progress, batch_seconds=batch_seconds,
+                    inline=inline)
+
+
+def _run(spec: DesignSpec, samples: int, seed: int, *, client: Any, workers: int,
+         folder: str | Path | None, resume: bool, progress: Callable[[Progress], None] | None,
+         batch_seconds: float, inline: bool | None) -> DesignResult:
+    """:func:`run_design` once connected."""
     t0 = time.perf_counter()
     X = sample_parameters(spec, samples, seed)
     got = _Collector(spec, X)
@@ -400,8 +416,6 @@ def run_design(spec: DesignSpec, samples: int, seed: int, *, scheduler: str | No
                 got.add(o, new=False)
         else:
             store.begin()
-    elif resume:
-        raise ValueError("resume needs a checkpoint folder")
 
     last = [0.0]
 
@@ -422,6 +436,16 @@ def run_design(spec: DesignSpec, samples: int, seed: int, *, scheduler: str | No
         report()
 
     report(force=True)
+    _evaluate(spec, X, got, finish, client=client, workers=workers, inline=inline,
+              batch_seconds=batch_seconds)
+    report(force=True)
+    return _result(spec, samples, seed, got, time.perf_counter() - t0)
+
+
+def _evaluate(spec: DesignSpec, X: NDArray, got: _Collector,
+              finish: Callable[[BatchOutcome], None], *, client: Any, workers: int,
+              inline: bool | None, batch_seconds: float) -> None:
+    """Evaluate what `got` lacks: a probe here, then batches here or on Dask."""
     # a probe in this process: warms up compiled kernels, measures the cost per candidate
     todo = got.todo()
     per, size, spent = None, 1, 0.0
@@ -435,26 +459,28 @@ def run_design(spec: DesignSpec, samples: int, seed: int, *, scheduler: str | No
             per = o.seconds / (hi - lo)
         size *= 2
         todo = got.todo()
-    if todo.size:
-        if per is None:
-            per = batch_seconds
-        run_inline = inline if inline is not None else (
-            scheduler is None and client is None and per * todo.size < INLINE_SECONDS)
-        size = max(1, math.ceil(batch_seconds / max(per, 1e-9)))
-        if run_inline:
-            for lo, hi in _ranges(todo, size):
-                finish(evaluate_batch(spec, X[lo:hi], lo))
-        else:
-            n_workers = workers if client is None and scheduler is None else None
-            size = min(size, max(1, math.ceil(todo.size / max(1, (n_workers or 1) * 4))))
-            _pin_threads()
-            if client is not None:
-                _on_dask(client, spec, X, _ranges(todo, size), finish)
-            else:
-                with _dask_client(scheduler, workers) as c:
-                    _on_dask(c, spec, X, _ranges(todo, size), finish)
-    report(force=True)
-    return _result(spec, samples, seed, got, time.perf_counter() - t0)
+    if not todo.size:
+        return
+    per = batch_seconds if per is None else per
+    size = max(1, math.ceil(batch_seconds / max(per, 1e-9)))
+    run_inline = inline if inline is not None else (
+        client is None and per * todo.size < INLINE_SECONDS)
+    if run_inline:
+        for lo, hi in _ranges(todo, size):
+            finish(evaluate_batch(spec, X[lo:hi], lo))
+        return
+    _pin_threads()
+    if client is not None:
+        n = max(1, len(client.scheduler_info().get("workers", {})))
+        _on_dask(client, spec, X, _ranges(todo, min(size, _share(todo.size, n))), finish)
+        return
+    with _dask_client(None, workers) as c:
+        _on_dask(c, spec, X, _ranges(todo, min(size, _share(todo.size, workers))), finish)
+
+
+def _share(n: int, workers: int) -> int:
+    """Largest batch that still gives every worker about four tasks."""
+    return max(1, math.ceil(n / (4 * workers)))
 
 
 def _on_dask(client: Any, spec: DesignSpec, X: NDArray, ranges: list[tuple[int, int]],

@@ -1,0 +1,202 @@
+"""``pamleg design`` through the command line: the JSON contract, --out, --resume, bad input."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pamleg.cli import main
+
+#: The issue's smallest spec (a contract), as in tests/design/test_spec.py.
+SMALLEST = '''base = "biarticular"
+[vary]
+"segments.l1" = [0.22, 0.28]
+"muscle.bi.l0" = [0.30, 0.45]          # muscle by name
+"muscle.bi.insertion.at" = [[0.02, 0.02], [0.06, 0.06]]   # per component: [mins], [maxs]
+[constraints]
+muscles_ok = true                       # every muscle `ok` over the take-off
+[objectives]                            # "max" or "min"
+realised_fraction = "max"               # also: torque_fraction, error_mean, peak_pressure
+peak_pressure = "min"
+'''
+
+#: A cheap spec: the paper-layout reference leg (no [[muscle]] path search per candidate).
+CHEAP = '''base = "reference"
+[vary]
+"knee.t2" = [0.035, 0.05]
+"hip.t4" = [0.06, 0.075]
+"knee.l0" = [0.2262, 0.235]
+"hip.l0" = [0.1532, 0.17]
+[plan]
+a = 0.15
+b = 0.09
+theta_e_deg = 90
+[objectives]
+peak_pressure = "min"
+error_mean = "min"
+'''
+
+
+def _run(argv, capsys):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def _spec(tmp_path, text=SMALLEST, name="spec.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return str(p)
+
+
+def test_the_json_contract_on_the_smallest_spec(tmp_path, capsys):
+    code, out, err = _run(["design", _spec(tmp_path), "--samples", "16", "--seed", "2",
+                           "--workers", "1", "--json"], capsys)
+    assert code == 0, err
+    d = json.loads(out)
+    for key in ("evaluated", "feasible", "pareto", "best", "seconds", "rate"):
+        assert key in d
+    assert d["samples"] == 16 and d["evaluated"] + d["refused"] + d["failed"] == 16
+    assert d["evaluated"] >= d["feasible"] >= len(d["pareto"])
+    names = ["segments.l1", "muscle.bi.l0", "muscle.bi.insertion.at[0]",
+             "muscle.bi.insertion.at[1]"]
+    for m in d["pareto"]:
+        assert list(m["params"]) == names
+        assert list(m["objectives"]) == ["realised_fraction", "peak_pressure"]
+    if d["pareto"]:
+        assert d["best"]["index"] in [m["index"] for m in d["pareto"]]
+    assert d["rate"] > 0 and d["seconds"] > 0
+    # refused candidates say why, with the leg reader's line
+    assert all(f["reason"].startswith(f"<candidate {f['index']}>: ") for f in d["failures"])
+    assert d["base"]["params"]["segments.l1"] == 0.25
+
+
+def test_out_writes_candidates_front_and_checkpoint(tmp_path, capsys):
+    out = tmp_path / "out"
+    code, _, err = _run(["design", _spec(tmp_path, CHEAP), "--samples", "32", "--workers", "1",
+                         "--out", str(out)], capsys)
+    assert code == 0, err
+    names = {p.name for p in out.iterdir()}
+    assert {"design.json", "design-run.json", "candidates.npz"} <= names
+    d = json.loads((out / "design.json").read_text())
+    assert d["evaluated"] == 32
+    # the same command again replaces the set; --resume of a finished run computes nothing
+    code, text, err = _run(["design", _spec(tmp_path, CHEAP), "--samples", "32", "--workers",
+                            "1", "--out", str(out), "--resume", "--json"], capsys)
+    assert code == 0, err
+    again = json.loads(text)
+    for key in ("evaluated", "feasible", "pareto", "best"):
+        assert again[key] == d[key]
+
+
+def _without_timing(d):
+    return {k: v for k, v in d.items() if k not in ("seconds", "rate", "ran_on")}
+
+
+@pytest.mark.slow
+def test_interrupted_by_sigint_and_resumed_gives_the_same_result(tmp_path):
+    spec = _spec(tmp_path, CHEAP)
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    pamleg = [str(Path(sys.executable).parent / "pamleg")]
+    full = subprocess.run([*pamleg, "design", spec, "--samples", "1024", "--workers", "1",
+                           "--json"], capture_output=True, text=True, env=env, timeout=300)
+    assert full.returncode == 0, full.stderr
+    out = tmp_path / "out"
+    proc = subprocess.Popen([*pamleg, "design", spec, "--samples", "1024", "--workers", "1",
+                             "--out", str(out), "--json"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if len(list(out.glob("batch-*.npz"))) >= 2:
+            break
+        time.sleep(0.02)
+    assert proc.poll() is None, "the run ended before it could be interrupted"
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert stdout == "" and "Traceback" not in stderr
+    kept = len(list(out.glob("batch-*.npz")))
+    assert kept >= 2
+    resumed = subprocess.run([*pamleg, "design", spec, "--samples", "1024", "--workers", "1",
+                              "--out", str(out), "--resume", "--json"], capture_output=True,
+                             text=True, env=env, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    assert _without_timing(json.loads(resumed.stdout)) == _without_timing(json.loads(full.stdout))
+    z = np.load(out / "candidates.npz")
+    assert z["status"].shape == (1024,) and np.all(z["status"] == 0)
+
+
+@pytest.mark.parametrize("body, where", [
+    ('base = "biarticular"\n[vary]\n"segments.l9" = [0.2, 0.3]\n[objectives]\n'
+     'peak_pressure = "min"\n', '[vary] "segments.l9"'),
+    ('base = "biarticular"\n[vary]\n"segments.l1" = [0.3, 0.2]\n[objectives]\n'
+     'peak_pressure = "min"\n', "empty range"),
+    ('base = "biarticular"\n[vary]\n"segments.l1" = [0.2, 0.3]\n[objectives]\n'
+     'peak_pressure = "up"\n', "[objectives] peak_pressure"),
+    ('base = "biarticular"\n[vary]\n"segments.l1" = [0.2, 0.3]\n[constraints]\n'
+     'wobbly = true\n[objectives]\npeak_pressure = "min"\n', "[constraints] wobbly"),
+    ('base = "biarticular"\nsurprise = 1\n', "surprise: unknown key"),
+    ('base = "biarticular"\n[vary]\n"segments.l1" = [0.2, 0.3]\n[plan]\na = 0.1\n'
+     '[objectives]\npeak_pressure = "min"\n', "[plan] b"),
+    ('base = "biarticular"\n[vary]\n"segments.l1" = [0.2, 0.3]\n[constraints]\n'
+     'knee_stiffness = [9, 3]\n[objectives]\npeak_pressure = "min"\n',
+     "[constraints] knee_stiffness"),
+    ('base = "biarticular"\n[vary]\n"segments.l1" = [0.2, 0.3]\n[landing]\n'
+     'ratios = [0.5]\n[objectives]\npeak_pressure = "min"\n', "[landing] ratios"),
+])
+def test_a_bad_spec_is_one_line(tmp_path, capsys, body, where):
+    code, out, err = _run(["design", _spec(tmp_path, body), "--samples", "4", "--json"], capsys)
+    assert code == 2 and out == ""
+    assert len(err.strip().splitlines()) == 1 and where in err, err
+
+
+def test_a_constraint_the_base_leg_cannot_give_is_refused(tmp_path, capsys):
+    text = (Path(__file__).parent.parent / "src/pamleg/data/biarticular_leg.toml").read_text()
+    body_less = text.replace("[body]", "[nobody]").replace("mass = 3.0", "").replace(
+        "gravity = 9.81", "")
+    body_less = body_less.split("[nobody]")[0]
+    (tmp_path / "leg.toml").write_text(body_less)
+    spec = _spec(tmp_path, 'base = "leg.toml"\n[vary]\n"segments.l1" = [0.2, 0.3]\n'
+                           '[objectives]\ntorque_fraction = "max"\n')
+    code, out, err = _run(["design", spec, "--samples", "4"], capsys)
+    assert code == 2 and "[objectives] torque_fraction: cannot be evaluated" in err, err
+
+
+@pytest.mark.parametrize("argv, where", [
+    (["--resume"], "--resume: give --out DIR"),
+    (["--scheduler", "tcp://127.0.0.1:9", "--workers", "2"], "--workers sizes the local"),
+    (["--samples", "0"], "--samples"),
+    (["--samples", "many"], "--samples"),
+    (["--workers", "0"], "--workers"),
+])
+def test_bad_flags_are_one_line(tmp_path, capsys, argv, where):
+    code, out, err = _run(["design", _spec(tmp_path), *argv], capsys)
+    assert code == 2 and out == "" and where in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_resume_of_another_run_or_no_run_is_refused(tmp_path, capsys):
+    out = tmp_path / "out"
+    spec = _spec(tmp_path, CHEAP)
+    code, _, err = _run(["design", spec, "--samples", "8", "--out", str(out), "--resume"],
+                        capsys)
+    assert code == 2 and "no interrupted design run here" in err
+    assert _run(["design", spec, "--samples", "8", "--out", str(out)], capsys)[0] == 0
+    code, _, err = _run(["design", spec, "--samples", "8", "--seed", "1", "--out", str(out),
+                         "--resume"], capsys)
+    assert code == 2 and "another spec" in err and len(err.strip().splitlines()) == 1
+
+
+def test_an_unreachable_scheduler_is_one_line(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr("pamleg.design.run.CONNECT_TIMEOUT", 1.0)
+    code, out, err = _run(["design", _spec(tmp_path, CHEAP), "--samples", "8", "--scheduler",
+                           "tcp://127.0.0.1:9"], capsys)
+    assert code == 2 and out == "" and "--scheduler tcp://127.0.0.1:9: cannot connect" in err
+    assert len(err.strip().splitlines()) == 1
