@@ -14,10 +14,11 @@ figures (:data:`METRICS`), per candidate:
 * ``peak_pressure``: its highest planned pressure, Pa;
 * ``muscles_ok``: 1 where every muscle is ``ok`` at every sample, else 0;
 * ``knee_reach_low``, ``knee_reach_high`` (and ``hip_...``): the joint
-  stiffness ``K_q[j, j]`` every take-off sample can reach between all
-  muscles at 0 and at ``p_max``: the highest of the samples' lowest values and
-  the lowest of their highest values, N m/rad (at the corners of the pressure
-  box, where a law affine in pressure has its extremes);
+  stiffness ``K_q[j, j]`` every take-off sample can reach with the muscles
+  ``ok`` there between 0 and ``p_max`` (the others held at 0 Pa, as the
+  planner does): the highest of the samples' lowest values and the lowest of
+  their highest values, N m/rad (at the corners of the pressure box, where a
+  law affine in pressure has its extremes);
 * ``landing_stable_fraction``: fraction of the spec's landing grid that lands
   stably (MuJoCo; computed only for candidates that meet every other
   constraint, NaN for the others).
@@ -42,11 +43,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..ellipse import ellipse_from_axes
 from ..errors import PamlegError
+from ..geometry.paths import muscle_paths
 from ..model.design import DesignSpec
 from ..model.leg import Leg
 from ..planning import plan_takeoff_pressures
 from ..planning.schedule import takeoff_ellipse
-from ..stiffness import evaluate_muscles
+from ..stiffness import evaluate_muscles, muscle_states
 from ..takeoff import TakeoffPlan, plan_takeoff
 from .candidates import candidate_leg
 from .result import CandidateStatus
@@ -130,14 +132,22 @@ def foot_stiffness_target(spec: DesignSpec, leg: Leg, t: ArrayLike) -> NDArray:
 
 
 def _reach(leg: Leg, tk: TakeoffPlan) -> NDArray:
-    """``[[knee low, knee high], [hip low, hip high]]`` over the take-off, N m/rad."""
+    """``[[knee low, knee high], [hip low, hip high]]`` over the take-off, N m/rad.
+
+    At each sample, ``K_q[j, j]`` at every corner of the pressure box of the
+    muscles ``ok`` there (the planner holds the others at 0 Pa, as
+    :func:`pamleg.planning.solve_pressures` does).
+    """
     M = len(leg.muscles)
     if M > _MAX_CORNER_MUSCLES:
         raise PamlegError(f"{leg.source}: the stiffness-range constraints take at most "
                           f"{_MAX_CORNER_MUSCLES} muscles")
     p_max = np.array([m.p_max for m in leg.muscles])
-    corners = np.array(list(itertools.product((0.0, 1.0), repeat=M))) * p_max   # (2^M, M)
-    K = evaluate_muscles(leg, tk.knee[:, None], tk.hip[:, None], corners[None]).K_q
+    paths = muscle_paths(leg, tk.knee, tk.hip)
+    usable = muscle_states(leg.muscles, paths.length, np.zeros_like(paths.length)) == 0
+    corners = np.array(list(itertools.product((0.0, 1.0), repeat=M)))            # (2^M, M)
+    P = corners[None] * (p_max * usable)[:, None, :]                              # (n, 2^M, M)
+    K = evaluate_muscles(leg, tk.knee[:, None], tk.hip[:, None], P).K_q
     diag = np.stack([K[..., 0, 0], K[..., 1, 1]], -1)                           # (n, 2^M, 2)
     low, high = diag.min(axis=1).max(axis=0), diag.max(axis=1).min(axis=0)
     return np.stack([low, high], -1)
