@@ -111,6 +111,7 @@ def _scatter_pair(ax, x: NDArray, y: NDArray | None, masks, connect: bool) -> No
     if np.any(best):
         ax.scatter(xs[best], ys[best], s=190, marker="*", color="gold", edgecolor="black",
                    lw=0.8, zorder=5, label="best")
+    ax.margins(0.06)  # room for the markers at the edges
 
 
 def front_figure(result: DesignResult, stem: str = "design_front") -> FigureArtifact:
@@ -195,6 +196,18 @@ def _fmt(v: float) -> str:
     return f"{v:.4g}"
 
 
+def _wrap(name: str, width: int) -> str:
+    """`name` on lines of at most about `width` characters, broken after its dots."""
+    parts = [p + "." for p in name.split(".")]
+    parts[-1] = parts[-1][:-1]
+    lines = [""]
+    for part in parts:
+        if lines[-1] and len(lines[-1]) + len(part) > width:
+            lines.append("")
+        lines[-1] += part
+    return "\n".join(lines)
+
+
 def parallel_figure(result: DesignResult, stem: str = "design_parameters") -> FigureArtifact:
     """Parallel coordinates of the varied numbers: feasible grey, the front coloured, the best bold.
 
@@ -218,6 +231,7 @@ def parallel_figure(result: DesignResult, stem: str = "design_parameters") -> Fi
     from matplotlib.cm import ScalarMappable
     from matplotlib.collections import LineCollection
     from matplotlib.colors import Normalize
+    from matplotlib.patheffects import Normal, Stroke
 
     style.apply()
     variables = result.spec.variables
@@ -244,16 +258,21 @@ def parallel_figure(result: DesignResult, stem: str = "design_parameters") -> Fi
         vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
         if vmin == vmax:
             vmin, vmax = vmin - 0.5 * (abs(vmin) or 1.0), vmax + 0.5 * (abs(vmax) or 1.0)
-        norm, cmap = Normalize(vmin, vmax), colormaps[_FRONT_CMAP]
+        # brighter is better: the colour map runs the objective's way
+        sense = result.spec.objectives[name0]
+        norm = Normalize(vmin, vmax)
+        cmap = colormaps[_FRONT_CMAP if sense == "max" else f"{_FRONT_CMAP}_r"].with_extremes(
+            bad="0.3")  # a front member without this objective (NaN): dark grey
         segs = np.stack([np.broadcast_to(xs, (on.size, d)), unit[on]], -1)
         ax.add_collection(LineCollection(segs, colors=cmap(norm(values)), lw=1.6, alpha=0.9,
                                          zorder=3, label="Pareto front"))
-        unit_shown = _DISPLAY.get(name0, ("", 1.0))[0]
         fig.colorbar(ScalarMappable(norm, cmap), ax=ax, pad=0.02,
-                     label=f"front: {name0}{f' ({unit_shown})' if unit_shown else ''}, "
-                           f"{result.spec.objectives[name0]}")
-    if result.best is not None:
-        ax.plot(xs, unit[result.best], color="black", lw=2.8, zorder=4,
+                     label=f"front: {_objective_label(result, name0, 'y')}")
+    if result.best is not None:  # bold: its front colour inside a black outline
+        colour = (cmap(norm(_shown(name0, result.objectives[result.best, 0])))
+                  if front[result.best] else "black")
+        ax.plot(xs, unit[result.best], color=colour, lw=2.4, zorder=4,
+                path_effects=[Stroke(linewidth=5.0, foreground="black"), Normal()],
                 label=f"best (candidate {result.best})")
     if not np.any(feasible):
         _note(ax, "no feasible candidate")
@@ -262,7 +281,9 @@ def parallel_figure(result: DesignResult, stem: str = "design_parameters") -> Fi
         for y, v, va in ((1.035, hi[j], "bottom"), (-0.035, lo[j], "top")):
             ax.text(j, y, _fmt(v), ha="center", va=va, fontsize=8.5, zorder=6,
                     bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none"})
-    labels = [f"{v.name}\n({u})" if (u := param_unit(v)) else v.name for v in variables]
+    chars = max(8, int(COLUMN_WIDTH_IN * 0.85 / d * 72 / (8.5 * 0.6)))  # per axis, 8.5 pt
+    labels = [_wrap(v.name, chars) + (f"\n({u})" if (u := param_unit(v)) else "")
+              for v in variables]
     ax.set_xticks(xs, labels, fontsize=8.5)
     ax.tick_params(axis="x", length=0, pad=2)
     ax.set_yticks([])
