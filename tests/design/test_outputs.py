@@ -444,3 +444,16 @@ def test_best_leg_figure_draws_the_leg_and_its_muscles_to_scale(name):
     assert [t.split(":")[0] for t in titles] == ["start", "middle", "lift-off"]
     assert axes[0].get_xlabel() == "x (m)" and "m" in axes[0].get_ylabel()
     _rendered(art)
+
+
+def test_a_large_cloud_is_an_image_in_the_svg(monkeypatch):
+    import pamleg.report.design as design_figures
+
+    r = _result(objectives=_OBJ[2])
+    svg = render_artifact(front_figure(r))["design_front.svg"]
+    assert b"<image" not in svg
+    monkeypatch.setattr(design_figures, "_RASTER_ABOVE", 0)  # one feasible off the front
+    art = front_figure(r)
+    clouds = {c.get_label(): c for c in art.figure.axes[0].collections}
+    assert clouds["feasible"].get_rasterized() and not clouds["Pareto front"].get_rasterized()
+    assert b"<image" in render_artifact(art)["design_front.svg"]

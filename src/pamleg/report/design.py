@@ -31,6 +31,9 @@ _SI_UNIT = {"peak_pressure": "Pa"}
 #: coordinates (evenly spaced in index); the CSV holds them all.
 _MAX_GREY_LINES = 2000
 _FRONT_CMAP = "viridis"
+#: A cloud of more points than this is drawn as an image in the SVG (a vector point
+#: each would make a search of 10^5 candidates a file of many megabytes).
+_RASTER_ABOVE = 5000
 _MUTED = "0.55"
 
 
@@ -96,11 +99,11 @@ def _scatter_pair(ax, x: NDArray, y: NDArray | None, masks, connect: bool) -> No
     other = evaluated & ~feasible
     if np.any(other):
         ax.scatter(xs[other], ys[other], s=12, color=_MUTED, alpha=0.35, lw=0,
-                   label="evaluated, infeasible")
+                   label="evaluated, infeasible", rasterized=bool(other.sum() > _RASTER_ABOVE))
     rest = feasible & ~front
     if np.any(rest):
         ax.scatter(xs[rest], ys[rest], s=16, color=style.COLORS["exact"], alpha=0.55, lw=0,
-                   label="feasible")
+                   label="feasible", rasterized=bool(rest.sum() > _RASTER_ABOVE))
     if np.any(front):
         if connect and np.sum(front) > 1:
             order = np.argsort(xs[front], kind="stable")
