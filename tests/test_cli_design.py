@@ -79,17 +79,47 @@ def test_the_json_contract_on_the_smallest_spec(tmp_path, capsys):
     assert d["base"]["params"]["segments.l1"] == 0.25
 
 
+#: A spec on the bi-articular leg, most candidates feasible.
+SPRINGS = '''base = "biarticular"
+[vary]
+"spring.knee.k" = [0.0, 1.0]
+"spring.hip.k" = [0.0, 1.0]
+"muscle.bi.insertion.at" = [[0.035, 0.012], [0.040, 0.016]]
+[objectives]
+realised_fraction = "max"
+peak_pressure = "min"
+'''
+
+
 def test_out_writes_candidates_front_and_checkpoint(tmp_path, capsys):
     out = tmp_path / "out"
-    code, _, err = _run(["design", _spec(tmp_path, CHEAP), "--samples", "32", "--workers", "1",
-                         "--out", str(out)], capsys)
+    code, _, err = _run(["design", _spec(tmp_path, SPRINGS), "--samples", "32", "--workers",
+                         "1", "--out", str(out)], capsys)
     assert code == 0, err
     names = {p.name for p in out.iterdir()}
-    assert {"design.json", "design-run.json", "candidates.npz"} <= names
+    figures = {f"design_{f}.{x}" for f in ("front", "parameters", "best_leg")
+               for x in ("png", "svg", "csv")}
+    assert {"design.json", "design-run.json", "candidates.npz", "candidates.parquet",
+            "candidates.csv", "refused.csv", "front.csv", "best_leg.toml"} | figures <= names
     d = json.loads((out / "design.json").read_text())
     assert d["evaluated"] == 32
+    legs = sorted(out.glob("leg_*.toml"))
+    assert [int(p.stem[4:]) for p in legs] == [m["index"] for m in d["pareto"]]
+    # a front member's leg file is a leg for --leg, and scores what the front says
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(out / "candidates.parquet").to_pydict()
+    assert table["index"] == list(range(32))
+    best = d["best"]["index"]
+    code, text, err = _run(["plan", "--leg", str(out / "best_leg.toml"), "--a", "0.15",
+                            "--b", "0.09", "--theta-e-deg", "90", "--json"], capsys)
+    assert code == 0, err
+    plan = json.loads(text)
+    peak = max(max(v) for v in plan["pressures"].values())
+    assert peak == pytest.approx(d["best"]["objectives"]["peak_pressure"], rel=1e-12)
+    assert table["peak_pressure (Pa)"][best] == pytest.approx(peak, rel=1e-12)
     # the same command again replaces the set; --resume of a finished run computes nothing
-    code, text, err = _run(["design", _spec(tmp_path, CHEAP), "--samples", "32", "--workers",
+    code, text, err = _run(["design", _spec(tmp_path, SPRINGS), "--samples", "32", "--workers",
                             "1", "--out", str(out), "--resume", "--json"], capsys)
     assert code == 0, err
     again = json.loads(text)

@@ -18,10 +18,7 @@ import pytest
 import tomli_w
 
 from pamleg.design import apply_sample, candidate_leg, sample_parameters
-from pamleg.design.result import DesignResult
-from pamleg.errors import PamlegError
-from pamleg.geometry.paths import muscle_paths
-from pamleg.io.designout import (
+from pamleg.design.files import (
     candidates_csv,
     candidates_parquet,
     candidates_table,
@@ -31,6 +28,9 @@ from pamleg.io.designout import (
     param_unit,
     refused_csv,
 )
+from pamleg.design.result import DesignResult
+from pamleg.errors import PamlegError
+from pamleg.geometry.paths import muscle_paths
 from pamleg.io.designspec import spec_from_dict
 from pamleg.io.legfile import _DATA_DIR, SHIPPED_LEGS, leg_from_dict, shipped_leg_text
 from pamleg.kinematics import foot_position

@@ -23,12 +23,21 @@ import numpy as np
 
 from ..design import candidate_leg
 from ..design.evaluate import METRICS, constraints_met, evaluate_batch
+from ..design.files import (
+    candidates_csv,
+    candidates_parquet,
+    front_csv,
+    front_leg_files,
+    refused_csv,
+)
 from ..design.result import CandidateStatus, DesignResult
 from ..design.run import Progress, RunFolder, all_candidates, run_design, run_fingerprint
 from ..errors import PamlegError
 from ..io.designspec import load_spec
 from ..model.design import DesignSpec
-from ..output import OutputError, check_output_dir, write_output
+from ..output import OutputError, check_output_dir, render_artifact, write_output
+from ..report.design import best_leg_figure, front_figure, parallel_figure
+from ..takeoff import plan_takeoff
 from ._common import CommandTable, emit_json, say, to_jsonable
 
 __all__ = ["COMMANDS"]
@@ -220,15 +229,30 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 
 def _write(folder: str, spec: DesignSpec, result: DesignResult, out: dict[str, Any]) -> None:
+    """The final set of ``--out``: JSON, tables, the front's leg files, figures, checkpoint."""
     store = RunFolder(folder, run_fingerprint(spec, result.samples, result.seed))
     files = dict(store.final_files(all_candidates(result)))
     files["design.json"] = (json.dumps(to_jsonable(out, JSON_NULLABLE), indent=1,
                                        allow_nan=False) + "\n").encode()
-    for i in result.pareto:
-        leg, why = candidate_leg(spec, result.params[i], f"candidate {i}")
-        if leg is None:  # pragma: no cover - a front member was validated when scored
-            raise PamlegError(f"candidate {i}: {why}")
+    files["candidates.parquet"] = candidates_parquet(result)
+    files["candidates.csv"] = candidates_csv(result)
+    files["refused.csv"] = refused_csv(result)
+    files["front.csv"] = front_csv(result)
+    files.update({name: text.encode() for name, text in front_leg_files(result).items()})
+    arts = [front_figure(result), parallel_figure(result)]
+    if result.best is not None:
+        leg, why = candidate_leg(spec, result.params[result.best], f"candidate {result.best}")
+        if leg is None:  # pragma: no cover - the best was read as a leg when it was scored
+            raise PamlegError(f"candidate {result.best}: {why}")
+        files["best_leg.toml"] = front_leg_files(result)[_leg_name(result, result.best)].encode()
+        arts.append(best_leg_figure(leg, plan_takeoff(leg)))
+    for art in arts:
+        files.update(render_artifact(art))
     try:
         write_output(folder, files, command="design", leg=spec.base)
     except OutputError as exc:
         raise PamlegError(f"--out: {exc}") from None
+
+
+def _leg_name(result: DesignResult, i: int) -> str:
+    return f"leg_{i:0{len(str(max(result.samples - 1, 0)))}d}.toml"

@@ -12,10 +12,8 @@ what they return with :func:`pamleg.output.write_output`):
 * :func:`leg_file_text`: a candidate's leg file, ready for ``--leg``, and
   :func:`front_leg_files`, one per front member.
 
-Layering: this module writes the results of :mod:`pamleg.design`, so it
-imports from it (``design`` itself imports only the leg reader of ``io``,
-never this module); it sits at the level of ``report``, not beside the
-leg-file reader.
+Part of the design layer: it reads :mod:`pamleg.design.result` and
+:mod:`pamleg.design.candidates`, and only ``cli`` imports it.
 """
 
 from __future__ import annotations

@@ -14,9 +14,9 @@ from numpy.typing import NDArray
 
 from .. import style
 from ..artifacts import FigureArtifact
+from ..design.files import param_unit
 from ..design.result import CandidateStatus, DesignResult
 from ..geometry.paths import MuscleGeometry, attachment_points, path_arrays
-from ..io.designout import param_unit
 from ..kinematics import leg_points
 from ..model.leg import Leg
 from ..takeoff import TakeoffPlan
