@@ -24,13 +24,25 @@ from typing import Any, NoReturn
 
 from .. import __version__
 from ..errors import PamlegError
-from . import core, fitpam, landing, plan, realisable, reproduce, sim, simulate, takeoff
+from . import (
+    core,
+    explore,
+    fitpam,
+    landing,
+    plan,
+    realisable,
+    reproduce,
+    sim,
+    simulate,
+    takeoff,
+)
 from ._common import to_jsonable
 
-__all__ = ["MODULES", "Terminated", "build_parser", "main", "to_jsonable"]
+__all__ = ["MODULES", "CommandLineError", "Terminated", "build_parser", "command_parser",
+           "main", "to_jsonable"]
 
 #: The command modules, in the order their subcommands are listed.
-MODULES = (core, takeoff, plan, realisable, reproduce, sim, simulate, landing, fitpam)
+MODULES = (core, takeoff, plan, realisable, reproduce, sim, simulate, landing, fitpam, explore)
 
 
 _ERRATA_NOTE = ("ERRATA n (in these help texts, the leg files and the report) means item n "
@@ -74,6 +86,72 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"pamleg: error: {where + ': ' if where else ''}{one_line(message)}\n")
 
 
+class CommandLineError(PamlegError):
+    """A flag the parser refused: ``line`` is what ``pamleg`` prints on stderr (one line).
+
+    Raised instead of exiting by the parsers of :func:`command_parser` with
+    ``raising=True`` (the API of ``pamleg explore`` answers with it).
+    """
+
+    def __init__(self, line: str):
+        super().__init__(line)
+        self.line = line
+
+
+class _RaisingParser(_Parser):
+    """:class:`_Parser` that raises :class:`CommandLineError` instead of exiting."""
+
+    def exit(self, status: int = 0, message: str | None = None) -> NoReturn:
+        raise CommandLineError((message or "").rstrip("\n"))
+
+
+def _add_flags(p: argparse.ArgumentParser, cmd: Any) -> None:
+    if cmd.leg_flag:
+        p.add_argument("--leg", metavar="FILE|NAME",
+                       help="leg file, or a shipped leg's name (pamleg leg --list; "
+                            "default: reference)")
+    if cmd.json_flag:
+        p.add_argument("--json", action="store_true", help="print one JSON object")
+    if cmd.configure is not None:
+        cmd.configure(p)
+    p.epilog = " ".join(filter(None, (p.epilog, _ERRATA_NOTE)))
+    p.set_defaults(func=cmd.func)
+
+
+def _find_command(name: str) -> Any:
+    for module in MODULES:
+        if name in module.COMMANDS.commands:
+            return module.COMMANDS.commands[name]
+    raise KeyError(f"no pamleg command {name!r}")
+
+
+def command_parser(name: str, *, raising: bool = False) -> argparse.ArgumentParser:
+    """The parser of subcommand `name` alone, giving the same values and messages.
+
+    Parameters
+    ----------
+    name : str
+        A subcommand of :data:`MODULES`.
+    raising : bool
+        Raise :class:`CommandLineError` with the line ``pamleg`` would print
+        instead of printing it and exiting.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        Arguments without the subcommand's name.
+
+    Raises
+    ------
+    KeyError
+        No such subcommand.
+    """
+    cmd = _find_command(name)
+    p = (_RaisingParser if raising else _Parser)(prog=f"pamleg {name}", description=cmd.help)
+    _add_flags(p, cmd)
+    return p
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of ``pamleg`` with every subcommand of :data:`MODULES`.
 
@@ -90,16 +168,7 @@ def build_parser() -> argparse.ArgumentParser:
     for module in MODULES:
         for name, cmd in module.COMMANDS.commands.items():
             p = sub.add_parser(name, help=cmd.help, description=cmd.help)
-            if cmd.leg_flag:
-                p.add_argument("--leg", metavar="FILE|NAME",
-                               help="leg file, or a shipped leg's name (pamleg leg --list; "
-                                    "default: reference)")
-            if cmd.json_flag:
-                p.add_argument("--json", action="store_true", help="print one JSON object")
-            if cmd.configure is not None:
-                cmd.configure(p)
-            p.epilog = " ".join(filter(None, (p.epilog, _ERRATA_NOTE)))
-            p.set_defaults(func=cmd.func)
+            _add_flags(p, cmd)
     return parser
 
 

@@ -26,7 +26,8 @@ from ..model.ranges import ANGLE_DEG, POSTURE_DEG, SEMI_AXIS, Range
 from ..output import OutputError, check_output_dir
 
 __all__ = ["CommandTable", "NonFiniteResult", "ellipse_args", "ellipse_given", "emit_json",
-           "leg_from_args", "matrix_text", "num", "out_from_args", "posture_args",
+           "json_object", "leg_from_args", "matrix_text", "num", "out_from_args",
+           "posture_args", "print_json",
            "posture_from_args", "ranged", "say", "text_table", "to_jsonable"]
 
 
@@ -44,7 +45,8 @@ class CommandTable:
 
     def command(self, name: str, help: str,
                 configure: Callable[[argparse.ArgumentParser], None] | None = None,
-                *, json_flag: bool = True, leg_flag: bool = True) -> Callable:
+                *, json_flag: bool = True, leg_flag: bool = True,
+                json_object: Callable[..., dict[str, Any]] | None = None) -> Callable:
         """Register ``func(args) -> int`` as subcommand `name`.
 
         Parameters
@@ -55,6 +57,10 @@ class CommandTable:
             ``configure(parser)`` adds the subcommand's own arguments.
         json_flag, leg_flag : bool
             Add ``--json`` / ``--leg`` (default both).
+        json_object : callable, optional
+            ``json_object(args, leg=None) -> dict``: the object ``--json`` prints,
+            already JSON-ready (:func:`json_object`); the one function both the
+            command and ``pamleg explore``'s API call (:mod:`pamleg.server.api`).
 
         Returns
         -------
@@ -63,16 +69,17 @@ class CommandTable:
         """
 
         def deco(func: Callable[[argparse.Namespace], int]) -> Callable:
-            self.commands[name] = _Command(func, help, configure, json_flag, leg_flag)
+            self.commands[name] = _Command(func, help, configure, json_flag, leg_flag,
+                                           json_object)
             return func
 
         return deco
 
 
 class _Command:
-    def __init__(self, func, help, configure, json_flag, leg_flag):  # noqa: ANN001
+    def __init__(self, func, help, configure, json_flag, leg_flag, json_object):  # noqa: ANN001
         self.func, self.help, self.configure = func, help, configure
-        self.json_flag, self.leg_flag = json_flag, leg_flag
+        self.json_flag, self.leg_flag, self.json_object = json_flag, leg_flag, json_object
 
 
 class NonFiniteResult(PamlegError):
@@ -133,6 +140,41 @@ def _check_nullable(path: str, nullable: Sequence[str]) -> None:
                               "(please report it if every input was in range)")
 
 
+def json_object(obj: Any, nullable: Sequence[str] = ()) -> Any:
+    """`obj` made JSON-ready as ``--json`` prints it: only `nullable` paths may hold null.
+
+    Parameters
+    ----------
+    obj : Any
+        Anything :func:`to_jsonable` takes.
+    nullable : sequence of str
+        Key-path patterns whose non-finite numbers become null (the result's
+        documented nulls); any other non-finite number is an error.
+
+    Returns
+    -------
+    Any
+        What :func:`to_jsonable` returns.
+
+    Raises
+    ------
+    NonFiniteResult
+        A non-finite number outside `nullable`.
+    """
+    return to_jsonable(obj, tuple(nullable))
+
+
+def print_json(obj: Any) -> None:
+    """Print a JSON-ready object (:func:`json_object`) as one line of strict JSON.
+
+    Parameters
+    ----------
+    obj : Any
+        dict, list, int, float, str, bool and None only, every float finite.
+    """
+    sys.stdout.write(json.dumps(obj, allow_nan=False) + "\n")
+
+
 def emit_json(obj: Any, nullable: Sequence[str] = ()) -> None:
     """Print `obj` as one line of strict JSON; only `nullable` paths may hold null.
 
@@ -149,7 +191,7 @@ def emit_json(obj: Any, nullable: Sequence[str] = ()) -> None:
     NonFiniteResult
         Before anything is printed.
     """
-    sys.stdout.write(json.dumps(to_jsonable(obj, tuple(nullable)), allow_nan=False) + "\n")
+    print_json(json_object(obj, nullable))
 
 
 def ranged(r: Range) -> Callable[[str], float]:

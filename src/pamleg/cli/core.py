@@ -16,17 +16,18 @@ from ..muscle import MuscleState
 from ._common import (
     CommandTable,
     ellipse_args,
-    emit_json,
+    json_object,
     leg_from_args,
     matrix_text,
     posture_args,
     posture_from_args,
+    print_json,
     ranged,
     say,
     text_table,
 )
 
-__all__ = ["COMMANDS"]
+__all__ = ["COMMANDS", "ellipse_to_joint_json", "joint_to_ellipse_json", "stiffness_json"]
 
 #: The subcommands of this module.
 COMMANDS = CommandTable()
@@ -77,13 +78,10 @@ def _named_pressures(leg: Leg, args: argparse.Namespace) -> np.ndarray:
     return np.array([given.get(name, 0.0) for name in leg.muscle_names])
 
 
-@command("stiffness", "joint torque and full stiffness K_q of the leg's muscles at a posture "
-         "and pressures (Eqs. 2-9, ERRATA 4)", _cfg_stiffness)
-def _cmd_stiffness(args: argparse.Namespace) -> int:
+def _stiffness(args: argparse.Namespace, leg: Leg) -> dict[str, Any]:
     from ..joint import evaluate_joint
     from ..stiffness import evaluate_muscles
 
-    leg = leg_from_args(args)
     pressures = _named_pressures(leg, args)
     knee, hip = posture_from_args(args, leg)
     r = evaluate_muscles(leg, knee, hip, pressures)
@@ -105,16 +103,51 @@ def _cmd_stiffness(args: argparse.Namespace) -> int:
         out["muscles"][name] = {"pressure": m["pressure"], "length": m["length"],
                                 "contraction": m["contraction"], "force": m["force"],
                                 "moment_arm": m["moment_arm"], "state": str(m["state"])}
+    return out
+
+
+def stiffness_json(args: argparse.Namespace, leg: Leg | None = None) -> dict[str, Any]:
+    """The object ``pamleg stiffness --json`` prints (SI units, angles in rad).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags of ``pamleg stiffness``.
+    leg : Leg, optional
+        The leg to use instead of ``--leg`` (the server passes the one it holds).
+
+    Returns
+    -------
+    dict
+        ``K_q`` (N m/rad), ``torque`` (N m), ``muscles`` {name: pressure (Pa),
+        length (m), contraction, force (N), moment_arm (m/rad), state}, and for
+        the paper's layout ``knee``/``hip`` with the constant-arm form.
+
+    Raises
+    ------
+    PamlegError
+        Bad input, as the command's one line.
+    """
+    leg = leg_from_args(args) if leg is None else leg
+    return json_object(_stiffness(args, leg))
+
+
+@command("stiffness", "joint torque and full stiffness K_q of the leg's muscles at a posture "
+         "and pressures (Eqs. 2-9, ERRATA 4)", _cfg_stiffness, json_object=stiffness_json)
+def _cmd_stiffness(args: argparse.Namespace) -> int:
+    leg = leg_from_args(args)
     if args.json:
-        emit_json(out)
+        print_json(stiffness_json(args, leg))
         return 0
+    out = _stiffness(args, leg)
+    r_K_q, r_torque = out["K_q"], out["torque"]
     rows = [[name, v["pressure"] / 1e6, v["length"], v["contraction"], v["force"],
              v["moment_arm"][0], v["moment_arm"][1], v["state"]]
             for name, v in out["muscles"].items()]
     print(text_table(rows, ["muscle", "p (MPa)", "length (m)", "contraction", "force (N)",
                         "arm knee (m/rad)", "arm hip (m/rad)", "state"]))
-    print(f"\nK_q (N m/rad, knee/hip)  {matrix_text(r.K_q)}")
-    say(f"torque (N m)            knee {r.torque[0]:.6g}, hip {r.torque[1]:.6g}")
+    print(f"\nK_q (N m/rad, knee/hip)  {matrix_text(r_K_q)}")
+    say(f"torque (N m)            knee {r_torque[0]:.6g}, hip {r_torque[1]:.6g}")
     if leg.legacy:
         say("paper's constant-arm form (Eqs. 5, 8): knee "
               f"{float(out['knee']['stiffness_paper']):.6g}, hip "
@@ -127,19 +160,48 @@ def _cfg_e2j(p: argparse.ArgumentParser) -> None:
     posture_args(p)
 
 
-@command("ellipse-to-joint", "full joint stiffness J^T K_F J of a foot ellipse (Eqs. 20-21)",
-         _cfg_e2j)
-def _cmd_e2j(args: argparse.Namespace) -> int:
+def _e2j(args: argparse.Namespace, leg: Leg) -> Any:
     from ..ellipse import ellipse_to_joint_result
 
-    leg = leg_from_args(args)
     knee, hip = posture_from_args(args, leg)
-    r = ellipse_to_joint_result(leg, args.a, args.b, math.radians(args.theta_e_deg), knee, hip)
-    out = {"J": r.J, "K_F": r.K_F, "K_q": r.K_q, "k_knee": r.k_knee, "k_hip": r.k_hip,
-           "coupling": r.coupling}
+    return ellipse_to_joint_result(leg, args.a, args.b, math.radians(args.theta_e_deg), knee, hip)
+
+
+def ellipse_to_joint_json(args: argparse.Namespace, leg: Leg | None = None) -> dict[str, Any]:
+    """The object ``pamleg ellipse-to-joint --json`` prints (SI units).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags of ``pamleg ellipse-to-joint``.
+    leg : Leg, optional
+        The leg to use instead of ``--leg``.
+
+    Returns
+    -------
+    dict
+        ``J`` (m/rad), ``K_F`` (N/m), ``K_q`` (N m/rad), ``k_knee``, ``k_hip``,
+        ``coupling`` (N m/rad).
+
+    Raises
+    ------
+    PamlegError
+        Bad input, as the command's one line.
+    """
+    leg = leg_from_args(args) if leg is None else leg
+    r = _e2j(args, leg)
+    return json_object({"J": r.J, "K_F": r.K_F, "K_q": r.K_q, "k_knee": r.k_knee,
+                        "k_hip": r.k_hip, "coupling": r.coupling})
+
+
+@command("ellipse-to-joint", "full joint stiffness J^T K_F J of a foot ellipse (Eqs. 20-21)",
+         _cfg_e2j, json_object=ellipse_to_joint_json)
+def _cmd_e2j(args: argparse.Namespace) -> int:
+    leg = leg_from_args(args)
     if args.json:
-        emit_json(out)
+        print_json(ellipse_to_joint_json(args, leg))
         return 0
+    r = _e2j(args, leg)
     print(f"J   (m/rad)    {matrix_text(r.J)}")
     print(f"K_F (N/m)      {matrix_text(r.K_F)}")
     print(f"K_q (N m/rad)  {matrix_text(r.K_q)}")
@@ -157,20 +219,49 @@ def _cfg_j2e(p: argparse.ArgumentParser) -> None:
     posture_args(p)
 
 
-@command("joint-to-ellipse", "foot stiffness ellipse of diagonal joint stiffness (Eq. 16)",
-         _cfg_j2e)
-def _cmd_j2e(args: argparse.Namespace) -> int:
+def _j2e(args: argparse.Namespace, leg: Leg) -> Any:
     from ..ellipse import joint_to_ellipse
 
-    leg = leg_from_args(args)
     knee, hip = posture_from_args(args, leg)
-    e = joint_to_ellipse(leg, args.k_knee, args.k_hip, knee, hip)
-    out = {"K_F": e.K_F, "a": e.a, "b": e.b, "theta_e": e.theta_e,
-           "principal_stiffness": e.principal_stiffness,
-           "principal_directions": e.principal_directions}
+    return joint_to_ellipse(leg, args.k_knee, args.k_hip, knee, hip)
+
+
+def joint_to_ellipse_json(args: argparse.Namespace, leg: Leg | None = None) -> dict[str, Any]:
+    """The object ``pamleg joint-to-ellipse --json`` prints (SI units, angles in rad).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags of ``pamleg joint-to-ellipse``.
+    leg : Leg, optional
+        The leg to use instead of ``--leg``.
+
+    Returns
+    -------
+    dict
+        ``K_F`` (N/m), ``a``, ``b`` (m), ``theta_e`` (rad),
+        ``principal_stiffness`` (N/m), ``principal_directions``.
+
+    Raises
+    ------
+    PamlegError
+        Bad input, as the command's one line.
+    """
+    leg = leg_from_args(args) if leg is None else leg
+    e = _j2e(args, leg)
+    return json_object({"K_F": e.K_F, "a": e.a, "b": e.b, "theta_e": e.theta_e,
+                        "principal_stiffness": e.principal_stiffness,
+                        "principal_directions": e.principal_directions})
+
+
+@command("joint-to-ellipse", "foot stiffness ellipse of diagonal joint stiffness (Eq. 16)",
+         _cfg_j2e, json_object=joint_to_ellipse_json)
+def _cmd_j2e(args: argparse.Namespace) -> int:
+    leg = leg_from_args(args)
     if args.json:
-        emit_json(out)
+        print_json(joint_to_ellipse_json(args, leg))
         return 0
+    e = _j2e(args, leg)
     print(f"K_F (N/m)  {matrix_text(e.K_F)}")
     say(f"Eq. (20) ellipse: a = {e.a:.6g} m, b = {e.b:.6g} m, "
           f"theta_e = {math.degrees(e.theta_e):.6g} deg (a-axis at -theta_e, ERRATA 5)")

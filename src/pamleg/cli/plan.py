@@ -30,9 +30,11 @@ import io
 import math
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from ..leg import Leg
 from ..model.ranges import TORQUE_WEIGHT
 from ..output import OutputError, render_artifact, write_output
 from ..plan import PlanError, StiffnessPlan, load_schedule_csv, plan_takeoff_stiffness
@@ -41,16 +43,17 @@ from ._common import (
     CommandTable,
     ellipse_args,
     ellipse_given,
-    emit_json,
+    json_object,
     leg_from_args,
     num,
     out_from_args,
+    print_json,
     ranged,
     say,
     text_table,
 )
 
-__all__ = ["COMMANDS"]
+__all__ = ["COMMANDS", "plan_json"]
 
 #: The subcommands of this module.
 COMMANDS = CommandTable()
@@ -280,13 +283,10 @@ def _print_table(plan: StiffnessPlan) -> None:
         say("torque check needs a [body] table (mass) in the leg file")
 
 
-@command("plan", "PAM pressures for a foot stiffness ellipse over take-off, with feasibility",
-         _cfg_plan)
-def _cmd_plan(args: argparse.Namespace) -> int:
+def _plan(args: argparse.Namespace, leg: Leg) -> PressurePlan | StiffnessPlan:
+    """The plan of the flags: a muscle-set plan, or the paper's per-joint plan."""
     a, b, th = args.a, args.b, args.theta_e_deg
     constant = ellipse_given(args)
-    out = out_from_args(args)
-    leg = leg_from_args(args)
     schedule = load_schedule_csv(args.schedule) if args.schedule is not None else None
     if not constant and schedule is None and leg.plan is None:
         raise PlanError("no foot stiffness ellipse: give --a, --b and --theta-e-deg, or "
@@ -300,26 +300,71 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                             "[knee]/[hip] layout without torque; this plan solves the full K_q"
                             + (" and the torque" if args.with_torque else "")
                             + " over all muscles")
-        mplan = plan_takeoff_pressures(
+        return plan_takeoff_pressures(
             leg, a, b, None if th is None else math.radians(th), schedule=schedule,
             loaded=args.loaded, with_torque=args.with_torque,
             torque_weight=1.0 if torque_weight is None else torque_weight)
-        if args.json:
-            emit_json(mplan.to_dict(), mplan.JSON_NULLABLE)
-        else:
-            _print_muscle_table(mplan)
-        if out is not None:
-            written = _write_muscle_out(out, mplan, leg.source)
-            sys.stderr.write(f"pamleg: wrote {len(written)} files to {out}\n")
-        _report_muscle_runs(mplan)
-        return 3 if args.strict and not np.all(mplan.feasible) else 0
     diagonal = {None: "plain", "nonnegative": "best", "feasible": "best-feasible"}[
         args.best_diagonal]
-    plan = plan_takeoff_stiffness(
+    return plan_takeoff_stiffness(
         leg, a, b, None if th is None else math.radians(th), schedule=schedule,
         loaded=args.loaded, diagonal=diagonal)
+
+
+def _plan_json(plan: PressurePlan | StiffnessPlan) -> dict[str, Any]:
+    if isinstance(plan, PressurePlan):
+        return json_object(plan.to_dict(), plan.JSON_NULLABLE)
+    return json_object({**plan.to_dict(), **_legacy_contract(plan)}, plan.JSON_NULLABLE)
+
+
+def plan_json(args: argparse.Namespace, leg: Leg | None = None) -> dict[str, Any]:
+    """The object ``pamleg plan --json`` prints (SI units, angles in rad).
+
+    :meth:`pamleg.planning.PressurePlan.to_dict` for a muscle set (or with
+    ``--with-torque``), else :meth:`pamleg.plan.StiffnessPlan.to_dict` with
+    ``pressures``, ``K_q_target`` and ``K_q_realised``.  ``--out`` and
+    ``--strict`` do not change it (the command handles them).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags of ``pamleg plan``.
+    leg : Leg, optional
+        The leg to use instead of ``--leg``.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    PamlegError
+        Bad input, as the command's one line.
+    """
+    ellipse_given(args)
+    leg = leg_from_args(args) if leg is None else leg
+    return _plan_json(_plan(args, leg))
+
+
+@command("plan", "PAM pressures for a foot stiffness ellipse over take-off, with feasibility",
+         _cfg_plan, json_object=plan_json)
+def _cmd_plan(args: argparse.Namespace) -> int:
+    ellipse_given(args)
+    out = out_from_args(args)
+    leg = leg_from_args(args)
+    plan = _plan(args, leg)
+    if isinstance(plan, PressurePlan):
+        if args.json:
+            print_json(_plan_json(plan))
+        else:
+            _print_muscle_table(plan)
+        if out is not None:
+            written = _write_muscle_out(out, plan, leg.source)
+            sys.stderr.write(f"pamleg: wrote {len(written)} files to {out}\n")
+        _report_muscle_runs(plan)
+        return 3 if args.strict and not np.all(plan.feasible) else 0
     if args.json:
-        emit_json({**plan.to_dict(), **_legacy_contract(plan)}, plan.JSON_NULLABLE)
+        print_json(_plan_json(plan))
     else:
         _print_table(plan)
     if out is not None:

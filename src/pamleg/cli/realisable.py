@@ -5,25 +5,28 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from typing import Any
 
 import numpy as np
 
 from ..errors import PamlegError
+from ..leg import Leg
 from ..model.ranges import GRID_RATIO, SEMI_AXIS
 from ..output import OutputError, render_artifact, write_output
 from ..studies.realisable import ENTRY_NAMES, realisable_set
 from ._common import (
     CommandTable,
-    emit_json,
+    json_object,
     leg_from_args,
     out_from_args,
     posture_args,
     posture_from_args,
+    print_json,
     ranged,
     say,
 )
 
-__all__ = ["COMMANDS"]
+__all__ = ["COMMANDS", "realisable_json"]
 
 #: The subcommands of this module.
 COMMANDS = CommandTable()
@@ -43,12 +46,9 @@ def _cfg(p: argparse.ArgumentParser) -> None:
                         "or one pamleg wrote, whose whole content the new set replaces at once")
 
 
-@command("realisable", "the joint stiffness set the muscles produce over 0..p_max (a zonotope "
-         "in K11, K12, K22) and the foot ellipses it realises exactly at a posture", _cfg)
-def _cmd_realisable(args: argparse.Namespace) -> int:
+def _realisable(args: argparse.Namespace, leg: Leg) -> tuple[dict[str, Any], Any]:
+    """The JSON object (not yet JSON-ready) and the :class:`RealisableSet` of the flags."""
     scale, max_ratio = args.scale, args.max_ratio
-    out = out_from_args(args)
-    leg = leg_from_args(args)
     if scale is None:
         if leg.study is None:
             raise PamlegError(f"{leg.source}: no [study] table with a held ellipse: give "
@@ -57,17 +57,8 @@ def _cmd_realisable(args: argparse.Namespace) -> int:
     knee, hip = posture_from_args(args, leg)
     ratio = np.linspace(1.0, max_ratio, 41)
     r = realisable_set(leg, knee, hip, scale=scale, ratio=ratio)
-    if out is not None:
-        from ..report.realisable import realisable_figure
-
-        files = render_artifact(realisable_figure(r, leg.muscle_names))
-        try:
-            written = write_output(out, files, command="realisable", leg=leg.source)
-        except OutputError as exc:
-            raise PamlegError(f"--out: {exc}") from None
-        sys.stderr.write(f"pamleg: wrote {len(written)} files to {out}\n")
     z = r.zonotope
-    result = {
+    result: dict[str, Any] = {
         "posture": {"knee": knee, "hip": hip},
         "entries": list(ENTRY_NAMES),
         "muscles": {n: {"used": bool(u), "generator": g}
@@ -86,8 +77,55 @@ def _cmd_realisable(args: argparse.Namespace) -> int:
         K = ellipse_to_joint(leg, s.a, s.b, s.theta_e, knee, hip)
         result["held"] = {"a": s.a, "b": s.b, "theta_e": s.theta_e, "K_q": K,
                           "realisable": bool(r.contains(K))}
+    return result, r
+
+
+def realisable_json(args: argparse.Namespace, leg: Leg | None = None) -> dict[str, Any]:
+    """The object ``pamleg realisable --json`` prints (SI units, angles in rad).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags of ``pamleg realisable``.
+    leg : Leg, optional
+        The leg to use instead of ``--leg``.
+
+    Returns
+    -------
+    dict
+        ``posture``, ``entries``, ``muscles``, ``K0`` (N m/rad), ``dimension``,
+        ``vertices`` (N m/rad), ``facets``, ``grid``, ``fraction_realisable``
+        and, with a ``[study]`` table, ``held``.
+
+    Raises
+    ------
+    PamlegError
+        Bad input, as the command's one line.
+    """
+    leg = leg_from_args(args) if leg is None else leg
+    return json_object(_realisable(args, leg)[0])
+
+
+@command("realisable", "the joint stiffness set the muscles produce over 0..p_max (a zonotope "
+         "in K11, K12, K22) and the foot ellipses it realises exactly at a posture", _cfg,
+         json_object=realisable_json)
+def _cmd_realisable(args: argparse.Namespace) -> int:
+    max_ratio = args.max_ratio
+    out = out_from_args(args)
+    leg = leg_from_args(args)
+    result, r = _realisable(args, leg)
+    if out is not None:
+        from ..report.realisable import realisable_figure
+
+        files = render_artifact(realisable_figure(r, leg.muscle_names))
+        try:
+            written = write_output(out, files, command="realisable", leg=leg.source)
+        except OutputError as exc:
+            raise PamlegError(f"--out: {exc}") from None
+        sys.stderr.write(f"pamleg: wrote {len(written)} files to {out}\n")
+    z = r.zonotope
     if args.json:
-        emit_json(result)
+        print_json(json_object(result))
         return 0
     used = [n for n, u in zip(r.names, r.used, strict=True) if u]
     say(f"posture knee {args.knee_deg:g} deg, hip {args.hip_deg:g} deg; muscles in the set: "

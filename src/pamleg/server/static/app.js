@@ -1,0 +1,366 @@
+// pamleg explore: draws what pamleg's JSON API answers; computes no physics.
+"use strict";
+(() => {
+  const $ = (id) => document.getElementById(id);
+  const SVGNS = "http://www.w3.org/2000/svg";
+  const COLOURS = ["#2563eb", "#d97706", "#7c3aed", "#059669", "#db2777", "#0891b2"];
+  const st = { info: null, plan: null, legs: [], busy: false, again: false };
+
+  // ------------------------------------------------------------------ helpers
+  const fmt = (x, digits = 4) => (x === null || x === undefined || !isFinite(x)) ? "–"
+    : Math.abs(x) >= 1e5 || (Math.abs(x) < 1e-3 && x !== 0) ? x.toExponential(digits - 1)
+    : Number(x.toPrecision(digits)).toString();
+  const deg = (rad) => rad * 180 / Math.PI;  // unit conversion for display only
+  function el(tag, attrs = {}, parent = null, text = null) {
+    const e = document.createElementNS(tag === "div" || tag === "span" ? "http://www.w3.org/1999/xhtml" : SVGNS, tag);
+    for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
+    if (text !== null) e.textContent = text;
+    if (parent) parent.appendChild(e);
+    return e;
+  }
+  function num(value, unit, digits) {  // a shown number: its full value in data-value
+    return `<span class="num" data-value="${value}">${fmt(value, digits)}</span>` +
+      (unit ? ` <span class="unit">${unit}</span>` : "");
+  }
+  function mat(m, unit) {
+    const big = Math.max(...m.flat().map(Math.abs));
+    const cell = (x) => Math.abs(x) <= 1e-12 * big ? `<span class="num" data-value="${x}">0</span>` : num(x, "", 4);
+    return `<span class="mat">${m.flat().map(cell).join("")}</span>` +
+      ` <span class="unit">${unit}</span>`;
+  }
+  class ApiError extends Error {}
+  async function api(endpoint, params) {
+    const q = new URLSearchParams();
+    for (const [k, v] of params) q.append(k, v);
+    const legName = $("leg").value;
+    if (legName) q.append("leg", legName);
+    const r = await fetch(`/api/${endpoint}?${q}`);
+    const body = await r.json();
+    if (!r.ok) throw new ApiError(body.error || `HTTP ${r.status}`);
+    return body;
+  }
+  function showMessage(text) {
+    const m = $("message");
+    m.hidden = !text;
+    m.textContent = text || "";
+  }
+  const ellipseParams = () => [["a", $("a").value.trim()], ["b", $("b").value.trim()],
+    ["theta_e_deg", $("theta").value.trim()]];
+  const mode = () => document.querySelector("input[name=mode]:checked").value;
+
+  // ------------------------------------------------------------------ controls
+  function link(rangeId, textId) {
+    const r = $(rangeId), t = $(textId);
+    r.addEventListener("input", () => { t.value = r.value; t.classList.remove("invalid"); changed(textId); });
+    t.addEventListener("change", () => { if (t.value.trim() !== "" && isFinite(Number(t.value))) r.value = t.value; changed(textId); });
+    if (t.value !== "") r.value = t.value;
+  }
+  function setupPressures() {
+    const box = $("pressure-ctls");
+    box.innerHTML = "";
+    for (const name of st.info.muscle_names) {
+      const pmax = st.info.muscles[name].p_max / 1e6;
+      const d = el("div", { class: "ctl" }, box);
+      d.innerHTML = `<label for="p-${name}">${name} <span class="unit">MPa</span></label>` +
+        `<input type="range" id="p-${name}-range" min="0" max="${pmax}" step="${pmax / 100}" aria-label="${name} pressure slider">` +
+        `<input type="text" id="p-${name}" inputmode="decimal" value="${(pmax / 2).toString()}">`;
+      link(`p-${name}-range`, `p-${name}`);
+    }
+  }
+  function setupPosture() {
+    const lim = st.info.limits;
+    for (const [j, id] of [["knee", "knee"], ["hip", "hip"]]) {
+      const r = $(`${id}-range`);
+      r.min = deg(lim[j][0]).toFixed(1); r.max = deg(lim[j][1]).toFixed(1);
+      if ($(id).value === "" || !isFinite(Number($(id).value))) $(id).value = ((Number(r.min) + Number(r.max)) / 2).toFixed(1);
+      r.value = $(id).value;
+    }
+  }
+  function changed(what) {
+    if (["a", "b", "theta"].includes(what)) return schedule(true);
+    return schedule(false);
+  }
+  function schedule(withPlan) {  // coalesce: at most one update in flight, then the latest
+    st.needPlan = st.needPlan || withPlan;
+    if (st.busy) { st.again = true; return; }
+    run();
+  }
+  async function run() {
+    st.busy = true;
+    const t0 = performance.now();
+    const needPlan = st.needPlan; st.needPlan = false;
+    try {
+      if (needPlan || !st.plan) await refreshPlan();
+      await refreshPosture();
+      showMessage("");
+      document.body.dataset.updateMs = (performance.now() - t0).toFixed(1);
+    } catch (e) {
+      if (!(e instanceof ApiError)) throw e;
+      showMessage(e.message);
+    } finally {
+      st.busy = false;
+      document.body.dataset.state = "ready";
+      document.body.dataset.updates = String(Number(document.body.dataset.updates) + 1);
+      if (st.again) { st.again = false; run(); }
+    }
+  }
+
+  // ------------------------------------------------------------------ data
+  async function refreshLeg() {
+    st.info = await api("leg-info", []);
+    $("leg-source").textContent = st.info.source;
+    setupPressures();
+    setupPosture();
+    st.plan = null;
+  }
+  async function refreshPlan() {
+    st.plan = null;
+    for (const id of ["a", "b", "theta"]) $(id).classList.remove("invalid");
+    try {
+      st.plan = await api("plan", ellipseParams());
+    } catch (e) {
+      const m = /argument --(a|b|theta-e-deg)\b/.exec(e.message);
+      if (m) $({ a: "a", b: "b", "theta-e-deg": "theta" }[m[1]]).classList.add("invalid");
+      throw e;
+    }
+    const n = st.plan.t.length, tr = $("time");
+    tr.max = String(n - 1);
+    if (Number(tr.value) > n - 1) tr.value = String(n - 1);
+    const a = Number($("a").value), b = Number($("b").value);
+    $("scale").textContent = fmt(Math.sqrt(a * b));
+    $("scale").dataset.value = String(Math.sqrt(a * b));
+  }
+  function sample() { return Number($("time").value); }
+  function plannedPressures(i) {  // MPa, by muscle name
+    const out = {};
+    for (const name of st.info.muscle_names) {
+      const p = st.plan.pressures[name][i];
+      out[name] = p === null ? null : p / 1e6;
+    }
+    return out;
+  }
+  async function refreshPosture() {
+    const takeoff = mode() === "takeoff";
+    const i = sample();
+    let knee, hip;
+    if (takeoff) {
+      knee = deg(st.plan.posture.knee[i]); hip = deg(st.plan.posture.hip[i]);
+      $("time-out").textContent = `${fmt(st.plan.t[i])}`;
+      $("time-out").dataset.value = String(st.plan.t[i]);
+    } else {
+      knee = $("knee").value.trim(); hip = $("hip").value.trim();
+    }
+    const posture = [["knee_deg", String(knee)], ["hip_deg", String(hip)]];
+    if (takeoff) posture.push(["ignore_limits", "1"]);
+    const forward = $("forward").checked || !takeoff;
+    const pressures = forward ? Object.fromEntries(st.info.muscle_names.map((n) => [n, $(`p-${n}`).value.trim()]))
+      : plannedPressures(i);
+    const pArgs = Object.entries(pressures).filter(([, v]) => v !== null).map(([n, v]) => ["pressure", `${n}=${v}`]);
+    const a = Number($("a").value), b = Number($("b").value);
+    const [e2j, geo, stiff, real] = await Promise.all([
+      api("ellipse-to-joint", [...ellipseParams(), ...posture]),
+      api("geometry", posture),
+      api("stiffness", [...posture, ...pArgs]),
+      api("realisable", [...posture, ["scale", String(Math.sqrt(a * b))]]),
+    ]);
+    drawLeg(geo, stiff, takeoff && !forward ? i : null);
+    showNumbers({ takeoff, forward, i, knee, hip, e2j, stiff });
+    drawBars(pressures, stiff);
+    drawRealisable(real, a, b);
+    drawPlan(takeoff ? i : null);
+  }
+
+  // ------------------------------------------------------------------ views
+  function drawLeg(geo, stiff, i) {
+    const svg = $("leg-svg"); svg.innerHTML = "";
+    const a = Number($("a").value), b = Number($("b").value), th = Number($("theta").value);
+    // fit every drawn point (joints, muscle ends, the ellipses' boxes) into the 400 x 400 box
+    const xs = [], ys = [];
+    const add = (p, r = 0) => { xs.push(p[0] - r, p[0] + r); ys.push(p[1] - r, p[1] + r); };
+    Object.values(geo.points).forEach((p) => add(p));
+    Object.values(geo.muscles).forEach((m) => { add(m.origin); add(m.insertion); });
+    add(geo.points.foot, Math.max(a, b));
+    if (i !== null && st.plan.realised.a[i] !== null) add(geo.points.foot, Math.max(st.plan.realised.a[i], st.plan.realised.b[i]));
+    add([0, 0.12]);
+    const [xl, xh, yl, yh] = [Math.min(...xs), Math.max(...xs), Math.min(...ys), Math.max(...ys)];
+    const s = Math.min(360 / (xh - xl), 350 / (yh - yl));  // px per m
+    const cx = (xl + xh) / 2, cy = (yl + yh) / 2;
+    const g = el("g", { transform: `translate(${200 - cx * s} ${195 + cy * s}) scale(${s} ${-s})` }, svg);
+    const toPx = (x, y) => [200 + (x - cx) * s, 195 - (y - cy) * s];
+    const R = Math.max(xh - xl, yh - yl);
+    const P = geo.points, lw = 2 / s;
+    el("line", { x1: -R, y1: 0, x2: R, y2: 0, stroke: "#d0d5dd", "stroke-width": 1 / s }, g);
+    el("rect", { x: -0.05, y: 0, width: 0.1, height: 0.12, fill: "#eef0f3", stroke: "#98a2b3", "stroke-width": 1 / s }, g);
+    const fmax = Math.max(1, ...Object.values(stiff.muscles).map((m) => Math.abs(m.force)));
+    st.info.muscle_names.forEach((name, k) => {
+      const m = geo.muscles[name], f = stiff.muscles[name];
+      const w = (1.5 + 5 * Math.abs(f.force) / fmax) / s;
+      const light = Math.round(80 - 55 * Math.abs(f.force) / fmax);
+      const line = el("line", { x1: m.origin[0], y1: m.origin[1], x2: m.insertion[0], y2: m.insertion[1],
+        stroke: f.state === "ok" ? `hsl(215 80% ${light}%)` : "#b42318", "stroke-width": w,
+        "stroke-linecap": "round", class: "muscle", "data-muscle": name }, g);
+      if (f.state !== "ok") line.setAttribute("stroke-dasharray", `${4 / s} ${3 / s}`);
+      const mx = (m.origin[0] + m.insertion[0]) / 2, my = (m.origin[1] + m.insertion[1]) / 2;
+      const [px, py] = toPx(mx, my);
+      const t = el("text", { x: px + 8, y: py, "font-size": 12, class: "mlabel" }, svg, `${name} ${fmt(f.force, 3)} N`);
+      t.setAttribute("style", `fill:${COLOURS[k % COLOURS.length]}`);
+    });
+    const pts = ["hip", "knee", "ankle", "foot"].map((n) => P[n]);
+    el("polyline", { points: pts.map((p) => p.join(",")).join(" "), fill: "none", stroke: "#1d2430",
+      "stroke-width": 3 * lw, "stroke-linejoin": "round" }, g);
+    for (const p of pts) el("circle", { cx: p[0], cy: p[1], r: 4 / s, fill: "#fff", stroke: "#1d2430", "stroke-width": lw }, g);
+    const foot = P.foot;
+    const ell = (A, B, thDeg, cls, dash) => el("ellipse", { cx: 0, cy: 0, rx: A, ry: B, fill: "none",
+      stroke: cls === "req" ? "#2563eb" : "#d97706", "stroke-width": 2 / s, "stroke-dasharray": dash,
+      transform: `translate(${foot[0]} ${foot[1]}) rotate(${-thDeg})`, class: cls }, g);
+    ell(a, b, th, "req", "none");
+    if (i !== null && st.plan.realised.a[i] !== null) {
+      ell(st.plan.realised.a[i], st.plan.realised.b[i], deg(st.plan.realised.theta_e[i]), "real", `${5 / s} ${3 / s}`);
+    }
+    const bar = 0.1 * s;  // a 10 cm scale bar
+    el("line", { x1: 12, x2: 12 + bar, y1: 390, y2: 390, stroke: "#1d2430", "stroke-width": 2 }, svg);
+    el("text", { x: 16 + bar, y: 394 }, svg, "10 cm");
+  }
+  function showNumbers(o) {
+    const { e2j, stiff } = o;
+    const rows = [];
+    rows.push(["posture", `knee ${num(Number(o.knee), "deg")}, hip ${num(Number(o.hip), "deg")}` +
+      (o.takeoff ? `, t ${num(st.plan.t[o.i], "s")}` : "")]);
+    rows.push(["K<sub>q</sub> target (J<sup>T</sup>K<sub>F</sub>J)", `<span id="kq-target">${mat(e2j.K_q, "N m/rad")}</span>`]);
+    rows.push(["k<sub>knee</sub>, k<sub>hip</sub>, coupling", `<span id="k-target">${num(e2j.k_knee, "")}, ${num(e2j.k_hip, "")}, ${num(e2j.coupling, "N m/rad")}</span>`]);
+    rows.push(["K<sub>F</sub> requested", mat(e2j.K_F, "N/m")]);
+    if (o.takeoff && !o.forward) {
+      rows.push(["K<sub>q</sub> realised (plan)", `<span id="kq-real">${mat(st.plan.K_q_realised[o.i], "N m/rad")}</span>`]);
+      const r = st.plan.realised;
+      rows.push(["realised ellipse", `a ${num(r.a[o.i], "m")}, b ${num(r.b[o.i], "m")}, θe ${num(r.theta_e[o.i] === null ? null : deg(r.theta_e[o.i]), "deg")}`]);
+      rows.push(["foot stiffness error", num(st.plan.error[o.i], "(relative)")]);
+    } else {
+      rows.push(["K<sub>q</sub> realised (pressures)", `<span id="kq-real">${mat(stiff.K_q, "N m/rad")}</span>`]);
+      rows.push(["realised ellipse", `<span class="muted">shown for planned pressures (take-off mode)</span>`]);
+    }
+    rows.push(["torque of the muscles", `knee ${num(stiff.torque[0], "")}, hip ${num(stiff.torque[1], "N m")}`]);
+    $("numbers").tBodies[0].innerHTML = rows.map(([k, v]) => `<tr><td>${k}</td><td>${v}</td></tr>`).join("");
+    const badge = $("feasibility");
+    if (o.takeoff && !o.forward) {
+      const ok = st.plan.feasible[o.i];
+      badge.className = "badge " + (ok ? "ok" : "bad");
+      badge.textContent = ok ? "feasible" : `infeasible: ${reasonAt(o.i)}`;
+    } else {
+      const bad = Object.entries(stiff.muscles).filter(([, m]) => m.state !== "ok");
+      badge.className = "badge " + (bad.length ? "bad" : "ok");
+      badge.textContent = bad.length ? `muscle state: ${bad.map(([n, m]) => `${n} ${m.state}`).join(", ")}` : "all muscles ok";
+    }
+  }
+  function reasonAt(i) {
+    const r = st.plan.reason;
+    if (Array.isArray(r)) return r[i];
+    return Object.entries(r).filter(([, v]) => v[i] !== "ok").map(([j, v]) => `${j} ${v[i]}`).join(", ");
+  }
+  function drawBars(pressures, stiff) {
+    const box = $("bars"); box.innerHTML = "";
+    st.info.muscle_names.forEach((name, k) => {
+      const pmax = st.info.muscles[name].p_max / 1e6, p = stiff.muscles[name].pressure / 1e6;
+      const frac = Math.max(0, Math.min(1, p / pmax));
+      const over = p > pmax * (1 + 1e-9) || p < 0;
+      const d = el("div", { class: "bar", "data-muscle": name }, box);
+      d.innerHTML = `<span>${name}</span><span class="track"><span class="fill${over ? " over" : ""}" style="width:${(100 * frac).toFixed(1)}%;background:${COLOURS[k % COLOURS.length]}"></span></span>` +
+        `<span class="val">${num(p, "")} / ${fmt(pmax, 3)} <span class="unit">MPa</span></span>`;
+    });
+    $("muscles").tBodies[0].innerHTML = st.info.muscle_names.map((n) => {
+      const m = stiff.muscles[n];
+      return `<tr data-muscle="${n}"><td>${n}</td><td class="num">${num(m.pressure / 1e6, "")}</td><td class="num">${num(m.force, "")}</td><td>${m.state}</td></tr>`;
+    }).join("");
+  }
+  function drawRealisable(real, a, b) {
+    const svg = $("real-svg"); svg.innerHTML = "";
+    const G = real.grid, nt = G.theta_e.length, nr = G.ratio.length;
+    const x0 = 44, y0 = 10, W = 340, H = 180, cw = W / nt, ch = H / nr;
+    for (let i = 0; i < nt; i++) for (let j = 0; j < nr; j++) {
+      el("rect", { x: x0 + i * cw, y: y0 + H - (j + 1) * ch, width: cw + 0.3, height: ch + 0.3,
+        fill: G.realisable[i][j] ? "#86efac" : "#eef0f3" }, svg);
+    }
+    el("rect", { x: x0, y: y0, width: W, height: H, fill: "none", stroke: "#98a2b3" }, svg);
+    const rmax = G.ratio[nr - 1];
+    for (const t of [0, 45, 90, 135, 180]) el("text", { x: x0 + W * t / 180 - 8, y: y0 + H + 14 }, svg, `${t}`);
+    for (const r of [1, (1 + rmax) / 2, rmax]) el("text", { x: x0 - 30, y: y0 + H - H * (r - 1) / (rmax - 1) + 4 }, svg, fmt(r, 3));
+    el("text", { x: x0 + W / 2 - 30, y: y0 + H + 30 }, svg, "θe (deg)");
+    el("text", { x: 2, y: y0 + 8 }, svg, "a/b");
+    const th = ((Number($("theta").value) % 180) + 180) % 180, ratio = a / b;
+    if (ratio >= 1 && ratio <= rmax) {
+      el("circle", { cx: x0 + W * th / 180, cy: y0 + H - H * (ratio - 1) / (rmax - 1), r: 5, fill: "none",
+        stroke: "#2563eb", "stroke-width": 2.5, id: "real-marker" }, svg);
+    }
+    const used = Object.entries(real.muscles).filter(([, m]) => m.used).map(([n]) => n);
+    $("real-text").innerHTML = `Green: foot ellipses with √(ab) = ${num(G.scale, "m")} that the muscles ` +
+      `realise exactly over 0..p<sub>max</sub> (${num(100 * real.fraction_realisable, "%", 3)} of the grid; ` +
+      `K<sub>q</sub> set: a ${real.dimension}-D zonotope, ${real.vertices.length} vertices; muscles in it: ${used.join(", ") || "none"}). ` +
+      (ratio >= 1 && ratio <= rmax ? "Circle: the requested ellipse." : "The requested a/b is outside the grid (1..5).");
+  }
+  function drawPlan(cursor) {
+    const svg = $("plan-svg"); svg.innerHTML = "";
+    const P = st.plan, t = P.t, n = t.length;
+    const VW = Math.max(320, Math.round(svg.clientWidth || 800));
+    svg.setAttribute("viewBox", `0 0 ${VW} 240`);
+    const x0 = 56, y0 = 10, W = VW - 80, H = 190;
+    const pm = Math.max(...st.info.muscle_names.map((m) => st.info.muscles[m].p_max)) / 1e6;
+    let ymax = pm * 1.1, ymin = 0;
+    for (const m of st.info.muscle_names) for (const p of P.pressures[m]) if (p !== null) {
+      ymax = Math.max(ymax, p / 1e6); ymin = Math.min(ymin, p / 1e6);
+    }
+    const X = (x) => x0 + W * (x - t[0]) / (t[n - 1] - t[0] || 1), Y = (y) => y0 + H - H * (y - ymin) / (ymax - ymin);
+    for (let i = 0; i < n; i++) if (!P.feasible[i]) {
+      const w = W / Math.max(1, n - 1);
+      el("rect", { x: X(t[i]) - w / 2, y: y0, width: w, height: H, fill: "#fee4e2", class: "infeasible" }, svg);
+    }
+    el("rect", { x: x0, y: y0, width: W, height: H, fill: "none", stroke: "#98a2b3" }, svg);
+    for (let k = 0; k <= 4; k++) {
+      const v = ymin + (ymax - ymin) * k / 4;
+      el("line", { x1: x0, x2: x0 + W, y1: Y(v), y2: Y(v), stroke: "#eef0f3" }, svg);
+      el("text", { x: 4, y: Y(v) + 4 }, svg, fmt(v, 3));
+      const tv = t[0] + (t[n - 1] - t[0]) * k / 4;
+      el("text", { x: X(tv) - 10, y: y0 + H + 14 }, svg, fmt(tv, 3));
+    }
+    el("line", { x1: x0, x2: x0 + W, y1: Y(pm), y2: Y(pm), stroke: "#b42318", "stroke-dasharray": "6 4" }, svg);
+    el("text", { x: x0 + W - 60, y: Y(pm) - 4 }, svg, "p_max");
+    el("text", { x: x0 + W / 2 - 10, y: y0 + H + 30 }, svg, "t (s)");
+    el("text", { x: 4, y: y0 - 0 + 2 }, svg, "MPa");
+    st.info.muscle_names.forEach((m, k) => {
+      const pts = [];
+      P.pressures[m].forEach((p, i) => { if (p !== null) pts.push(`${X(t[i]).toFixed(1)},${Y(p / 1e6).toFixed(1)}`); });
+      el("polyline", { points: pts.join(" "), fill: "none", stroke: COLOURS[k % COLOURS.length], "stroke-width": 2 }, svg);
+      el("text", { x: x0 + 8 + 70 * k, y: y0 + 14, style: `fill:${COLOURS[k % COLOURS.length]}` }, svg, `— ${m}`);
+    });
+    if (cursor !== null) el("line", { x1: X(t[cursor]), x2: X(t[cursor]), y1: y0, y2: y0 + H, stroke: "#1d2430", "stroke-width": 1.5, id: "cursor" }, svg);
+    const bad = P.feasible.filter((f) => !f).length;
+    const runs = P.infeasible.map((r) => typeof r === "string" ? r
+      : r.why || `${r.joint || ""} ${r.reason || ""} samples ${r.samples[0]}-${r.samples[1]}`).join("; ");
+    $("plan-text").innerHTML = `${n} samples over ${num(t[n - 1] - t[0], "s")}; ${bad ? `${bad} infeasible (red): ${runs}` : "all feasible"}.`;
+  }
+
+  // ------------------------------------------------------------------ start
+  async function start() {
+    const legs = await api("legs", []);
+    const sel = $("leg");
+    sel.innerHTML = legs.legs.map((n) => `<option value="${n}">${n}</option>`).join("");
+    sel.value = legs.default;
+    await refreshLeg();
+    if (st.info.study) {
+      $("a").value = String(st.info.study.a); $("b").value = String(st.info.study.b);
+      $("theta").value = String(deg(st.info.study.theta_e));
+    }
+    link("a-range", "a"); link("b-range", "b"); link("theta-range", "theta");
+    link("knee-range", "knee"); link("hip-range", "hip");
+    $("time").addEventListener("input", () => schedule(false));
+    $("forward").addEventListener("change", () => schedule(false));
+    for (const r of document.querySelectorAll("input[name=mode]")) r.addEventListener("change", () => {
+      document.body.className = `mode-${mode()}`; schedule(false);
+    });
+    sel.addEventListener("change", async () => {
+      try { await refreshLeg(); } catch (e) { showMessage(e.message); return; }
+      schedule(true);
+    });
+    document.body.className = `mode-${mode()}`;
+    schedule(true);
+  }
+  start().catch((e) => showMessage(String(e.message || e)));
+})();
