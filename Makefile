@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.pamleg-installed
 
-.PHONY: reproduce test lint bench clean
+.PHONY: reproduce test lint bench clean chromium
 
 $(STAMP): pyproject.toml Makefile
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -15,7 +15,13 @@ $(STAMP): pyproject.toml Makefile
 reproduce: $(STAMP)
 	$(BIN)/pamleg reproduce
 
-test: $(STAMP)
+# The browser tests (tests/server/) drive Debian's chromium; installed when missing.
+chromium:
+	@command -v chromium >/dev/null 2>&1 || { apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
+	  chromium >/dev/null; }
+
+test: $(STAMP) chromium
 	$(BIN)/ruff check src tests benchmarks examples
 	$(BIN)/python -m pytest
 

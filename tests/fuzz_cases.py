@@ -531,6 +531,11 @@ COMMANDS: dict[str, Command] = {
         "answers.*", "scales[].factor"), outputs=True, weight=0, seconds=60.0),
     # issue 11: a force-data CSV instead of a leg; no null in its contract
     "fit-pam": Command(_f_fit_pam, leg=False, outputs=True),
+    # issue 13: a server that serves until interrupted, so never run in-process here
+    # (weight 0, no flags drawn); its API runs the JSON functions of the commands above,
+    # whose flags are fuzzed through them, and tests/server/test_api.py checks each answer
+    # equals the command's --json and each refusal its one line.
+    "explore": Command(_f_none, json=False, weight=0),
 }
 
 

@@ -87,6 +87,7 @@
   }
   async function run() {
     st.busy = true;
+    document.body.dataset.busy = "1";
     const t0 = performance.now();
     const needPlan = st.needPlan; st.needPlan = false;
     try {
@@ -99,6 +100,7 @@
       showMessage(e.message);
     } finally {
       st.busy = false;
+      document.body.dataset.busy = st.again ? "1" : "0";
       document.body.dataset.state = "ready";
       document.body.dataset.updates = String(Number(document.body.dataset.updates) + 1);
       if (st.again) { st.again = false; run(); }
@@ -275,16 +277,23 @@
     const svg = $("real-svg"); svg.innerHTML = "";
     const G = real.grid, nt = G.theta_e.length, nr = G.ratio.length;
     const x0 = 44, y0 = 10, W = 340, H = 180, cw = W / nt, ch = H / nr;
-    for (let i = 0; i < nt; i++) for (let j = 0; j < nr; j++) {
-      el("rect", { x: x0 + i * cw, y: y0 + H - (j + 1) * ch, width: cw + 0.3, height: ch + 0.3,
-        fill: G.realisable[i][j] ? "#86efac" : "#eef0f3" }, svg);
+    el("rect", { x: x0, y: y0, width: W, height: H, fill: "#eef0f3" }, svg);
+    for (let i = 0; i < nt; i++) {  // one rectangle per run of realisable cells in a column
+      for (let j = 0; j < nr; j++) {
+        if (!G.realisable[i][j]) continue;
+        let k = j;
+        while (k + 1 < nr && G.realisable[i][k + 1]) k++;
+        el("rect", { x: x0 + i * cw, y: y0 + H - (k + 1) * ch, width: cw + 0.3, height: (k - j + 1) * ch,
+          fill: "#86efac", class: "cell" }, svg);
+        j = k;
+      }
     }
     el("rect", { x: x0, y: y0, width: W, height: H, fill: "none", stroke: "#98a2b3" }, svg);
     const rmax = G.ratio[nr - 1];
     for (const t of [0, 45, 90, 135, 180]) el("text", { x: x0 + W * t / 180 - 8, y: y0 + H + 14 }, svg, `${t}`);
     for (const r of [1, (1 + rmax) / 2, rmax]) el("text", { x: x0 - 30, y: y0 + H - H * (r - 1) / (rmax - 1) + 4 }, svg, fmt(r, 3));
     el("text", { x: x0 + W / 2 - 30, y: y0 + H + 30 }, svg, "θe (deg)");
-    el("text", { x: 2, y: y0 + 8 }, svg, "a/b");
+    el("text", { x: 2, y: y0 + H / 2 + 4 }, svg, "a/b");
     const th = ((Number($("theta").value) % 180) + 180) % 180, ratio = a / b;
     if (ratio >= 1 && ratio <= rmax) {
       el("circle", { cx: x0 + W * th / 180, cy: y0 + H - H * (ratio - 1) / (rmax - 1), r: 5, fill: "none",
@@ -323,7 +332,7 @@
     el("line", { x1: x0, x2: x0 + W, y1: Y(pm), y2: Y(pm), stroke: "#b42318", "stroke-dasharray": "6 4" }, svg);
     el("text", { x: x0 + W - 60, y: Y(pm) - 4 }, svg, "p_max");
     el("text", { x: x0 + W / 2 - 10, y: y0 + H + 30 }, svg, "t (s)");
-    el("text", { x: 4, y: y0 - 0 + 2 }, svg, "MPa");
+    el("text", { x: 4, y: y0 + H / 2 + 22 }, svg, "MPa");
     st.info.muscle_names.forEach((m, k) => {
       const pts = [];
       P.pressures[m].forEach((p, i) => { if (p !== null) pts.push(`${X(t[i]).toFixed(1)},${Y(p / 1e6).toFixed(1)}`); });

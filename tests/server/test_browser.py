@@ -1,0 +1,166 @@
+"""The page of ``pamleg explore`` in headless Chromium (Debian's ``chromium``, via Playwright).
+
+The page shows what the API answers; these tests check that what it shows
+equals what the command line prints for the same inputs, that moving a
+slider updates it, that an infeasible sample shows its reason, that a bad
+value shows the command's message, and they save screenshots (1280x800 and a
+narrow 420x800 window) under the test's temporary folder.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from collections.abc import Iterator
+
+import pytest
+
+sync_api = pytest.importorskip("playwright.sync_api", reason="the [test] extra installs it")
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+#: Flags for a root user on a closed network (no sandbox, no background traffic).
+CHROMIUM_FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update",
+                  "--disable-sync"]
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory) -> Iterator[object]:
+    if not shutil.which("chromium") and not shutil.os.path.exists(CHROMIUM):
+        pytest.fail("Debian's chromium is not installed: `make test` installs it "
+                    "(apt-get install chromium)")
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS)
+        yield b
+        b.close()
+
+
+def _open(browser, live, width: int = 1280, height: int = 800):
+    # bypass_csp: Playwright evaluates its waits as strings, which the page's CSP forbids
+    page = browser.new_page(viewport={"width": width, "height": height}, bypass_csp=True)
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(live.url)
+    _settle(page, 0)
+    return page, errors
+
+
+def _updates(page) -> int:
+    return int(page.evaluate("Number(document.body.dataset.updates)"))
+
+
+def _settle(page, before: int) -> None:
+    page.wait_for_function(f"Number(document.body.dataset.updates) > {before} && "
+                           "document.body.dataset.busy === '0'", timeout=15000)
+
+
+def _change(page, selector: str, value: str) -> None:
+    """Type `value` into a text box (or move a slider) and wait for the page to redraw."""
+    before = _updates(page)
+    page.fill(selector, value)
+    if page.get_attribute(selector, "type") == "text":
+        page.press(selector, "Enter")
+    _settle(page, before)
+
+
+def _values(page, selector: str) -> list[float]:
+    return [float(v) for v in page.eval_on_selector_all(
+        f"{selector} [data-value]", "els => els.map(e => e.dataset.value)")]
+
+
+def _cli_json(run_main, *argv: str) -> dict:
+    r = run_main(*argv, "--json")
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout)
+
+
+def test_free_posture_numbers_equal_ellipse_to_joint(browser, live, run_main):
+    page, errors = _open(browser, live)
+    page.check("input[name=mode][value=free]")
+    _change(page, "#knee", "-60")
+    _change(page, "#hip", "30")
+    cli = _cli_json(run_main, "ellipse-to-joint", "--a=0.15", "--b=0.09", "--theta-e-deg=90",
+                    "--knee-deg=-60", "--hip-deg=30")
+    assert _values(page, "#kq-target") == [x for row in cli["K_q"] for x in row]
+    assert _values(page, "#k-target") == [cli["k_knee"], cli["k_hip"], cli["coupling"]]
+    # move the theta_e slider: the target follows the command line
+    _change(page, "#theta-range", "30")
+    assert page.input_value("#theta") == "30"
+    cli = _cli_json(run_main, "ellipse-to-joint", "--a=0.15", "--b=0.09", "--theta-e-deg=30",
+                    "--knee-deg=-60", "--hip-deg=30")
+    assert _values(page, "#kq-target") == [x for row in cli["K_q"] for x in row]
+    # forward mode: the realised K_q is `pamleg stiffness` at the pressures set
+    _change(page, "#p-knee", "0.25")
+    cli = _cli_json(run_main, "stiffness", "--knee-deg=-60", "--hip-deg=30",
+                    "--pressure=knee=0.25", "--pressure=hip=0.3")
+    assert _values(page, "#kq-real") == [x for row in cli["K_q"] for x in row]
+    assert errors == []
+
+
+def test_takeoff_slider_shows_the_plan(browser, live, run_main):
+    page, errors = _open(browser, live)
+    plan = _cli_json(run_main, "plan", "--a=0.15", "--b=0.09", "--theta-e-deg=90")
+    for i in (0, 120):
+        _change(page, "#time", str(i))
+        assert float(page.get_attribute("#time-out", "data-value")) == plan["t"][i]
+        assert _values(page, "#kq-real") == [x for row in plan["K_q_realised"][i] for x in row]
+        shown = _values(page, "#muscles tbody tr td:nth-child(2)")
+        assert shown == pytest.approx([plan["pressures"][m][i] / 1e6 for m in ("knee", "hip")],
+                                      rel=1e-12)
+        assert page.text_content("#feasibility") == "feasible"
+        assert page.locator("#cursor").count() == 1
+    assert errors == []
+
+
+def test_infeasible_sample_shows_its_reason(browser, live, run_main):
+    page, _ = _open(browser, live)
+    plan = _cli_json(run_main, "plan", "--a=0.15", "--b=0.09", "--theta-e-deg=90")
+    last = len(plan["t"]) - 1
+    assert plan["feasible"][last] is False and plan["reason"]["hip"][last] == "above-p-max"
+    _change(page, "#time", str(last))
+    assert page.text_content("#feasibility") == "infeasible: hip above-p-max"
+    assert "bad" in page.get_attribute("#feasibility", "class")
+    assert page.locator("#plan-svg rect.infeasible").count() == plan["feasible"].count(False)
+    assert "hip" in page.text_content("#plan-text")
+
+
+def test_bad_value_is_refused_with_the_commands_message(browser, live, run_main):
+    page, _ = _open(browser, live)
+    _change(page, "#a", "abc")
+    r = run_main("plan", "--a=abc", "--b=0.09", "--theta-e-deg=90", "--json")
+    assert r.returncode == 2
+    assert page.text_content("#message") == r.stderr.strip()
+    assert page.is_visible("#message")
+    assert "invalid" in page.get_attribute("#a", "class")
+    _change(page, "#a", "20")  # out of range: the range is in the message
+    r = run_main("plan", "--a=20", "--b=0.09", "--theta-e-deg=90", "--json")
+    assert page.text_content("#message") == r.stderr.strip() and "10" in r.stderr
+    _change(page, "#a", "0.15")
+    assert not page.is_visible("#message")
+
+
+def test_leg_choice_redraws_every_muscle(browser, live, run_main):
+    page, errors = _open(browser, live)
+    before = _updates(page)
+    page.select_option("#leg", "biarticular")
+    _settle(page, before)
+    assert page.locator("#muscles tbody tr").count() == 3
+    assert page.locator("#leg-svg line.muscle").count() == 3
+    plan = _cli_json(run_main, "plan", "--leg", "biarticular", "--a=0.15", "--b=0.09",
+                     "--theta-e-deg=90")
+    assert _values(page, "#kq-real") == [x for row in plan["K_q_realised"][0] for x in row]
+    assert page.locator("#real-svg rect.cell").count() > 10
+    assert errors == []
+
+
+@pytest.mark.parametrize("width", [1280, 420])
+def test_screenshot(browser, live, tmp_path, width):
+    page, errors = _open(browser, live, width=width)
+    _change(page, "#time", "100")
+    path = tmp_path / f"explore-{width}x800.png"
+    page.screenshot(path=str(path), full_page=True)
+    assert path.stat().st_size > 20_000
+    # nothing wider than the window: the page reflows instead of scrolling sideways
+    assert page.evaluate("document.documentElement.scrollWidth") <= width
+    print(f"\nscreenshot {path} (last update {page.evaluate('document.body.dataset.updateMs')} ms)")
+    assert errors == []
