@@ -1,4 +1,7 @@
-"""Fixtures of the ``pamleg explore`` tests: a live server on a free loopback port."""
+"""Fixtures of the ``pamleg explore`` tests: a live server on a free loopback port.
+
+This folder is a package (``__init__.py``) so that this conftest is ``server.conftest`` and
+does not shadow the top ``conftest`` that other tests import by name."""
 
 from __future__ import annotations
 
