@@ -12,6 +12,11 @@ Prints the median and the 90th percentile on the reference leg (and on the
 biarticular leg, a muscle set); never fails on time.  Exit 1 only if an
 answer differs from the command line's ``--json`` (checked once per endpoint).
 
+With Playwright and Debian's chromium installed, it also times the page
+itself: from a slider moved to every view redrawn (the page's own
+``data-update-ms``), for the take-off time (posture queries only) and for
+θe (a new plan, then the posture queries); the issue's target is 100 ms.
+
 Usage: ``python benchmarks/bench_explore.py [--repeat N]``
 """
 
@@ -92,10 +97,48 @@ def main(argv: list[str] | None = None) -> int:
                 p90 = statistics.quantiles(times, n=10)[-1]
                 verdict = "ok" if p90 < target else "SLOWER than the target"
                 print(f"  {label:30s} {med:7.2f} / {p90:7.2f} ms  (< {target:g} ms: {verdict})")
+        _page_times(server.url, args.repeat)
     finally:
         server.shutdown()
         server.server_close()
     return 1 if bad else 0
+
+
+def _page_times(url: str, repeat: int) -> None:
+    import shutil
+
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        print("page: playwright not installed, skipped")
+        return
+    chromium = shutil.which("chromium")
+    if chromium is None:
+        print("page: chromium not installed, skipped")
+        return
+    flags = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=chromium, args=flags)
+        page = browser.new_page(viewport={"width": 1280, "height": 800}, bypass_csp=True)
+        page.goto(url)
+        page.wait_for_function("document.body.dataset.busy === '0'", timeout=30000)
+        print(f"page (1280x800, reference leg): median / p90 of {repeat} changes (< 100 ms)")
+        for label, selector, values in (
+                ("take-off time slider", "#time", [str(10 + 3 * i % 180) for i in range(repeat)]),
+                ("theta_e slider (new plan)", "#theta-range",
+                 [str(40 + i % 100) for i in range(repeat)])):
+            times = []
+            for v in values:
+                before = page.evaluate("Number(document.body.dataset.updates)")
+                page.fill(selector, v)
+                page.wait_for_function(f"Number(document.body.dataset.updates) > {before} && "
+                                       "document.body.dataset.busy === '0'", timeout=30000)
+                times.append(float(page.evaluate("document.body.dataset.updateMs")))
+            med, p90 = statistics.median(times), statistics.quantiles(times, n=10)[-1]
+            verdict = "ok" if p90 < 100 else "SLOWER than the target"
+            print(f"  {label:30s} {med:7.2f} / {p90:7.2f} ms  (< 100 ms: {verdict})")
+        browser.close()
 
 
 if __name__ == "__main__":

@@ -175,6 +175,38 @@ def test_geometry_and_leg_info(live):
     assert status == 400 and "--hip-deg" in body["error"]
 
 
+@pytest.mark.parametrize(("leg", "pressures"), [
+    ("reference", ["knee=0.3"]),
+    ("antagonistic", [f"{m}=0.3" for m in ("knee_ext", "knee_flex", "hip_ext", "hip_flex", "bi")]),
+])
+def test_foot_ellipse_is_the_ellipse_of_the_stiffness_answer(live, leg, pressures):
+    query = [*POSTURE.items(), *(("pressure", p) for p in pressures), ("leg", leg)]
+    status, foot = live.api("foot-ellipse", query)
+    assert status == 200
+    assert foot["K_q"] == live.api("stiffness", query)[1]["K_q"]
+    assert foot["positive_definite"] and foot["a"] >= foot["b"] > 0
+    # round trip: the ellipse of Eq. (20) mapped back through the leg gives K_q again
+    status, back = live.api("ellipse-to-joint", {
+        "a": repr(foot["a"]), "b": repr(foot["b"]),
+        "theta_e_deg": repr(math.degrees(foot["theta_e"])), **POSTURE, "leg": leg})
+    assert status == 200
+    assert sum(back["K_q"], []) == pytest.approx(sum(foot["K_q"], []), rel=1e-9, abs=1e-9)
+    # the same keys and messages as `stiffness`
+    status, body = live.api("foot-ellipse", {**POSTURE, "pressure": "x", "leg": leg})
+    assert status == 400 and body["error"].startswith("pamleg: error: stiffness: argument")
+    status, body = live.api("foot-ellipse", {"knee_deg": "0", "hip_deg": "30",
+                                             "ignore_limits": "1"})
+    assert status == 400 and "singular posture" in body["error"]
+
+
+def test_foot_ellipse_without_an_ellipse_is_null(live):
+    # one bi-articular muscle alone: K_q of rank 1, no positive definite K_F
+    status, foot = live.api("foot-ellipse", {**POSTURE, "pressure": "bi=0.3",
+                                             "leg": "antagonistic"})
+    assert status == 200 and foot["positive_definite"] is False
+    assert foot["a"] is None or foot["b"] is None
+
+
 def test_request_limits(live):
     status, headers, body = live.get("/api/plan?a=" + "1" * MAX_URL)
     assert status == 414 and json.loads(body)["error"].startswith("pamleg: error:")

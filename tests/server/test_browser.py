@@ -94,6 +94,14 @@ def test_free_posture_numbers_equal_ellipse_to_joint(browser, live, run_main):
     cli = _cli_json(run_main, "stiffness", "--knee-deg=-60", "--hip-deg=30",
                     "--pressure=knee=0.25", "--pressure=hip=0.3")
     assert _values(page, "#kq-real") == [x for row in cli["K_q"] for x in row]
+    foot = live.api("foot-ellipse", [("knee_deg", "-60"), ("hip_deg", "30"),
+                                     ("pressure", "knee=0.25"), ("pressure", "hip=0.3")])[1]
+    assert _values(page, "#ellipse-real")[:2] == [foot["a"], foot["b"]]
+    assert page.locator("#leg-svg ellipse.real").count() == 1
+    # the scale sqrt(ab) moves a and b together, keeping a/b
+    _change(page, "#scale-in", "0.2")
+    a, b = float(page.input_value("#a")), float(page.input_value("#b"))
+    assert a * b == pytest.approx(0.04, rel=1e-5) and a / b == pytest.approx(0.15 / 0.09, rel=1e-5)
     assert errors == []
 
 
@@ -122,6 +130,20 @@ def test_infeasible_sample_shows_its_reason(browser, live, run_main):
     assert "bad" in page.get_attribute("#feasibility", "class")
     assert page.locator("#plan-svg rect.infeasible").count() == plan["feasible"].count(False)
     assert "hip" in page.text_content("#plan-text")
+
+
+def test_infeasible_muscle_set_shows_the_plans_reason(browser, live, run_main):
+    page, _ = _open(browser, live)
+    before = _updates(page)
+    page.select_option("#leg", "biarticular")
+    _settle(page, before)
+    for box, value in (("#b", "0.03"), ("#a", "0.3"), ("#theta", "0")):
+        _change(page, box, value)
+    plan = _cli_json(run_main, "plan", "--leg", "biarticular", "--a=0.3", "--b=0.03",
+                     "--theta-e-deg=0")
+    assert plan["feasible"][0] is False
+    why = next(r["why"] for r in plan["infeasible"] if r["samples"][0] == 0)
+    assert page.text_content("#feasibility") == f"infeasible: {plan['reason'][0]}: {why}"
 
 
 def test_bad_value_is_refused_with_the_commands_message(browser, live, run_main):

@@ -11,11 +11,14 @@ flag without a value (``--ignore-limits``) takes ``1``/``true``/empty or
 one given at start-up), never a path.  Flags that read or write files
 (``--schedule``, ``--out``) and ``--strict`` (an exit status) are not keys.
 
-Three page helpers are not commands: ``/api/legs`` (the legs offered),
-``/api/leg-info`` (a leg's muscles, pressure bounds, joint limits) and
+Four page helpers are not commands: ``/api/legs`` (the legs offered),
+``/api/leg-info`` (a leg's muscles, pressure bounds, joint limits),
 ``/api/geometry`` (joint and muscle attachment points at a posture, for the
 drawing: :func:`pamleg.kinematics.leg_points`,
-:func:`pamleg.geometry.paths.attachment_points`).
+:func:`pamleg.geometry.paths.attachment_points`) and ``/api/foot-ellipse``
+(the keys of ``stiffness``: the foot ellipse its ``K_q`` gives, Eq. 16 with
+the coupling kept, :func:`pamleg.ellipse.foot_stiffness_from_joint` and
+:func:`pamleg.ellipse.ellipse_from_stiffness`).
 """
 
 from __future__ import annotations
@@ -28,19 +31,22 @@ from typing import Any
 
 from ..cli import MODULES, CommandLineError, command_parser, one_line
 from ..cli._common import json_object, posture_from_args, ranged
+from ..ellipse import ellipse_from_stiffness, foot_stiffness_from_joint
 from ..errors import PamlegError
 from ..geometry.paths import attachment_points, path_arrays
-from ..kinematics import leg_points
+from ..kinematics import jacobian, leg_points, require_regular
 from ..leg import SHIPPED_LEGS, Leg, shipped_leg
 from ..model.ranges import POSTURE_DEG
 
-__all__ = ["API_COMMANDS", "EXCLUDED_FLAGS", "Api", "ApiError", "Endpoint"]
+__all__ = ["API_COMMANDS", "EXCLUDED_FLAGS", "HELPERS", "Api", "ApiError", "Endpoint"]
 
 #: Commands served as ``/api/<command>`` (the issue's contract: at least these).
 API_COMMANDS = ("stiffness", "ellipse-to-joint", "joint-to-ellipse", "plan", "realisable")
 #: Long flags that are not query keys: files (``--schedule``, ``--out``), the exit status
 #: (``--strict``), the output form (``--json``, ``--help``); ``leg`` is handled by name.
 EXCLUDED_FLAGS = frozenset({"help", "json", "out", "schedule", "strict", "leg"})
+#: Page helpers, not commands.
+HELPERS = ("legs", "leg-info", "geometry", "foot-ellipse")
 _TRUE, _FALSE = frozenset({"", "1", "true"}), frozenset({"0", "false"})
 
 
@@ -262,6 +268,8 @@ class Api:
             if endpoint == "leg-info":
                 self._only(endpoint, query, ("leg",))
                 return self._leg_info(self.leg(query, endpoint))
+            if endpoint == "foot-ellipse":
+                return self._foot_ellipse(self.leg(query, endpoint), query)
             if endpoint == "geometry":
                 self._only(endpoint, query, ("leg", "knee_deg", "hip_deg", "ignore_limits"))
                 return self._geometry(self.leg(query, endpoint), query)
@@ -270,8 +278,7 @@ class Api:
         except PamlegError as exc:
             raise ApiError(400, f"pamleg: error: {one_line(str(exc))}") from None
         raise ApiError(404, f"pamleg: error: no endpoint /api/{one_line(endpoint)}; the "
-                            "endpoints are " + ", ".join([*API_COMMANDS, "legs", "leg-info",
-                                                          "geometry"]))
+                            "endpoints are " + ", ".join([*API_COMMANDS, *HELPERS]))
 
     @staticmethod
     def _only(endpoint: str, query: Sequence[tuple[str, str]], keys: Sequence[str]) -> None:
@@ -295,6 +302,19 @@ class Api:
             "has_takeoff": leg.takeoff is not None,
         }
         return json_object(out)
+
+    def _foot_ellipse(self, leg: Leg, query: Sequence[tuple[str, str]]) -> dict[str, Any]:
+        ep = self.endpoints["stiffness"]
+        # the keys, values and messages of `stiffness`
+        args = command_parser("stiffness", raising=True).parse_args(ep.argv(query))
+        K_q = ep.json_object(args, leg)["K_q"]                           # same as /api/stiffness
+        knee, hip = posture_from_args(args, leg)
+        require_regular(leg.segments, knee)
+        K_F = foot_stiffness_from_joint(jacobian(leg.segments, knee, hip), K_q)  # Eq. (16)
+        e = ellipse_from_stiffness(K_F)
+        return json_object({"K_q": K_q, "K_F": K_F, "a": e.a, "b": e.b, "theta_e": e.theta_e,
+                            "positive_definite": bool(e.positive_definite)},
+                           ("a", "b", "theta_e"))
 
     @staticmethod
     def _geometry(leg: Leg, query: Sequence[tuple[str, str]]) -> dict[str, Any]:

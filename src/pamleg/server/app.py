@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import json
 import sys
-import threading
 import traceback
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -62,6 +61,9 @@ class _Handler(BaseHTTPRequestHandler):
     server_version = "pamleg-explore"
     sys_version = ""
     protocol_version = "HTTP/1.1"
+    # headers and body go out as two writes: without TCP_NODELAY a kept-alive
+    # connection waits for the delayed ACK (about 40 ms) between them
+    disable_nagle_algorithm = True
 
     # ------------------------------------------------------------------ plumbing
     def _send(self, status: int, body: bytes, content_type: str) -> None:
@@ -128,8 +130,7 @@ class _Handler(BaseHTTPRequestHandler):
             return self._refuse(400, "pamleg: error: the query is not valid (percent-encoded "
                                      "UTF-8 key=value pairs, at most 64)")
         try:
-            with self.server.compute_lock:
-                obj = self.server.api.answer(endpoint, pairs)
+            obj = self.server.api.answer(endpoint, pairs)
             body = json.dumps(obj, allow_nan=False).encode("utf-8")
         except ApiError as exc:
             return self._refuse(exc.status, exc.line)
@@ -162,7 +163,6 @@ class ExploreServer(ThreadingHTTPServer):
 
     def __init__(self, address: tuple[str, int], api: Api, *, verbose: bool = False):
         self.api, self.verbose = api, verbose
-        self.compute_lock = threading.Lock()
         super().__init__(address, _Handler)
         port = self.server_address[1]
         #: Host headers answered: the loopback names, or any when serving beyond loopback.

@@ -91,13 +91,20 @@
     const t0 = performance.now();
     const needPlan = st.needPlan; st.needPlan = false;
     try {
-      if (needPlan || !st.plan) await refreshPlan();
-      await refreshPosture();
-      showMessage("");
+      let planError = null, planP = Promise.resolve();
+      if (needPlan || (!st.plan && mode() === "takeoff")) {
+        planP = refreshPlan().catch((e) => {
+          if (!(e instanceof ApiError) || mode() === "takeoff") throw e;
+          planError = e.message;  // a free posture needs no plan
+        });
+      }
+      await refreshPosture(planP);
+      showMessage(planError);
       document.body.dataset.updateMs = (performance.now() - t0).toFixed(1);
     } catch (e) {
       if (!(e instanceof ApiError)) throw e;
       showMessage(e.message);
+      if (!st.plan) $("plan-svg").innerHTML = "";
     } finally {
       st.busy = false;
       document.body.dataset.busy = st.again ? "1" : "0";
@@ -114,12 +121,14 @@
     setupPressures();
     setupPosture();
     st.plan = null;
+    st.motion = null;  // the take-off's samples: the same for every ellipse of a leg
   }
   async function refreshPlan() {
     st.plan = null;
     for (const id of ["a", "b", "theta"]) $(id).classList.remove("invalid");
     try {
       st.plan = await api("plan", ellipseParams());
+      st.motion = { t: st.plan.t, knee: st.plan.posture.knee, hip: st.plan.posture.hip };
     } catch (e) {
       const m = /argument --(a|b|theta-e-deg)\b/.exec(e.message);
       if (m) $({ a: "a", b: "b", "theta-e-deg": "theta" }[m[1]]).classList.add("invalid");
@@ -129,8 +138,9 @@
     tr.max = String(n - 1);
     if (Number(tr.value) > n - 1) tr.value = String(n - 1);
     const a = Number($("a").value), b = Number($("b").value);
-    $("scale").textContent = fmt(Math.sqrt(a * b));
-    $("scale").dataset.value = String(Math.sqrt(a * b));
+    const sc = Math.sqrt(a * b);
+    if (document.activeElement !== $("scale-in")) $("scale-in").value = String(Number(sc.toPrecision(4)));
+    if (document.activeElement !== $("scale-range")) $("scale-range").value = String(sc);
   }
   function sample() { return Number($("time").value); }
   function plannedPressures(i) {  // MPa, by muscle name
@@ -141,39 +151,49 @@
     }
     return out;
   }
-  async function refreshPosture() {
+  async function refreshPosture(planP) {
     const takeoff = mode() === "takeoff";
+    if (takeoff && !st.motion) await planP;
     const i = sample();
     let knee, hip;
-    if (takeoff) {
-      knee = deg(st.plan.posture.knee[i]); hip = deg(st.plan.posture.hip[i]);
-      $("time-out").textContent = `${fmt(st.plan.t[i])}`;
-      $("time-out").dataset.value = String(st.plan.t[i]);
+    if (takeoff) {  // the take-off's posture does not depend on the ellipse: no need to wait
+      knee = deg(st.motion.knee[i]); hip = deg(st.motion.hip[i]);
+      $("time-out").textContent = `${fmt(st.motion.t[i])}`;
+      $("time-out").dataset.value = String(st.motion.t[i]);
     } else {
       knee = $("knee").value.trim(); hip = $("hip").value.trim();
     }
     const posture = [["knee_deg", String(knee)], ["hip_deg", String(hip)]];
     if (takeoff) posture.push(["ignore_limits", "1"]);
-    const forward = $("forward").checked || !takeoff;
+    const a = Number($("a").value), b = Number($("b").value);
+    const early = Promise.all([
+      api("ellipse-to-joint", [...ellipseParams(), ...posture]),
+      api("geometry", posture),
+      api("realisable", [...posture, ["scale", String(Math.sqrt(a * b))]]),
+    ]);
+    early.catch(() => {});  // awaited below, after the plan
+    await planP;
+    const forward = $("forward").checked || !takeoff || !st.plan;
     const pressures = forward ? Object.fromEntries(st.info.muscle_names.map((n) => [n, $(`p-${n}`).value.trim()]))
       : plannedPressures(i);
     const pArgs = Object.entries(pressures).filter(([, v]) => v !== null).map(([n, v]) => ["pressure", `${n}=${v}`]);
-    const a = Number($("a").value), b = Number($("b").value);
-    const [e2j, geo, stiff, real] = await Promise.all([
-      api("ellipse-to-joint", [...ellipseParams(), ...posture]),
-      api("geometry", posture),
+    const [stiff, foot] = await Promise.all([
       api("stiffness", [...posture, ...pArgs]),
-      api("realisable", [...posture, ["scale", String(Math.sqrt(a * b))]]),
+      forward ? api("foot-ellipse", [...posture, ...pArgs]) : Promise.resolve(null),
     ]);
-    drawLeg(geo, stiff, takeoff && !forward ? i : null);
-    showNumbers({ takeoff, forward, i, knee, hip, e2j, stiff });
+    const [e2j, geo, real] = await early;
+    // the realised ellipse: the plan's at this sample, or that of the pressures set
+    const realised = !forward ? { a: st.plan.realised.a[i], b: st.plan.realised.b[i],
+      theta_e: st.plan.realised.theta_e[i] } : foot;
+    drawLeg(geo, stiff, realised);
+    showNumbers({ takeoff, forward, i, knee, hip, e2j, stiff, realised });
     drawBars(pressures, stiff);
     drawRealisable(real, a, b);
-    drawPlan(takeoff ? i : null);
+    if (st.plan) drawPlan(takeoff ? i : null);
   }
 
   // ------------------------------------------------------------------ views
-  function drawLeg(geo, stiff, i) {
+  function drawLeg(geo, stiff, realised) {
     const svg = $("leg-svg"); svg.innerHTML = "";
     const a = Number($("a").value), b = Number($("b").value), th = Number($("theta").value);
     // fit every drawn point (joints, muscle ends, the ellipses' boxes) into the 400 x 400 box
@@ -182,7 +202,8 @@
     Object.values(geo.points).forEach((p) => add(p));
     Object.values(geo.muscles).forEach((m) => { add(m.origin); add(m.insertion); });
     add(geo.points.foot, Math.max(a, b));
-    if (i !== null && st.plan.realised.a[i] !== null) add(geo.points.foot, Math.max(st.plan.realised.a[i], st.plan.realised.b[i]));
+    const hasReal = realised && realised.a !== null && realised.b !== null;
+    if (hasReal) add(geo.points.foot, Math.max(realised.a, realised.b));
     add([0, 0.12]);
     const [xl, xh, yl, yh] = [Math.min(...xs), Math.max(...xs), Math.min(...ys), Math.max(...ys)];
     const s = Math.min(360 / (xh - xl), 350 / (yh - yl));  // px per m
@@ -216,9 +237,7 @@
       stroke: cls === "req" ? "#2563eb" : "#d97706", "stroke-width": 2 / s, "stroke-dasharray": dash,
       transform: `translate(${foot[0]} ${foot[1]}) rotate(${-thDeg})`, class: cls }, g);
     ell(a, b, th, "req", "none");
-    if (i !== null && st.plan.realised.a[i] !== null) {
-      ell(st.plan.realised.a[i], st.plan.realised.b[i], deg(st.plan.realised.theta_e[i]), "real", `${5 / s} ${3 / s}`);
-    }
+    if (hasReal) ell(realised.a, realised.b, deg(realised.theta_e), "real", `${5 / s} ${3 / s}`);
     const bar = 0.1 * s;  // a 10 cm scale bar
     el("line", { x1: 12, x2: 12 + bar, y1: 390, y2: 390, stroke: "#1d2430", "stroke-width": 2 }, svg);
     el("text", { x: 16 + bar, y: 394 }, svg, "10 cm");
@@ -227,23 +246,26 @@
     const { e2j, stiff } = o;
     const rows = [];
     rows.push(["posture", `knee ${num(Number(o.knee), "deg")}, hip ${num(Number(o.hip), "deg")}` +
-      (o.takeoff ? `, t ${num(st.plan.t[o.i], "s")}` : "")]);
+      (o.takeoff ? `, t ${num(st.motion.t[o.i], "s")}` : "")]);
     rows.push(["K<sub>q</sub> target (J<sup>T</sup>K<sub>F</sub>J)", `<span id="kq-target">${mat(e2j.K_q, "N m/rad")}</span>`]);
     rows.push(["k<sub>knee</sub>, k<sub>hip</sub>, coupling", `<span id="k-target">${num(e2j.k_knee, "")}, ${num(e2j.k_hip, "")}, ${num(e2j.coupling, "N m/rad")}</span>`]);
     rows.push(["K<sub>F</sub> requested", mat(e2j.K_F, "N/m")]);
-    if (o.takeoff && !o.forward) {
+    const r = o.realised;
+    const ellipseText = r.a === null || r.b === null ? `<span class="muted">none: K<sub>F</sub> is not positive definite</span>`
+      : `a ${num(r.a, "m")}, b ${num(r.b, "m")}, θe ${num(deg(r.theta_e), "deg")}`;
+    if (!o.forward) {
       rows.push(["K<sub>q</sub> realised (plan)", `<span id="kq-real">${mat(st.plan.K_q_realised[o.i], "N m/rad")}</span>`]);
-      const r = st.plan.realised;
-      rows.push(["realised ellipse", `a ${num(r.a[o.i], "m")}, b ${num(r.b[o.i], "m")}, θe ${num(r.theta_e[o.i] === null ? null : deg(r.theta_e[o.i]), "deg")}`]);
+      rows.push(["realised ellipse", `<span id="ellipse-real">${ellipseText}</span>`]);
       rows.push(["foot stiffness error", num(st.plan.error[o.i], "(relative)")]);
     } else {
       rows.push(["K<sub>q</sub> realised (pressures)", `<span id="kq-real">${mat(stiff.K_q, "N m/rad")}</span>`]);
-      rows.push(["realised ellipse", `<span class="muted">shown for planned pressures (take-off mode)</span>`]);
+      rows.push(["K<sub>F</sub> realised (Eq. 16)", mat(o.realised.K_F, "N/m")]);
+      rows.push(["realised ellipse", `<span id="ellipse-real">${ellipseText}</span>`]);
     }
     rows.push(["torque of the muscles", `knee ${num(stiff.torque[0], "")}, hip ${num(stiff.torque[1], "N m")}`]);
     $("numbers").tBodies[0].innerHTML = rows.map(([k, v]) => `<tr><td>${k}</td><td>${v}</td></tr>`).join("");
     const badge = $("feasibility");
-    if (o.takeoff && !o.forward) {
+    if (!o.forward) {
       const ok = st.plan.feasible[o.i];
       badge.className = "badge " + (ok ? "ok" : "bad");
       badge.textContent = ok ? "feasible" : `infeasible: ${reasonAt(o.i)}`;
@@ -253,10 +275,11 @@
       badge.textContent = bad.length ? `muscle state: ${bad.map(([n, m]) => `${n} ${m.state}`).join(", ")}` : "all muscles ok";
     }
   }
-  function reasonAt(i) {
+  function reasonAt(i) {  // the plan's reason label at sample i, and its run's explanation
     const r = st.plan.reason;
-    if (Array.isArray(r)) return r[i];
-    return Object.entries(r).filter(([, v]) => v[i] !== "ok").map(([j, v]) => `${j} ${v[i]}`).join(", ");
+    if (!Array.isArray(r)) return Object.entries(r).filter(([, v]) => v[i] !== "ok").map(([j, v]) => `${j} ${v[i]}`).join(", ");
+    const run = st.plan.infeasible.find((x) => x.samples && x.samples[0] <= i && i <= x.samples[1] && x.why);
+    return run ? `${r[i]}: ${run.why}` : r[i];
   }
   function drawBars(pressures, stiff) {
     const box = $("bars"); box.innerHTML = "";
@@ -293,7 +316,7 @@
     for (const t of [0, 45, 90, 135, 180]) el("text", { x: x0 + W * t / 180 - 8, y: y0 + H + 14 }, svg, `${t}`);
     for (const r of [1, (1 + rmax) / 2, rmax]) el("text", { x: x0 - 30, y: y0 + H - H * (r - 1) / (rmax - 1) + 4 }, svg, fmt(r, 3));
     el("text", { x: x0 + W / 2 - 30, y: y0 + H + 30 }, svg, "θe (deg)");
-    el("text", { x: 2, y: y0 + H / 2 + 4 }, svg, "a/b");
+    el("text", { x: 2, y: y0 + H / 2 + 24 }, svg, "a/b");
     const th = ((Number($("theta").value) % 180) + 180) % 180, ratio = a / b;
     if (ratio >= 1 && ratio <= rmax) {
       el("circle", { cx: x0 + W * th / 180, cy: y0 + H - H * (ratio - 1) / (rmax - 1), r: 5, fill: "none",
@@ -358,6 +381,18 @@
       $("theta").value = String(deg(st.info.study.theta_e));
     }
     link("a-range", "a"); link("b-range", "b"); link("theta-range", "theta");
+    const scaleBox = $("scale-in"), scaleRange = $("scale-range");
+    const rescale = (v) => {  // a, b = s sqrt(a/b), s / sqrt(a/b): the same shape, scaled
+      const a = Number($("a").value), b = Number($("b").value), sNew = Number(v);
+      if (!(a > 0 && b > 0 && sNew > 0)) { $("a").value = v; return changed("a"); }
+      const r = Math.sqrt(a / b);
+      $("a").value = String(Number((sNew * r).toPrecision(6)));
+      $("b").value = String(Number((sNew / r).toPrecision(6)));
+      $("a-range").value = $("a").value; $("b-range").value = $("b").value;
+      changed("a");
+    };
+    scaleRange.addEventListener("input", () => { scaleBox.value = scaleRange.value; rescale(scaleRange.value); });
+    scaleBox.addEventListener("change", () => rescale(scaleBox.value.trim()));
     link("knee-range", "knee"); link("hip-range", "hip");
     $("time").addEventListener("input", () => schedule(false));
     $("forward").addEventListener("change", () => schedule(false));
