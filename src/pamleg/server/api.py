@@ -30,7 +30,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..cli import MODULES, CommandLineError, command_parser, one_line
-from ..cli._common import json_object, posture_from_args, ranged
+from ..cli._common import json_object, leg_from_args, posture_from_args, ranged
 from ..ellipse import ellipse_from_stiffness, foot_stiffness_from_joint
 from ..errors import PamlegError
 from ..geometry.paths import attachment_points, path_arrays
@@ -163,8 +163,6 @@ class Api:
     """
 
     def __init__(self, leg: str | None = None):
-        from ..cli._common import leg_from_args
-
         self._start_arg = leg
         self.default_leg = leg_from_args(argparse.Namespace(leg=leg))
         self.default_label = "reference" if leg is None else leg

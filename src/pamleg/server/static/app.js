@@ -373,7 +373,10 @@
   async function start() {
     const legs = await api("legs", []);
     const sel = $("leg");
-    sel.innerHTML = legs.legs.map((n) => `<option value="${n}">${n}</option>`).join("");
+    for (const n of legs.legs) {  // a start-up leg's label is a file name: text, not HTML
+      const o = document.createElement("option");
+      o.value = n; o.textContent = n; sel.appendChild(o);
+    }
     sel.value = legs.default;
     await refreshLeg();
     if (st.info.study) {
