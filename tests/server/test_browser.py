@@ -159,6 +159,13 @@ def test_bad_value_is_refused_with_the_commands_message(browser, live, run_main)
     assert page.text_content("#message") == r.stderr.strip() and "10" in r.stderr
     _change(page, "#a", "0.15")
     assert not page.is_visible("#message")
+    # a free posture needs no plan: the message is the one of ellipse-to-joint
+    page.check("input[name=mode][value=free]")
+    _change(page, "#b", "-1")
+    r = run_main("ellipse-to-joint", "--a=0.15", "--b=-1", "--theta-e-deg=90",
+                 f"--knee-deg={page.input_value('#knee')}",
+                 f"--hip-deg={page.input_value('#hip')}", "--json")
+    assert r.returncode == 2 and page.text_content("#message") == r.stderr.strip()
 
 
 def test_leg_choice_redraws_every_muscle(browser, live, run_main):

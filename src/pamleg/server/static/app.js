@@ -166,12 +166,11 @@
     const posture = [["knee_deg", String(knee)], ["hip_deg", String(hip)]];
     if (takeoff) posture.push(["ignore_limits", "1"]);
     const a = Number($("a").value), b = Number($("b").value);
-    const early = Promise.all([
+    const early = Promise.allSettled([  // awaited below, after the plan
       api("ellipse-to-joint", [...ellipseParams(), ...posture]),
       api("geometry", posture),
       api("realisable", [...posture, ["scale", String(Math.sqrt(a * b))]]),
     ]);
-    early.catch(() => {});  // awaited below, after the plan
     await planP;
     const forward = $("forward").checked || !takeoff || !st.plan;
     const pressures = forward ? Object.fromEntries(st.info.muscle_names.map((n) => [n, $(`p-${n}`).value.trim()]))
@@ -181,7 +180,10 @@
       api("stiffness", [...posture, ...pArgs]),
       forward ? api("foot-ellipse", [...posture, ...pArgs]) : Promise.resolve(null),
     ]);
-    const [e2j, geo, real] = await early;
+    const settled = await early;  // the first refusal in this order is the one shown
+    const refused = settled.find((r) => r.status === "rejected");
+    if (refused) throw refused.reason;
+    const [e2j, geo, real] = settled.map((r) => r.value);
     // the realised ellipse: the plan's at this sample, or that of the pressures set
     const realised = !forward ? { a: st.plan.realised.a[i], b: st.plan.realised.b[i],
       theta_e: st.plan.realised.theta_e[i] } : foot;
