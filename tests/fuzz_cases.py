@@ -576,6 +576,11 @@ COMMANDS: dict[str, Command] = {
     # JSON nulls: no front member (best), an objective the base leg cannot reach (base)
     "design": Command(_f_design, leg=False, nulls=("best", "base.objectives.*", "base.reason"),
                       outputs=True, weight=0, seconds=30.0),
+    # issue 13: a server that serves until interrupted, so never run in-process here
+    # (weight 0, no flags drawn); its API runs the JSON functions of the commands above,
+    # whose flags are fuzzed through them, and tests/server/test_api.py checks each answer
+    # equals the command's --json and each refusal its one line.
+    "explore": Command(_f_none, json=False, weight=0),
 }
 
 
