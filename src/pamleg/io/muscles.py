@@ -19,6 +19,7 @@ import numpy as np
 
 from ..errors import ForceDataError, LegError
 from ..forcelaw import LAWS
+from ..geometry._extremes import CLOSEST, LONGEST, SHORTEST, path_extremes
 from ..geometry.paths import attachment_points, path_arrays
 from ..model import BODIES, JOINTS, Attachment, LawParams, Muscle, Spring
 from ..model import ranges as R
@@ -27,7 +28,8 @@ from .forcemap import force_map_from_data, read_force_data
 from .tables import Table
 
 __all__ = ["AXIS_CLEARANCE", "MAX_BRAID_DEG", "check_muscle_paths",
-           "check_no_tension_when_stretched", "check_taut_somewhere",
+           "check_no_tension_when_stretched", "check_path_extremes", "check_taut_somewhere",
+           "path_faults",
            "legacy_muscles", "read_muscles", "read_springs"]
 
 MAX_BRAID_DEG = 54.7  # at or above arctan(sqrt 2) the muscle cannot contract
@@ -388,56 +390,92 @@ def _segment_distance(o: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray
     return np.linalg.norm(po - s[..., None] * pq, axis=-1)
 
 
-class _PathMeasures:
-    """Length of one muscle and its clearance from the axes of the joints it spans."""
-
-    def __init__(self, geometry: Any, spans: tuple[str, ...], l2: float):
-        self.geometry, self.spans, self.l2 = geometry, spans, l2
-
-    def __call__(self, knee: np.ndarray, hip: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        pts = attachment_points(self.geometry, knee, hip)[..., :, 0, :]  # (..., 2 ends, 2)
-        p, q = pts[..., 0, :], pts[..., 1, :]
-        centres = {"hip": np.zeros_like(p),
-                   "knee": self.l2 * np.stack([-np.sin(hip), -np.cos(hip)], -1)}
-        gaps = np.stack([_segment_distance(centres[j], p, q) for j in self.spans])
-        return np.linalg.norm(q - p, axis=-1), gaps.min(axis=0)
-
-    def closest_axis(self, knee: float, hip: float) -> str:
-        """The spanned joint whose axis the path passes closest to at one posture."""
-        pts = attachment_points(self.geometry, knee, hip)[:, 0, :]
-        centres = {"hip": np.zeros(2),
-                   "knee": self.l2 * np.array([-np.sin(hip), -np.cos(hip)])}
-        return min(self.spans, key=lambda j: float(_segment_distance(centres[j], pts[0],
-                                                                      pts[1])))
+def _closest_axis(muscle: Muscle, l2: float, knee: float, hip: float) -> str:
+    """The spanned joint whose axis the path of `muscle` passes closest to at one posture."""
+    pts = attachment_points(path_arrays([muscle], l2), knee, hip)[:, 0, :]
+    centres = {"hip": np.zeros(2), "knee": l2 * np.array([-np.sin(hip), -np.cos(hip)])}
+    return min(muscle.joints, key=lambda j: float(_segment_distance(centres[j], pts[0],
+                                                                     pts[1])))
 
 
-def _extreme(measure: _PathMeasures, which: int, sign: float, grid: list[np.ndarray],
-             box: list[tuple[float, float]]) -> tuple[float, float, float]:
-    """Max (sign 1) or min (sign -1) of measure `which` over the box: value, knee, hip.
+def path_faults(value: np.ndarray, l0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Which paths break which rule of :func:`check_muscle_paths`, from their extremes.
 
-    The grid's extreme, refined by a bounded local search started there.
+    Parameters
+    ----------
+    value : ndarray, m, ``(..., M, 3)``
+        Longest, shortest length and closest clearance
+        (:func:`pamleg.geometry._extremes.path_extremes`).
+    l0 : ndarray, m, ``(..., M)``
+        Rest lengths.
+
+    Returns
+    -------
+    overstretched, coincide, through_axis : ndarray of bool, ``(..., M)``
+        Longer than ``l0 (1 + STRETCH_TOLERANCE)``; ends within
+        :data:`AXIS_CLEARANCE`; path closer than that to a spanned axis.
     """
-    from scipy.optimize import minimize  # only [[muscle]] legs pay for importing it
+    value = np.asarray(value, float)
+    return (value[..., LONGEST] > np.asarray(l0, float) * (1.0 + STRETCH_TOLERANCE),
+            value[..., SHORTEST] <= AXIS_CLEARANCE, value[..., CLOSEST] < AXIS_CLEARANCE)
 
-    values = measure(*grid)[which]
-    j = np.unravel_index(np.argmax(sign * values), values.shape)
-    x0 = np.array([grid[0][j], grid[1][j]])
-    res = minimize(lambda x: -sign * float(measure(x[0], x[1])[which]), x0,
-                   method="L-BFGS-B", bounds=box)
-    refined = -sign * float(res.fun)
-    if sign * refined > sign * float(values[j]):
-        return refined, float(res.x[0]), float(res.x[1])
-    return float(values[j]), float(x0[0]), float(x0[1])
+
+def check_path_extremes(source: str, table: str, muscle: Muscle, l2: float,
+                        value: np.ndarray, where: np.ndarray) -> None:
+    """The checks of :func:`check_muscle_paths` for one muscle, given its path's extremes.
+
+    Parameters
+    ----------
+    source : str
+    table : str
+        Table for the message (``'muscle[2] bi'``).
+    muscle : Muscle
+    l2 : float, m
+    value : ndarray, m, ``(3,)``
+        Longest, shortest length, closest clearance.
+    where : ndarray, rad, ``(3, 2)``
+        The (knee, hip) posture of each.
+
+    Raises
+    ------
+    LegError
+        Naming `table` and the key (``l0``, ``insertion``, ``origin``).
+    """
+    overstretched, coincide, through_axis = path_faults(value[None], [muscle.l0])
+    longest, shortest, closest = (float(v) for v in value)
+    deg = np.degrees(np.asarray(where, float))
+    if overstretched[0]:
+        kq, hq = deg[LONGEST]
+        raise LegError(source, table, "l0",
+                       f"the PAM cannot reach its attachment points: it must span "
+                       f"{longest:.4g} m at knee {kq:.1f} deg, hip {hq:.1f} deg but rest "
+                       f"length {muscle.l0:g} m stretches to at most "
+                       f"{muscle.l0 * (1 + STRETCH_TOLERANCE):.4g} m")
+    if coincide[0]:
+        kq, hq = deg[SHORTEST]
+        raise LegError(source, table, "insertion",
+                       f"the attachment points coincide (within {shortest:.2g} m) at knee "
+                       f"{kq:.1f} deg, hip {hq:.1f} deg")
+    if through_axis[0]:
+        kq, hq = deg[CLOSEST]
+        axis = _closest_axis(muscle, l2, *(float(x) for x in where[CLOSEST]))
+        raise LegError(source, table, "origin",
+                       f"the path passes {closest * 1e3:.2g} mm from the {axis} axis at knee "
+                       f"{kq:.1f} deg, hip {hq:.1f} deg (it must clear every joint it spans "
+                       f"by {AXIS_CLEARANCE * 1e3:g} mm)")
+    check_taut_somewhere(source, table, muscle, shortest, longest)
+    check_no_tension_when_stretched(source, table, muscle, longest)
 
 
 def check_muscle_paths(source: str, muscles: Sequence[Muscle], l2: float,
                        limits: Mapping[str, tuple[float, float]]) -> None:
     """Every muscle must reach its attachments and clear the joint axes over the joint range.
 
-    Over the whole box of joint limits (a grid, refined by a bounded local
-    search from its worst point) a muscle must not be longer than
-    ``l0 (1 + STRETCH_TOLERANCE)``, its ends must not meet, and its path must
-    stay :data:`AXIS_CLEARANCE` away from the axis of every joint it spans.
+    Over the whole box of joint limits (the extremes of
+    :func:`pamleg.geometry._extremes.path_extremes`, to 1e-9 m) a muscle must
+    not be longer than ``l0 (1 + STRETCH_TOLERANCE)``, its ends must not meet,
+    and its path must stay :data:`AXIS_CLEARANCE` away from the axis of every
+    joint it spans; it must be taut somewhere (:func:`check_taut_somewhere`).
 
     Parameters
     ----------
@@ -452,36 +490,9 @@ def check_muscle_paths(source: str, muscles: Sequence[Muscle], l2: float,
     LegError
         Naming ``muscle[i] name`` and the key (``l0``, ``origin``).
     """
+    geometry = path_arrays(muscles, l2)
+    value, where = path_extremes(geometry.body, geometry.local[None], [l2],
+                                 [[limits["knee"], limits["hip"]]])
     for i, m in enumerate(muscles, start=1):
-        spans = m.joints
-        box = [limits[j] if j in spans else (limits[j][0], limits[j][0]) for j in JOINTS]
-        n = {1: 2001, 2: 201}[len(spans)]
-        axes = [np.linspace(lo, hi, n if hi > lo else 1) for lo, hi in box]
-        grid = np.meshgrid(*axes, indexing="ij")
-        measure = _PathMeasures(path_arrays([m], l2), spans, l2)
-        table = f"muscle[{i}] {m.name}"
-
-        def worst(which: int, sign: float, measure=measure, grid=grid, box=box):
-            return _extreme(measure, which, sign, grid, box)
-
-        longest, kq, hq = worst(0, 1.0)
-        if longest > m.l0 * (1.0 + STRETCH_TOLERANCE):
-            raise LegError(source, table, "l0",
-                           f"the PAM cannot reach its attachment points: it must span "
-                           f"{longest:.4g} m at knee {math.degrees(kq):.1f} deg, hip "
-                           f"{math.degrees(hq):.1f} deg but rest length {m.l0:g} m stretches "
-                           f"to at most {m.l0 * (1 + STRETCH_TOLERANCE):.4g} m")
-        shortest, kq, hq = worst(0, -1.0)
-        if shortest <= AXIS_CLEARANCE:
-            raise LegError(source, table, "insertion",
-                           f"the attachment points coincide (within {shortest:.2g} m) at knee "
-                           f"{math.degrees(kq):.1f} deg, hip {math.degrees(hq):.1f} deg")
-        closest, kq, hq = worst(1, -1.0)
-        if closest < AXIS_CLEARANCE:
-            raise LegError(source, table, "origin",
-                           f"the path passes {closest * 1e3:.2g} mm from the "
-                           f"{measure.closest_axis(kq, hq)} axis at knee "
-                           f"{math.degrees(kq):.1f} deg, hip {math.degrees(hq):.1f} deg (it must "
-                           f"clear every joint it spans by {AXIS_CLEARANCE * 1e3:g} mm)")
-        check_taut_somewhere(source, table, m, shortest, longest)
-        check_no_tension_when_stretched(source, table, m, longest)
+        check_path_extremes(source, f"muscle[{i}] {m.name}", m, l2, value[0, i - 1],
+                            where[0, i - 1])

@@ -1,0 +1,407 @@
+"""Extremes of muscle paths over the box of joint limits, batched over candidate legs (numba).
+
+For every candidate ``c`` and muscle ``m``: the longest and the shortest
+length ``l = |P_ins - P_org|`` of the straight path (frames of
+:mod:`pamleg.geometry.paths`) and its closest clearance from the axis of a
+joint it spans (the distance from the axis to the segment between the two
+ends), each with the posture where it occurs, over the box of joint limits.
+This is what the leg reader checks (:func:`pamleg.io.muscles.check_muscle_paths`)
+and what a design search checks for every candidate.
+
+Method.  A mono-articular muscle's measures depend on the one joint it spans
+(the other is held at its lower limit, where the posture is reported): a grid
+of :data:`GRID_1D` points, then a golden-section search on the two grid
+intervals beside the grid's extreme, to :data:`STEP_TOL` rad.  A bi-articular
+muscle's: a :data:`GRID_2D` x :data:`GRID_2D` grid, then a pattern search
+(the eight compass and diagonal neighbours, the step halved when none
+improves, kept inside the box so that extremes on an edge or at a corner are
+found too) down to :data:`STEP_TOL` rad.  The refined value replaces the
+grid's only if it is better.  ``tests/test_extremes.py`` checks the values
+against a dense grid refined by SciPy's L-BFGS-B on random geometries to
+1e-9 m.
+
+The kernel is plain Python compiled by numba on first use (``cache=True``);
+without numba (or with ``PAMLEG_NO_NUMBA`` set) the same functions run in the
+interpreter, giving the same numbers, slowly (the "twin" of
+``tests/test_extremes.py``).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import types
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .. import _kernels as base
+
+__all__ = ["CLOSEST", "GRID_1D", "GRID_2D", "LONGEST", "NEAR_ZERO", "SHORTEST", "SMOOTH_TOL",
+           "STEP_TOL", "path_extremes"]
+
+#: Grid points along the one joint a mono-articular muscle spans.
+GRID_1D = 33
+#: Grid points per joint for a bi-articular muscle.
+GRID_2D = 11
+#: The refinement stops when its step (rad) is below this where the measure is
+#: smooth (further than :data:`NEAR_ZERO` from zero) ...
+SMOOTH_TOL = 1e-5
+#: ... and below this near zero, where it may have a corner.
+STEP_TOL = 1e-11
+#: Values (m) within this of zero are refined to :data:`STEP_TOL`.
+NEAR_ZERO = 1e-4
+#: Indices of the extremes on the last-but-one axis of :func:`path_extremes`'s results.
+LONGEST, SHORTEST, CLOSEST = 0, 1, 2
+
+_GOLD = 0.5 * (math.sqrt(5.0) - 1.0)
+
+
+def _point(b, u, v, l2, sh, ch, ss, cs):  # pragma: no cover - compiled
+    """World (x, y) of the point (along u, across v) of body b (trunk 0, thigh 1, shank 2)."""
+    if b == 0:  # a = (0, -1), c = (1, 0)
+        return v, -u
+    if b == 1:  # a = (-sin h, -cos h), c = (cos h, -sin h)
+        return -u * sh + v * ch, -u * ch - v * sh
+    return (-l2 * sh - u * ss + v * cs, -l2 * ch - u * cs - v * ss)
+
+
+def _seg_dist(ox, oy, px, py, qx, qy):  # pragma: no cover - compiled
+    """Distance from (ox, oy) to the segment (px, py)-(qx, qy)."""
+    dx, dy = qx - px, qy - py
+    wx, wy = ox - px, oy - py
+    s = (wx * dx + wy * dy) / max(dx * dx + dy * dy, 1e-300)
+    s = min(max(s, 0.0), 1.0)
+    ex, ey = wx - s * dx, wy - s * dy
+    return math.sqrt(ex * ex + ey * ey)
+
+
+def _measures(b0, u0, v0, b1, u1, v1, l2, knee_axis, hip_axis, knee, hip):  # pragma: no cover
+    """Length and clearance from the spanned joints' axes at one posture (m)."""
+    sh, ch = base._sincos(hip)
+    ss, cs = base._sincos(knee + hip)
+    px, py = _point(b0, u0, v0, l2, sh, ch, ss, cs)
+    qx, qy = _point(b1, u1, v1, l2, sh, ch, ss, cs)
+    dx, dy = qx - px, qy - py
+    gap = 1e300
+    if hip_axis:
+        gap = min(gap, _seg_dist(0.0, 0.0, px, py, qx, qy))
+    if knee_axis:
+        gap = min(gap, _seg_dist(-l2 * sh, -l2 * ch, px, py, qx, qy))
+    return math.sqrt(dx * dx + dy * dy), gap
+
+
+def _signed(geo, axes, knee, hip, e):  # pragma: no cover - compiled
+    """Extreme e's objective at one posture: the length, minus the length, minus the gap."""
+    b0, u0, v0, b1, u1, v1, l2 = geo
+    length, gap = _measures(b0, u0, v0, b1, u1, v1, l2, axes[0], axes[1], knee, hip)
+    if e == 0:
+        return length
+    if e == 1:
+        return -length
+    return -gap
+
+
+def _done(step, value):  # pragma: no cover - compiled
+    """True when a refinement of step `step` (rad) at signed value `value` (m) may stop.
+
+    Away from zero both measures are continuously differentiable with bounded
+    curvature, so a step of :data:`SMOOTH_TOL` leaves an error of order
+    ``SMOOTH_TOL**2`` m; only at zero (ends meeting, a path through an axis)
+    can the measure have a corner, where the error is of order the step: there
+    the refinement goes on to :data:`STEP_TOL`.
+    """
+    return step <= STEP_TOL or (step <= SMOOTH_TOL and abs(value) > NEAR_ZERO)
+
+
+def _golden(geo, axes, fixed, j, e, a, b):  # pragma: no cover - compiled
+    """Golden-section search for the max of extreme e's objective along joint j on [a, b]."""
+    x1 = b - _GOLD * (b - a)
+    x2 = a + _GOLD * (b - a)
+    if j == 0:
+        f1, f2 = _signed(geo, axes, x1, fixed, e), _signed(geo, axes, x2, fixed, e)
+    else:
+        f1, f2 = _signed(geo, axes, fixed, x1, e), _signed(geo, axes, fixed, x2, e)
+    while not _done(b - a, max(f1, f2)):
+        if f1 >= f2:
+            b, x2, f2 = x2, x1, f1
+            x1 = b - _GOLD * (b - a)
+            f1 = (_signed(geo, axes, x1, fixed, e) if j == 0
+                  else _signed(geo, axes, fixed, x1, e))
+        else:
+            a, x1, f1 = x1, x2, f2
+            x2 = a + _GOLD * (b - a)
+            f2 = (_signed(geo, axes, x2, fixed, e) if j == 0
+                  else _signed(geo, axes, fixed, x2, e))
+    if f1 >= f2:
+        return f1, x1
+    return f2, x2
+
+
+def _bi_length2(geo, h, klo, khi, e):  # pragma: no cover - compiled
+    """Extreme of the squared length of a trunk-shank muscle over the knee at hip `h`.
+
+    With ``D = T - K(h)`` (trunk end minus the knee) and the shank end at
+    ``(u, v)``, ``l^2 = |D|^2 + u^2 + v^2 - 2 rho cos(phi - alpha)`` with
+    ``phi = knee + hip`` (frames of :mod:`pamleg.geometry.paths`), so the
+    longest (e 0) or shortest (e 1) over ``phi`` in ``[klo + h, khi + h]``
+    is at ``alpha + pi`` or ``alpha`` (mod 2 pi) if that lies inside, else
+    at an end.  Returns (signed ``l^2``: ``+l^2`` for e 0, ``-l^2`` for e 1, knee).
+    """
+    b0, u0, v0, b1, u1, v1, l2 = geo
+    if b0 == 0:
+        tu, tv, u, v = u0, v0, u1, v1
+    else:
+        tu, tv, u, v = u1, v1, u0, v0
+    sh, ch = base._sincos(h)
+    dx, dy = tv + l2 * sh, -tu + l2 * ch          # trunk point (v, -u) minus the knee
+    A = -u * dx - v * dy                          # D . (u a_s + v c_s) = A sin phi + B cos phi
+    B = v * dx - u * dy
+    total = dx * dx + dy * dy + u * u + v * v
+    rho = math.sqrt(A * A + B * B)
+    alpha = math.atan2(A, B)
+    sign = 1.0 if e == 0 else -1.0
+    star = alpha + math.pi if e == 0 else alpha
+    plo, phi_hi = klo + h, khi + h
+    star += 2.0 * math.pi * math.ceil((plo - star) / (2.0 * math.pi))
+    if star <= phi_hi:
+        return sign * (total + 2.0 * sign * rho), star - h
+    s_lo, c_lo = base._sincos(plo)
+    s_hi, c_hi = base._sincos(phi_hi)
+    lo_val = total - 2.0 * (A * s_lo + B * c_lo)
+    hi_val = total - 2.0 * (A * s_hi + B * c_hi)
+    if sign * lo_val >= sign * hi_val:
+        return sign * lo_val, klo
+    return sign * hi_val, khi
+
+
+def _golden_bi(geo, klo, khi, e, a, b):  # pragma: no cover - compiled
+    """Golden-section search over the hip on [a, b] of :func:`_bi_length2`: (value, knee, hip)."""
+    x1 = b - _GOLD * (b - a)
+    x2 = a + _GOLD * (b - a)
+    f1, k1 = _bi_length2(geo, x1, klo, khi, e)
+    f2, k2 = _bi_length2(geo, x2, klo, khi, e)
+    while not _done(b - a, math.sqrt(abs(max(f1, f2)))):
+        if f1 >= f2:
+            b, x2, f2, k2 = x2, x1, f1, k1
+            x1 = b - _GOLD * (b - a)
+            f1, k1 = _bi_length2(geo, x1, klo, khi, e)
+        else:
+            a, x1, f1, k1 = x1, x2, f2, k2
+            x2 = a + _GOLD * (b - a)
+            f2, k2 = _bi_length2(geo, x2, klo, khi, e)
+    if f1 >= f2:
+        return f1, k1, x1
+    return f2, k2, x2
+
+
+def _pattern(geo, axes, e, k, h, fk, box, step_k, step_h):  # pragma: no cover - compiled
+    """Pattern search for the max of extreme e's objective over the box from (k, h).
+
+    The four compass neighbours first, the four diagonal ones only when none
+    of those improves; the step is halved when none of the eight does.
+    """
+    klo, khi, hlo, hhi = box
+    while not _done(max(step_k, step_h), fk):
+        best, bk, bh = fk, k, h
+        for d in range(8):
+            if d == 4 and best > fk:
+                break
+            dk = (1.0, -1.0, 0.0, 0.0, 1.0, 1.0, -1.0, -1.0)[d]
+            dh = (0.0, 0.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0)[d]
+            tk = min(max(k + dk * step_k, klo), khi)
+            th = min(max(h + dh * step_h, hlo), hhi)
+            val = _signed(geo, axes, tk, th, e)
+            if val > best:
+                best, bk, bh = val, tk, th
+        if best > fk:
+            fk, k, h = best, bk, bh
+        else:
+            step_k *= 0.5
+            step_h *= 0.5
+    return fk, k, h
+
+
+def _kernel(body, local, l2, limits, n1, n2, out_value, out_where):  # pragma: no cover
+    """Fill out_value (C, M, 3) and out_where (C, M, 3, 2) (see path_extremes)."""
+    C = local.shape[0]
+    M = body.shape[1]
+    for c in range(C):
+        L2 = l2[c]
+        klo, khi = limits[c, 0, 0], limits[c, 0, 1]
+        hlo, hhi = limits[c, 1, 0], limits[c, 1, 1]
+        for m in range(M):
+            b0, b1 = body[0, m], body[1, m]
+            geo = (b0, local[c, 0, m, 0], local[c, 0, m, 1], b1, local[c, 1, m, 0],
+                   local[c, 1, m, 1], L2)
+            lo_b, hi_b = min(b0, b1), max(b0, b1)
+            ka = hi_b == 2                    # thigh-shank or trunk-shank: the knee
+            ha = lo_b == 0                    # trunk-thigh or trunk-shank: the hip
+            axes = (ka, ha)
+            # the grid, once for the three extremes: best signed value and where
+            f0, f1, f2 = -1e300, -1e300, -1e300
+            if ka and ha:
+                # lengths: over the hip, each hip's extreme over the knee in closed form
+                sh_ = (hhi - hlo) / (n2 - 1)
+                i0, i1 = 0, 0
+                for i in range(n2):
+                    h = hlo + i * sh_ if i < n2 - 1 else hhi
+                    v0, _ = _bi_length2(geo, h, klo, khi, 0)
+                    v1, _ = _bi_length2(geo, h, klo, khi, 1)
+                    if v0 > f0:
+                        f0, i0 = v0, i
+                    if v1 > f1:
+                        f1, i1 = v1, i
+                for e in range(2):
+                    bi = i0 if e == 0 else i1
+                    h = hlo + bi * sh_ if bi < n2 - 1 else hhi
+                    best, bk = _bi_length2(geo, h, klo, khi, e)
+                    a = hlo + (bi - 1) * sh_ if bi > 0 else hlo
+                    b = hlo + (bi + 1) * sh_ if bi < n2 - 2 else hhi
+                    val, k, x = _golden_bi(geo, klo, khi, e, a, b)
+                    if val > best:
+                        best, bk, h = val, k, x
+                    length, _ = _measures(geo[0], geo[1], geo[2], geo[3], geo[4], geo[5], L2,
+                                          ka, ha, bk, h)
+                    out_value[c, m, e] = length
+                    out_where[c, m, e, 0] = bk
+                    out_where[c, m, e, 1] = h
+                # clearance: a grid, then a pattern search
+                sk = (khi - klo) / (n2 - 1)
+                shp = (hhi - hlo) / (n2 - 1)
+                w2k, w2h = klo, hlo
+                for i in range(n2):
+                    k = klo + i * sk if i < n2 - 1 else khi
+                    for jj in range(n2):
+                        h = hlo + jj * shp if jj < n2 - 1 else hhi
+                        _, gap = _measures(geo[0], geo[1], geo[2], geo[3], geo[4], geo[5],
+                                           L2, ka, ha, k, h)
+                        if -gap > f2:
+                            f2, w2k, w2h = -gap, k, h
+                fe, bk, bh = _pattern(geo, axes, 2, w2k, w2h, f2, (klo, khi, hlo, hhi),
+                                      0.5 * sk, 0.5 * shp)
+                out_value[c, m, 2] = -fe
+                out_where[c, m, 2, 0] = bk
+                out_where[c, m, 2, 1] = bh
+            else:
+                j = 0 if ka else 1
+                lo, hi = (klo, khi) if ka else (hlo, hhi)
+                fixed = hlo if ka else klo
+                step = (hi - lo) / (n1 - 1)
+                i0, i1, i2 = 0, 0, 0
+                for i in range(n1):
+                    x = lo + i * step if i < n1 - 1 else hi
+                    if ka:
+                        length, gap = _measures(geo[0], geo[1], geo[2], geo[3], geo[4],
+                                                geo[5], L2, ka, ha, x, fixed)
+                    else:
+                        length, gap = _measures(geo[0], geo[1], geo[2], geo[3], geo[4],
+                                                geo[5], L2, ka, ha, fixed, x)
+                    if length > f0:
+                        f0, i0 = length, i
+                    if -length > f1:
+                        f1, i1 = -length, i
+                    if -gap > f2:
+                        f2, i2 = -gap, i
+                for e in range(3):
+                    if e == 0:
+                        best, bi = f0, i0
+                    elif e == 1:
+                        best, bi = f1, i1
+                    else:
+                        best, bi = f2, i2
+                    bx = lo + bi * step if bi < n1 - 1 else hi
+                    a = lo + (bi - 1) * step if bi > 0 else lo
+                    b = lo + (bi + 1) * step if bi < n1 - 2 else hi
+                    val, x = _golden(geo, axes, fixed, j, e, a, b)
+                    if val > best:
+                        best, bx = val, x
+                    out_value[c, m, e] = best if e == 0 else -best
+                    out_where[c, m, e, j] = bx
+                    out_where[c, m, e, 1 - j] = fixed
+
+
+_ORIGINALS = {f.__name__: f for f in (_point, _seg_dist, _measures, _signed, _done, _golden,
+                                      _bi_length2, _golden_bi, _pattern, _kernel)}
+
+
+def _twin():  # noqa: ANN202
+    """The kernel as plain Python whose callees are the plain Python functions too."""
+    scope = dict(globals())
+    twins = {name: types.FunctionType(f.__code__, scope, name, f.__defaults__, f.__closure__)
+             for name, f in _ORIGINALS.items()}
+    scope.update(twins)
+    return twins["_kernel"]
+
+
+_lock = threading.Lock()
+_state: list[bool] = []
+
+
+def _compile() -> bool:
+    global _point, _seg_dist, _measures, _signed, _done, _golden, _bi_length2, _golden_bi
+    global _pattern, _kernel
+    with _lock:
+        if not _state:
+            if not base.available():
+                _state.append(False)
+            else:
+                from numba import njit
+
+                jit = base._JIT
+                _point = njit(**jit)(_point)
+                _seg_dist = njit(**jit)(_seg_dist)
+                _measures = njit(**jit)(_measures)
+                _signed = njit(**jit)(_signed)
+                _done = njit(**jit)(_done)
+                _golden = njit(**jit)(_golden)
+                _bi_length2 = njit(**jit)(_bi_length2)
+                _golden_bi = njit(**jit)(_golden_bi)
+                _pattern = njit(**jit)(_pattern)
+                _kernel = njit(**jit)(_kernel)
+                _state.append(True)
+        return _state[0]
+
+
+def path_extremes(body: ArrayLike, local: ArrayLike, l2: ArrayLike, limits: ArrayLike, *,
+                  compiled: bool = True) -> tuple[NDArray, NDArray]:
+    """Longest and shortest length and closest axis clearance of every muscle path.
+
+    Parameters
+    ----------
+    body : array_like of int, ``(2, M)``
+        Body index (:data:`pamleg.model.BODIES`) of each muscle's origin (row 0)
+        and insertion (row 1), shared by every candidate; the two differ.
+    local : array_like, m, ``(C, 2, M, 2)``
+        ``(along, across)`` of origin and insertion in their bodies' frames.
+    l2 : array_like, m, ``(C,)``
+        Thigh lengths.
+    limits : array_like, rad, ``(C, 2, 2)``
+        ``[c, joint, (lo, hi)]`` joint limits, joints (knee, hip), ``lo < hi``.
+    compiled : bool
+        Use the numba kernel when it is available (False: the same code run by
+        the interpreter, slowly; for tests).
+
+    Returns
+    -------
+    value : ndarray, m, ``(C, M, 3)``
+        ``[..., LONGEST]``, ``[..., SHORTEST]`` length and ``[..., CLOSEST]``
+        clearance of the path from the axis of every joint it spans.
+    where : ndarray, rad, ``(C, M, 3, 2)``
+        The (knee, hip) posture of each extreme; a joint the muscle does not
+        span is at its lower limit.
+    """
+    body = np.ascontiguousarray(body, dtype=np.int64)
+    local = np.ascontiguousarray(local, dtype=float)
+    l2 = np.ascontiguousarray(l2, dtype=float).reshape(-1)
+    limits = np.ascontiguousarray(limits, dtype=float)
+    C, M = local.shape[0], body.shape[1]
+    if local.shape != (C, 2, M, 2) or l2.shape != (C,) or limits.shape != (C, 2, 2):
+        raise ValueError(f"shapes: body (2, M), local (C, 2, M, 2), l2 (C,), limits "
+                         f"(C, 2, 2); got {body.shape}, {local.shape}, {l2.shape}, "
+                         f"{limits.shape}")
+    value = np.empty((C, M, 3))
+    where = np.empty((C, M, 3, 2))
+    kernel = _kernel if compiled and _compile() else _twin()
+    kernel(body, local, l2, limits, GRID_1D, GRID_2D, value, where)
+    return value, where
