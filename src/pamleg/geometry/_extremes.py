@@ -37,13 +37,17 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import _kernels as base
 
-__all__ = ["CLOSEST", "GRID_1D", "GRID_2D", "LONGEST", "NEAR_ZERO", "SHORTEST", "SMOOTH_TOL",
-           "STEP_TOL", "path_extremes"]
+__all__ = ["CLOSEST", "COARSE_STEP", "GRID_1D", "GRID_2D", "LONGEST", "NEAR_ZERO", "SHORTEST",
+           "SMOOTH_TOL", "STARTS", "STEP_TOL", "path_extremes"]
 
 #: Grid points along the one joint a mono-articular muscle spans.
 GRID_1D = 33
 #: Grid points per joint for a bi-articular muscle.
 GRID_2D = 11
+#: Refinements per extreme: from this many of the grid's best local extrema.
+STARTS = 3
+#: Every start's pattern search runs down to this step (rad), then only the best one goes on.
+COARSE_STEP = 1e-3
 #: The refinement stops when its step (rad) is below this where the measure is
 #: smooth (further than :data:`NEAR_ZERO` from zero) ...
 SMOOTH_TOL = 1e-5
@@ -165,7 +169,7 @@ def _bi_length2(geo, h, klo, khi, e):  # pragma: no cover - compiled
     plo, phi_hi = klo + h, khi + h
     star += 2.0 * math.pi * math.ceil((plo - star) / (2.0 * math.pi))
     if star <= phi_hi:
-        return sign * (total + 2.0 * sign * rho), star - h
+        return sign * (total + 2.0 * sign * rho), min(max(star - h, klo), khi)
     s_lo, c_lo = base._sincos(plo)
     s_hi, c_hi = base._sincos(phi_hi)
     lo_val = total - 2.0 * (A * s_lo + B * c_lo)
@@ -195,14 +199,16 @@ def _golden_bi(geo, klo, khi, e, a, b):  # pragma: no cover - compiled
     return f2, k2, x2
 
 
-def _pattern(geo, axes, e, k, h, fk, box, step_k, step_h):  # pragma: no cover - compiled
+def _pattern(geo, axes, e, k, h, fk, box, step_k, step_h, floor):  # pragma: no cover
     """Pattern search for the max of extreme e's objective over the box from (k, h).
 
     The four compass neighbours first, the four diagonal ones only when none
-    of those improves; the step is halved when none of the eight does.
+    of those improves; the step is halved when none of the eight does.  Stops
+    at step `floor` (0: at the tolerance of :func:`_done`); returns (value, k,
+    h, step_k, step_h) so that a search stopped early can be resumed.
     """
     klo, khi, hlo, hhi = box
-    while not _done(max(step_k, step_h), fk):
+    while max(step_k, step_h) > floor and not _done(max(step_k, step_h), fk):
         best, bk, bh = fk, k, h
         for d in range(8):
             if d == 4 and best > fk:
@@ -219,13 +225,56 @@ def _pattern(geo, axes, e, k, h, fk, box, step_k, step_h):  # pragma: no cover -
         else:
             step_k *= 0.5
             step_h *= 0.5
-    return fk, k, h
+    return fk, k, h, step_k, step_h
+
+
+def _insert(val, i, j, top_v, top_i, top_j):  # pragma: no cover - compiled
+    """Keep the STARTS best (value, i, j), best first."""
+    for r in range(STARTS):
+        if val > top_v[r]:
+            for q in range(STARTS - 1, r, -1):
+                top_v[q], top_i[q], top_j[q] = top_v[q - 1], top_i[q - 1], top_j[q - 1]
+            top_v[r], top_i[r], top_j[r] = val, i, j
+            return
+
+
+def _starts_1d(f, top_v, top_i, top_j):  # pragma: no cover - compiled
+    """The STARTS best discrete local maxima of f (n,) into top_*; -1 marks none."""
+    n = f.shape[0]
+    for r in range(STARTS):
+        top_v[r], top_i[r], top_j[r] = -math.inf, -1, 0
+    for i in range(n):
+        if (i == 0 or f[i] >= f[i - 1]) and (i == n - 1 or f[i] >= f[i + 1]):
+            _insert(f[i], i, 0, top_v, top_i, top_j)
+
+
+def _starts_2d(F, top_v, top_i, top_j):  # pragma: no cover - compiled
+    """The STARTS best discrete local maxima (8 neighbours) of F (n, n) into top_*."""
+    n0, n1 = F.shape
+    for r in range(STARTS):
+        top_v[r], top_i[r], top_j[r] = -math.inf, -1, 0
+    for i in range(n0):
+        for j in range(n1):
+            v = F[i, j]
+            peak = True
+            for di in range(-1, 2):
+                for dj in range(-1, 2):
+                    a, b = i + di, j + dj
+                    if 0 <= a < n0 and 0 <= b < n1 and F[a, b] > v:
+                        peak = False
+            if peak:
+                _insert(v, i, j, top_v, top_i, top_j)
 
 
 def _kernel(body, local, l2, limits, n1, n2, out_value, out_where):  # pragma: no cover
     """Fill out_value (C, M, 3) and out_where (C, M, 3, 2) (see path_extremes)."""
     C = local.shape[0]
     M = body.shape[1]
+    f1d = np.empty((3, max(n1, n2)))
+    F = np.empty((n2, n2))
+    top_v = np.empty(STARTS)
+    top_i = np.empty(STARTS, dtype=np.int64)
+    top_j = np.empty(STARTS, dtype=np.int64)
     for c in range(C):
         L2 = l2[c]
         klo, khi = limits[c, 0, 0], limits[c, 0, 1]
@@ -238,49 +287,61 @@ def _kernel(body, local, l2, limits, n1, n2, out_value, out_where):  # pragma: n
             ka = hi_b == 2                    # thigh-shank or trunk-shank: the knee
             ha = lo_b == 0                    # trunk-thigh or trunk-shank: the hip
             axes = (ka, ha)
-            # the grid, once for the three extremes: best signed value and where
-            f0, f1, f2 = -1e300, -1e300, -1e300
             if ka and ha:
                 # lengths: over the hip, each hip's extreme over the knee in closed form
                 sh_ = (hhi - hlo) / (n2 - 1)
-                i0, i1 = 0, 0
                 for i in range(n2):
                     h = hlo + i * sh_ if i < n2 - 1 else hhi
-                    v0, _ = _bi_length2(geo, h, klo, khi, 0)
-                    v1, _ = _bi_length2(geo, h, klo, khi, 1)
-                    if v0 > f0:
-                        f0, i0 = v0, i
-                    if v1 > f1:
-                        f1, i1 = v1, i
+                    f1d[0, i], _ = _bi_length2(geo, h, klo, khi, 0)
+                    f1d[1, i], _ = _bi_length2(geo, h, klo, khi, 1)
                 for e in range(2):
-                    bi = i0 if e == 0 else i1
-                    h = hlo + bi * sh_ if bi < n2 - 1 else hhi
-                    best, bk = _bi_length2(geo, h, klo, khi, e)
-                    a = hlo + (bi - 1) * sh_ if bi > 0 else hlo
-                    b = hlo + (bi + 1) * sh_ if bi < n2 - 2 else hhi
-                    val, k, x = _golden_bi(geo, klo, khi, e, a, b)
-                    if val > best:
-                        best, bk, h = val, k, x
+                    _starts_1d(f1d[e, :n2], top_v, top_i, top_j)
+                    best, bk, bh = -math.inf, klo, hlo
+                    for r in range(STARTS):
+                        bi = top_i[r]
+                        if bi < 0:
+                            break
+                        h = hlo + bi * sh_ if bi < n2 - 1 else hhi
+                        val, k = _bi_length2(geo, h, klo, khi, e)
+                        if val > best:
+                            best, bk, bh = val, k, h
+                        a = hlo + (bi - 1) * sh_ if bi > 0 else hlo
+                        b = hlo + (bi + 1) * sh_ if bi < n2 - 2 else hhi
+                        val, k, x = _golden_bi(geo, klo, khi, e, a, b)
+                        if val > best:
+                            best, bk, bh = val, k, x
                     length, _ = _measures(geo[0], geo[1], geo[2], geo[3], geo[4], geo[5], L2,
-                                          ka, ha, bk, h)
+                                          ka, ha, bk, bh)
                     out_value[c, m, e] = length
                     out_where[c, m, e, 0] = bk
-                    out_where[c, m, e, 1] = h
-                # clearance: a grid, then a pattern search
+                    out_where[c, m, e, 1] = bh
+                # clearance: a grid, then a pattern search from its best local minima
                 sk = (khi - klo) / (n2 - 1)
                 shp = (hhi - hlo) / (n2 - 1)
-                w2k, w2h = klo, hlo
                 for i in range(n2):
                     k = klo + i * sk if i < n2 - 1 else khi
                     for jj in range(n2):
                         h = hlo + jj * shp if jj < n2 - 1 else hhi
                         _, gap = _measures(geo[0], geo[1], geo[2], geo[3], geo[4], geo[5],
                                            L2, ka, ha, k, h)
-                        if -gap > f2:
-                            f2, w2k, w2h = -gap, k, h
-                fe, bk, bh = _pattern(geo, axes, 2, w2k, w2h, f2, (klo, khi, hlo, hhi),
-                                      0.5 * sk, 0.5 * shp)
-                out_value[c, m, 2] = -fe
+                        F[i, jj] = -gap
+                _starts_2d(F, top_v, top_i, top_j)
+                # every start down to COARSE_STEP, then the best one to the end
+                best, bk, bh, bsk, bsh = -math.inf, klo, hlo, sk, shp
+                for r in range(STARTS):
+                    i, jj = top_i[r], top_j[r]
+                    if i < 0:
+                        break
+                    k = klo + i * sk if i < n2 - 1 else khi
+                    h = hlo + jj * shp if jj < n2 - 1 else hhi
+                    fe, k, h, tk, th = _pattern(geo, axes, 2, k, h, top_v[r],
+                                                (klo, khi, hlo, hhi), 0.5 * sk, 0.5 * shp,
+                                                COARSE_STEP)
+                    if fe > best:
+                        best, bk, bh, bsk, bsh = fe, k, h, tk, th
+                best, bk, bh, _, _ = _pattern(geo, axes, 2, bk, bh, best, (klo, khi, hlo, hhi),
+                                              bsk, bsh, 0.0)
+                out_value[c, m, 2] = -best
                 out_where[c, m, 2, 0] = bk
                 out_where[c, m, 2, 1] = bh
             else:
@@ -288,7 +349,6 @@ def _kernel(body, local, l2, limits, n1, n2, out_value, out_where):  # pragma: n
                 lo, hi = (klo, khi) if ka else (hlo, hhi)
                 fixed = hlo if ka else klo
                 step = (hi - lo) / (n1 - 1)
-                i0, i1, i2 = 0, 0, 0
                 for i in range(n1):
                     x = lo + i * step if i < n1 - 1 else hi
                     if ka:
@@ -297,32 +357,29 @@ def _kernel(body, local, l2, limits, n1, n2, out_value, out_where):  # pragma: n
                     else:
                         length, gap = _measures(geo[0], geo[1], geo[2], geo[3], geo[4],
                                                 geo[5], L2, ka, ha, fixed, x)
-                    if length > f0:
-                        f0, i0 = length, i
-                    if -length > f1:
-                        f1, i1 = -length, i
-                    if -gap > f2:
-                        f2, i2 = -gap, i
+                    f1d[0, i], f1d[1, i], f1d[2, i] = length, -length, -gap
                 for e in range(3):
-                    if e == 0:
-                        best, bi = f0, i0
-                    elif e == 1:
-                        best, bi = f1, i1
-                    else:
-                        best, bi = f2, i2
-                    bx = lo + bi * step if bi < n1 - 1 else hi
-                    a = lo + (bi - 1) * step if bi > 0 else lo
-                    b = lo + (bi + 1) * step if bi < n1 - 2 else hi
-                    val, x = _golden(geo, axes, fixed, j, e, a, b)
-                    if val > best:
-                        best, bx = val, x
+                    _starts_1d(f1d[e, :n1], top_v, top_i, top_j)
+                    best, bx = -math.inf, lo
+                    for r in range(STARTS):
+                        bi = top_i[r]
+                        if bi < 0:
+                            break
+                        if top_v[r] > best:
+                            best, bx = top_v[r], lo + bi * step if bi < n1 - 1 else hi
+                        a = lo + (bi - 1) * step if bi > 0 else lo
+                        b = lo + (bi + 1) * step if bi < n1 - 2 else hi
+                        val, x = _golden(geo, axes, fixed, j, e, a, b)
+                        if val > best:
+                            best, bx = val, x
                     out_value[c, m, e] = best if e == 0 else -best
                     out_where[c, m, e, j] = bx
                     out_where[c, m, e, 1 - j] = fixed
 
 
 _ORIGINALS = {f.__name__: f for f in (_point, _seg_dist, _measures, _signed, _done, _golden,
-                                      _bi_length2, _golden_bi, _pattern, _kernel)}
+                                      _bi_length2, _golden_bi, _pattern, _insert, _starts_1d,
+                                      _starts_2d, _kernel)}
 
 
 def _twin():  # noqa: ANN202
@@ -340,7 +397,7 @@ _state: list[bool] = []
 
 def _compile() -> bool:
     global _point, _seg_dist, _measures, _signed, _done, _golden, _bi_length2, _golden_bi
-    global _pattern, _kernel
+    global _pattern, _insert, _starts_1d, _starts_2d, _kernel
     with _lock:
         if not _state:
             if not base.available():
@@ -358,6 +415,9 @@ def _compile() -> bool:
                 _bi_length2 = njit(**jit)(_bi_length2)
                 _golden_bi = njit(**jit)(_golden_bi)
                 _pattern = njit(**jit)(_pattern)
+                _insert = njit(**jit)(_insert)
+                _starts_1d = njit(**jit)(_starts_1d)
+                _starts_2d = njit(**jit)(_starts_2d)
                 _kernel = njit(**jit)(_kernel)
                 _state.append(True)
         return _state[0]

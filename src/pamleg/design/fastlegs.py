@@ -1,0 +1,389 @@
+"""Candidates of a design search as a :class:`LegBatch` without reading each as a leg file.
+
+:func:`pamleg.design.candidate_leg` validates a candidate as any leg file is
+validated, then :func:`pamleg.takeoff.plan_takeoff` plans its take-off: about
+half a millisecond per candidate.  When a spec varies only numbers whose
+checks are known here (:func:`fast_eligibility`), :func:`candidate_batch`
+makes every check the reader and the take-off make that can depend on them,
+vectorised across candidates, in the reader's order, and builds the batch of
+the accepted ones directly:
+
+* the range of each varied key (the reader's own :class:`Table` checks give
+  the message of a refused one);
+* the muscle paths over the joint-limit box (their extremes batched by
+  :func:`pamleg.geometry._extremes.path_extremes`, the rules of
+  :func:`pamleg.io.muscles.path_faults`, the taut check through
+  :func:`pamleg.muscle.muscle_state`; a refused candidate's message from
+  :func:`pamleg.io.muscles.check_path_extremes`);
+* ``[mass]`` centres against the varied segment lengths;
+* the take-off: start and lift-off within reach and the motion space, the
+  path within reach, every sample within the joint limits (inverse
+  kinematics of Eq. 10 over candidates x samples).
+
+A refused candidate's reason is the line the reader or the take-off would
+give, with the source ``<candidate N>``; ``tests/design/test_fastlegs.py``
+checks verdicts, reasons and batches against the slow path.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import LegError, PamlegError
+from ..forcelaw import parameter
+from ..geometry._extremes import LONGEST, SHORTEST, path_extremes
+from ..geometry.paths import path_arrays
+from ..io.legfile import _check_mass, leg_from_dict
+from ..io.muscles import _attachment, check_path_extremes, path_faults
+from ..io.tables import Table
+from ..kinematics import inverse_kinematics, knee_branch
+from ..model import JOINTS, Attachment
+from ..model import ranges as R
+from ..model.design import DesignSpec
+from ..model.leg import Leg, Segments
+from ..muscle import MuscleState, beta_coefficients, muscle_state
+from ..planning.loads import ground_reaction
+from ..takeoff import LimitViolation, trajectory
+from .batch import LegBatch
+
+__all__ = ["candidate_batch", "fast_eligibility"]
+
+_SEGMENTS = ("l1", "l2", "l3")
+_ENDS = ("origin", "insertion")
+_WHICH = ("segments.l1/l2/l3, muscle.NAME.l0, muscle.NAME.d0, muscle.NAME.origin.at, "
+          "muscle.NAME.insertion.at and spring.JOINT.k")
+
+
+@dataclass(frozen=True)
+class _Base:
+    """What every candidate of a spec shares, and where its varied numbers go."""
+
+    leg: Leg
+    body: NDArray           # (2, M) int
+    local: NDArray          # (2, M, 2)
+    seg: NDArray            # (3,)
+    l0: NDArray             # (M,)
+    d0: NDArray             # (M,)
+    spring_k: NDArray       # (S,)
+    kinds: tuple[tuple[Any, ...], ...]  # per variable: ('seg', j) ('l0', m) ('d0', m)
+    #                                     ('at', end, m, comp) ('k', s)
+
+
+def _base(spec: DesignSpec) -> tuple[_Base | None, str | None]:
+    data = spec.base_data
+    if "muscle" not in data:
+        return None, "the base leg has no [[muscle]] tables (the [knee]/[hip] layout)"
+    if "takeoff" not in data:
+        return None, "the base leg has no [takeoff] table"
+    try:
+        leg = leg_from_dict(data, f"<{spec.base} leg>", spec.base_dir)
+    except PamlegError as exc:
+        return None, f"the base leg is refused: {exc}"
+    if any(m.law != "chou" for m in leg.muscles):
+        return None, "not every muscle follows Chou's law"
+    kinds = []
+    for v in spec.variables:
+        loc = v.location
+        kind: tuple[Any, ...] | None = None
+        if len(loc) == 2 and loc[0] == "segments" and loc[1] in _SEGMENTS:
+            kind = ("seg", _SEGMENTS.index(loc[1]))
+        elif loc[0] == "muscle" and len(loc) == 3 and loc[2] in ("l0", "d0"):
+            kind = (loc[2], loc[1])
+        elif (loc[0] == "muscle" and len(loc) == 5 and loc[2] in _ENDS and loc[3] == "at"):
+            kind = ("at", _ENDS.index(loc[2]), loc[1], loc[4])
+        elif loc[0] == "spring" and len(loc) == 3 and loc[2] == "k":
+            kind = ("k", loc[1])
+        if kind is None:
+            return None, (f'[vary] "{v.path}": the fast path varies only {_WHICH}')
+        kinds.append(kind)
+    g = path_arrays(leg.muscles, leg.segments.l2)
+    s = leg.segments
+    return _Base(leg=leg, body=g.body.copy(), local=g.local.copy(),
+                 seg=np.array([s.l1, s.l2, s.l3]), l0=parameter(leg.muscles, "l0"),
+                 d0=parameter(leg.muscles, "d0"),
+                 spring_k=np.array([sp.k for sp in leg.springs], float),
+                 kinds=tuple(kinds)), None
+
+
+def fast_eligibility(spec: DesignSpec) -> str | None:
+    """Whether :func:`candidate_batch` applies to `spec`, and why not if not.
+
+    It applies when the base leg has ``[[muscle]]`` tables, all on Chou's
+    law, and a ``[takeoff]`` table, the base leg itself passes the reader,
+    and the spec varies only ``segments.l1/l2/l3``, ``muscle.NAME.l0``,
+    ``muscle.NAME.d0``, ``muscle.NAME.origin.at``, ``muscle.NAME.insertion.at``
+    (components) and ``spring.JOINT.k``.
+
+    Parameters
+    ----------
+    spec : DesignSpec
+
+    Returns
+    -------
+    str or None
+        None when the fast path applies, else one line saying why not.
+    """
+    return _base(spec)[1]
+
+
+def _bad(values: NDArray, *, positive: bool = False, nonnegative: bool = False,
+         within: R.Range) -> NDArray:
+    """Where the reader's :meth:`Table.number` refuses a value (same conditions)."""
+    bad = ~((within.lo <= values) & ((values < within.hi) if within.hi_open
+                                     else (values <= within.hi)))
+    if positive:
+        bad |= values <= 0.0
+    if nonnegative:
+        bad |= values < 0.0
+    return bad | ~np.isfinite(values)
+
+
+def _reason(check: Any) -> str | None:
+    """The reader's message for one value, or None if the reader accepts it."""
+    try:
+        check()
+    except PamlegError as exc:
+        return str(exc)
+    return None
+
+
+class _Segs:
+    """Segment lengths as ``(C, 1)`` arrays: :func:`inverse_kinematics` broadcasts them."""
+
+    def __init__(self, l1: NDArray, l2: NDArray, l3: NDArray):
+        self.l1, self.l2, self.l3 = l1[:, None], l2[:, None], l3[:, None]
+
+
+def candidate_batch(spec: DesignSpec, X: ArrayLike, index: ArrayLike
+                    ) -> tuple[LegBatch | None, NDArray, list[str]]:
+    """Check candidates as the leg reader and the take-off would, and batch the accepted ones.
+
+    Parameters
+    ----------
+    spec : DesignSpec
+        One :func:`fast_eligibility` accepts.
+    X : array_like, ``(C, D)``
+        Samples (:func:`pamleg.design.sample_parameters`), columns in spec order.
+    index : array_like of int, ``(C,)``
+        Each candidate's index in the run (its label ``<candidate N>``).
+
+    Returns
+    -------
+    batch : LegBatch or None
+        The accepted candidates in order (None if there are none); equal to
+        :func:`pamleg.design.batch.leg_batch_from_legs` of their legs and take-offs.
+    ok : ndarray of bool, ``(C,)``
+        Accepted by the reader and by :func:`pamleg.takeoff.plan_takeoff`.
+    reasons : list of str, ``(C,)``
+        The reader's or the take-off's line for a refused candidate, ``''`` otherwise.
+
+    Raises
+    ------
+    ValueError
+        If the fast path does not apply to `spec` (the reason), or `X` or
+        `index` has the wrong shape.
+    """
+    base, why = _base(spec)
+    if base is None:
+        raise ValueError(f"the fast path does not apply: {why}")
+    X = np.asarray(X, float)
+    index = np.asarray(index, dtype=np.int64).reshape(-1)
+    C = X.shape[0] if X.ndim == 2 else -1
+    if X.ndim != 2 or X.shape[1] != len(spec.variables) or index.shape != (C,):
+        raise ValueError(f"X is (C, {len(spec.variables)}) and index (C,); got {X.shape} "
+                         f"and {index.shape}")
+    leg = base.leg
+    M = len(leg.muscles)
+    seg = np.repeat(base.seg[None], C, 0)
+    local = np.repeat(base.local[None], C, 0)
+    l0 = np.repeat(base.l0[None], C, 0)
+    d0 = np.repeat(base.d0[None], C, 0)
+    spring_k = np.repeat(base.spring_k[None], C, 0)
+    for col, kind in enumerate(base.kinds):
+        x = X[:, col]
+        if kind[0] == "seg":
+            seg[:, kind[1]] = x
+        elif kind[0] == "l0":
+            l0[:, kind[1]] = x
+        elif kind[0] == "d0":
+            d0[:, kind[1]] = x
+        elif kind[0] == "at":
+            local[:, kind[1], kind[2], kind[3]] = x
+        else:
+            spring_k[:, kind[1]] = x
+    reasons = [""] * C
+    alive = np.ones(C, bool)
+    sources = [f"<candidate {n}>" for n in index]
+
+    def refuse(bad: NDArray, message: Any) -> None:
+        for c in np.flatnonzero(bad & alive):
+            text = message(int(c))
+            if text is not None:
+                reasons[c] = text
+                alive[c] = False
+
+    # 1. the reader's tables, in its order: [segments], each [[muscle]], each [[spring]]
+    varied = {k for k in base.kinds}
+    for j, key in enumerate(_SEGMENTS):
+        if ("seg", j) in varied:
+            refuse(_bad(seg[:, j], positive=True, within=R.LENGTH),
+                   lambda c, j=j, key=key: _reason(lambda: Table(
+                       sources[c], "segments", {key: float(seg[c, j])}).number(
+                           key, positive=True, within=R.LENGTH)))
+    tables = [f"muscle[{m + 1}] {mu.name}" for m, mu in enumerate(leg.muscles)]
+    for m, mu in enumerate(leg.muscles):
+        for end, name in enumerate(_ENDS):
+            if any(k[0] == "at" and k[1] == end and k[2] == m for k in base.kinds):
+                body = (mu.origin, mu.insertion)[end].body
+                refuse(np.any(_bad(local[:, end, m, :], within=R.ATTACHMENT), axis=-1),
+                       lambda c, end=end, m=m, name=name, body=body: _reason(
+                           lambda: _attachment(Table(sources[c], tables[m], {name: {
+                               "body": body, "at": [float(v) for v in local[c, end, m]]}}),
+                               name)))
+        for key, arr, rng in (("l0", l0, R.LENGTH), ("d0", d0, R.DIAMETER)):
+            if (key, m) in varied:
+                refuse(_bad(arr[:, m], positive=True, within=rng),
+                       lambda c, key=key, arr=arr, m=m, rng=rng: _reason(lambda: Table(
+                           sources[c], tables[m], {key: float(arr[c, m])}).number(
+                               key, positive=True, within=rng)))
+    for s in range(len(leg.springs)):
+        if ("k", s) in varied:
+            refuse(_bad(spring_k[:, s], nonnegative=True, within=R.SPRING_K),
+                   lambda c, s=s: _reason(lambda: Table(
+                       sources[c], f"spring[{s + 1}]", {"k": float(spring_k[c, s])}).number(
+                           "k", nonnegative=True, within=R.SPRING_K)))
+
+    # 2. the muscle paths over the box of joint limits (check_muscle_paths)
+    limits = np.array([leg.limits.knee, leg.limits.hip])
+    live = np.flatnonzero(alive)
+    if live.size:
+        value, where = path_extremes(base.body, local[live], seg[live, 1],
+                                     np.repeat(limits[None], live.size, 0))
+        alpha0 = parameter(leg.muscles, "alpha0")
+        p_max = parameter(leg.muscles, "p_max")
+        maxc = parameter(leg.muscles, "max_contraction")
+        over, meet, axis = path_faults(value, l0[live])
+        # check_taut_somewhere: ok at some of 65 lengths from the longest down
+        lengths = np.linspace(value[..., SHORTEST], value[..., LONGEST], 65)[::-1]
+        states = muscle_state(lengths, np.zeros_like(lengths), l0[live], alpha0, p_max, maxc)
+        slack = ~np.any(states == MuscleState.OK, axis=0)
+        fault = over | meet | axis | slack                        # (live, M)
+        bad = np.zeros(C, bool)
+        bad[live] = fault.any(axis=1)
+        row = np.full(C, -1)
+        row[live] = np.arange(live.size)
+
+        def path_message(c: int) -> str | None:
+            r = row[c]
+            muscles = _muscles(leg, local[c], l0[c], d0[c])
+            for m in range(M):
+                if fault[r, m]:
+                    try:
+                        check_path_extremes(sources[c], tables[m], muscles[m],
+                                            float(seg[c, 1]), value[r, m], where[r, m])
+                    except LegError as exc:
+                        return str(exc)
+            return None
+
+        refuse(bad, path_message)
+
+    # 3. [mass] centres on their segments
+    mass = leg.mass
+    if mass is not None:
+        bad = np.zeros(C, bool)
+        if mass.thigh_com is not None:
+            bad |= mass.thigh_com > seg[:, 1]
+        if mass.shank_com is not None:
+            bad |= mass.shank_com > seg[:, 0]
+        refuse(bad, lambda c: _reason(lambda: _check_mass(
+            sources[c], mass, leg.body, Segments(*(float(v) for v in seg[c])))))
+
+    # 4. the take-off (plan_takeoff): start, lift-off, the path, the joint limits
+    tk = leg.require("takeoff")
+    branch = knee_branch(leg)
+    segs = _Segs(seg[:, 0], seg[:, 1], seg[:, 2])
+    for key, point in (("start", np.asarray(tk.start, float)),
+                       ("liftoff", np.asarray(tk.liftoff, float))):
+        ik = inverse_kinematics(segs, point, branch)
+        knee, hip, reach = ik.knee[:, 0], ik.hip[:, 0], ik.reachable[:, 0]
+        refuse(~reach, lambda c, key=key, point=point: (
+            f"{sources[c]}: [takeoff] {key}: the centroid ({point[0]:.4g}, {point[1]:.4g}) m "
+            "is beyond the leg's reach"))
+        for name, angle, (lo, hi) in (("knee", knee, leg.limits.knee),
+                                      ("hip", hip, leg.limits.hip)):
+            refuse(~((lo <= angle) & (angle <= hi)),
+                   lambda c, key=key, point=point, name=name, angle=angle, lo=lo, hi=hi: (
+                       f"{sources[c]}: [takeoff] {key}: the centroid ({point[0]:.4g}, "
+                       f"{point[1]:.4g}) m is outside the motion space: {name} would be "
+                       f"{math.degrees(angle[c]):.2f} deg, limits [{math.degrees(lo):g}, "
+                       f"{math.degrees(hi):g}] deg"))
+    t, pos, _, acc = trajectory(tk, leg.gravity)
+    ik = inverse_kinematics(segs, pos, branch)                     # (C, n)
+    reach = ik.reachable
+    refuse(~np.all(reach, axis=1), lambda c: (
+        f"{sources[c]}: [takeoff]: the centroid path leaves the leg's reach at t = "
+        f"{t[int(np.argmin(reach[c]))]:.4g} s ({pos[int(np.argmin(reach[c])), 0]:.4g}, "
+        f"{pos[int(np.argmin(reach[c])), 1]:.4g}) m"))
+    outside = {}
+    for name, angle, lim in (("knee", ik.knee, leg.limits.knee), ("hip", ik.hip, leg.limits.hip)):
+        outside[name] = (angle < lim[0]) | (angle > lim[1])
+
+    def limit_message(c: int) -> str:
+        for name, angle, lim in (("knee", ik.knee[c], leg.limits.knee),
+                                 ("hip", ik.hip[c], leg.limits.hip)):
+            bad = np.flatnonzero(outside[name][c])
+            if bad.size:
+                i = bad[np.argmax(np.maximum(lim[0] - angle[bad], angle[bad] - lim[1]))]
+                v = LimitViolation(name, float(t[i]), float(angle[i]), lim)
+                return f"{sources[c]}: [takeoff]: {v}"
+        raise AssertionError("unreachable")  # pragma: no cover
+
+    refuse(outside["knee"].any(axis=1) | outside["hip"].any(axis=1), limit_message)
+
+    ok = alive.copy()
+    keep = np.flatnonzero(ok)
+    if keep.size == 0:
+        return None, ok, reasons
+    k_sum, rest_sum = np.zeros((keep.size, 2)), np.zeros((keep.size, 2))
+    for s, sp in enumerate(leg.springs):
+        j = JOINTS.index(sp.joint)
+        k = spring_k[keep, s]
+        k_sum[:, j] += k
+        rest_sum[:, j] += k * sp.rest
+    beta1, beta2 = beta_coefficients(parameter(leg.muscles, "alpha0"))
+    shape = (keep.size, M)
+    body_tab = leg.body
+    force = (None if body_tab is None
+             else ground_reaction(SimpleNamespace(acceleration=acc), body_tab))
+    batch = LegBatch(
+        names=leg.muscle_names, law="chou", body=base.body.copy(),
+        local=local[keep], l1=seg[keep, 0].copy(), l2=seg[keep, 1].copy(),
+        l3=seg[keep, 2].copy(), l0=l0[keep], area=np.pi * d0[keep] ** 2 / 4.0,
+        beta1=np.broadcast_to(np.asarray(beta1, float), shape).copy(),
+        beta2=np.broadcast_to(np.asarray(beta2, float), shape).copy(),
+        p_max=np.broadcast_to(parameter(leg.muscles, "p_max"), shape).copy(),
+        max_contraction=np.broadcast_to(parameter(leg.muscles, "max_contraction"),
+                                        shape).copy(),
+        spring_k=k_sum, spring_rest_torque=rest_sum, t=np.asarray(t, float).copy(),
+        knee=ik.knee[keep], hip=ik.hip[keep], force=force)
+    return batch, ok, reasons
+
+
+def _muscles(leg: Leg, local: NDArray, l0: NDArray, d0: NDArray) -> Sequence[Any]:
+    """The base leg's muscles with one candidate's attachments, rest lengths and diameters."""
+    out = []
+    for m, mu in enumerate(leg.muscles):
+        ends = [Attachment(e.body, float(local[k, m, 0]), float(local[k, m, 1]))
+                for k, e in enumerate((mu.origin, mu.insertion))]
+        out.append(dataclasses.replace(mu, origin=ends[0], insertion=ends[1],
+                                       l0=float(l0[m]), d0=float(d0[m])))
+    return out
+

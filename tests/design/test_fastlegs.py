@@ -1,0 +1,148 @@
+"""The fast candidate batch (pamleg.design.fastlegs) against the leg reader and plan_takeoff.
+
+For 256 scrambled Sobol samples (fixed seed) of the contract spec
+(docs/design.md, on ``biarticular``) and of a spec varying the
+``antagonistic`` leg's segments, attachments, rest lengths, a diameter and a
+spring: every candidate's verdict and reason equal what
+:func:`pamleg.design.candidate_leg` + :func:`pamleg.takeoff.plan_takeoff`
+give, and the batch of the accepted ones equals
+:func:`pamleg.design.batch.leg_batch_from_legs` of their legs (1e-12).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pamleg.design import candidate_leg, sample_parameters
+from pamleg.design.batch import leg_batch_from_legs
+from pamleg.design.fastlegs import candidate_batch, fast_eligibility
+from pamleg.errors import PamlegError
+from pamleg.io.designspec import spec_from_dict
+from pamleg.takeoff import plan_takeoff
+
+N = 256
+SEED = 12
+
+CONTRACT = {
+    "base": "biarticular",
+    "vary": {"segments.l1": [0.22, 0.28], "muscle.bi.l0": [0.30, 0.45],
+             "muscle.bi.insertion.at": [[0.02, 0.02], [0.06, 0.06]]},
+    "constraints": {"muscles_ok": True},
+    "objectives": {"realised_fraction": "max", "peak_pressure": "min"},
+}
+
+ANTAGONISTIC = {
+    "base": "antagonistic",
+    "vary": {
+        "segments.l1": [0.23, 0.27], "segments.l2": [0.26, 0.30], "segments.l3": [0.04, 0.06],
+        "muscle.knee_ext.origin.at": [[-0.07, 0.01], [-0.04, 0.04]],
+        "muscle.knee_flex.insertion.at": [[0.22, 0.02], [0.25, 0.05]],
+        "muscle.hip_ext.l0": [0.20, 0.26],
+        "muscle.hip_flex.l0": [0.20, 0.26],
+        "muscle.bi.origin.at": [[-0.07, -0.06], [-0.03, -0.03]],
+        "muscle.bi.l0": [0.33, 0.42], "muscle.bi.d0": [0.012, 0.025],
+        "spring.knee.k": [0.0, 3.0],
+    },
+    "objectives": {"realised_fraction": "max"},
+}
+
+
+def _slow(spec, X, index):
+    legs, takeoffs, ok, reasons = [], [], [], []
+    for n, x in zip(index, X, strict=True):
+        leg, why = candidate_leg(spec, x, f"candidate {n}")
+        if leg is not None:
+            try:
+                takeoffs.append(plan_takeoff(leg))
+            except PamlegError as exc:
+                why = str(exc)
+            else:
+                legs.append(leg)
+                ok.append(True)
+                reasons.append("")
+                continue
+        ok.append(False)
+        reasons.append(why)
+    return legs, takeoffs, np.array(ok), reasons
+
+
+@pytest.fixture(scope="module", params=["contract", "antagonistic"])
+def case(request):
+    doc = CONTRACT if request.param == "contract" else ANTAGONISTIC
+    spec = spec_from_dict(doc, f"<{request.param}>")
+    X = sample_parameters(spec, N, SEED)
+    index = np.arange(N) + 3 * N          # labels need not start at 0
+    return spec, X, index, _slow(spec, X, index)
+
+
+def test_both_specs_are_eligible(case):
+    assert fast_eligibility(case[0]) is None
+
+
+def test_verdicts_and_reasons_equal_the_reader_and_takeoff(case):
+    spec, X, index, (_, _, ok, reasons) = case
+    batch, fast_ok, fast_reasons = candidate_batch(spec, X, index)
+    assert np.array_equal(fast_ok, ok)
+    assert fast_reasons == reasons
+    # the samples exercise both outcomes and more than one kind of refusal
+    assert 0 < ok.sum() < N
+    assert len({r.split(":")[1] for r in reasons if r}) >= 2
+
+
+def test_batch_equals_leg_batch_from_legs(case):
+    spec, X, index, (legs, takeoffs, ok, _) = case
+    batch, _, _ = candidate_batch(spec, X, index)
+    ref = leg_batch_from_legs(legs, takeoffs)
+    assert batch.size == ok.sum()
+    for f in dataclasses.fields(ref):
+        a, b = getattr(batch, f.name), getattr(ref, f.name)
+        if isinstance(b, np.ndarray):
+            assert a.shape == b.shape, f.name
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12, err_msg=f.name)
+        else:
+            assert a == b, f.name
+
+
+def test_postures_equal_plan_takeoff(case):
+    spec, X, index, (legs, takeoffs, ok, _) = case
+    batch, _, _ = candidate_batch(spec, X, index)
+    for c, tk in enumerate(takeoffs):
+        np.testing.assert_allclose(batch.knee[c], tk.knee, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(batch.hip[c], tk.hip, rtol=0, atol=1e-12)
+
+
+def test_a_range_refusal_is_the_readers_line():
+    doc = {**CONTRACT, "vary": {"segments.l1": [-0.1, 0.25], "muscle.bi.l0": [0.30, 0.45]}}
+    spec = spec_from_dict(doc, "<spec>")
+    X = sample_parameters(spec, 32, 1)
+    _, ok, reasons = candidate_batch(spec, X, np.arange(32))
+    _, _, slow_ok, slow_reasons = _slow(spec, X, np.arange(32))
+    assert np.array_equal(ok, slow_ok) and reasons == slow_reasons
+    assert any("[segments] l1: must be positive" in r for r in reasons)
+
+
+@pytest.mark.parametrize("vary, why", [
+    ({"pam.p_max": [4e5, 6e5]}, '[vary] "pam.p_max"'),
+    ({"takeoff.duration": [0.3, 0.5]}, '[vary] "takeoff.duration"'),
+])
+def test_other_keys_are_not_eligible(vary, why):
+    spec = spec_from_dict({**CONTRACT, "vary": vary}, "<spec>")
+    reason = fast_eligibility(spec)
+    assert reason is not None and why in reason
+    with pytest.raises(ValueError, match="does not apply"):
+        candidate_batch(spec, sample_parameters(spec, 2, 0), [0, 1])
+
+
+def test_the_paper_layout_is_not_eligible():
+    spec = spec_from_dict({**CONTRACT, "base": "reference",
+                           "vary": {"segments.l1": [0.22, 0.28]}}, "<spec>")
+    assert "[[muscle]]" in fast_eligibility(spec)
+
+
+def test_shapes_are_checked():
+    spec = spec_from_dict(CONTRACT, "<spec>")
+    with pytest.raises(ValueError, match="index"):
+        candidate_batch(spec, np.zeros((3, 4)), [0, 1])
