@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Any
@@ -42,14 +41,20 @@ from ..forcelaw import parameter
 from ..geometry._extremes import LONGEST, SHORTEST, path_extremes
 from ..geometry.paths import path_arrays
 from ..io.legfile import _check_mass, leg_from_dict
-from ..io.muscles import _attachment, check_path_extremes, path_faults
+from ..io.muscles import (
+    _attachment,
+    check_path_extremes,
+    never_taut,
+    path_faults,
+    taut_lengths,
+)
 from ..io.tables import Table
 from ..kinematics import inverse_kinematics, knee_branch
 from ..model import JOINTS, Attachment
 from ..model import ranges as R
 from ..model.design import DesignSpec
 from ..model.leg import Leg, Segments
-from ..muscle import MuscleState, beta_coefficients, muscle_state
+from ..muscle import MuscleState, beta_coefficients, free_contraction, muscle_state
 from ..planning.loads import ground_reaction
 from ..takeoff import LimitViolation, trajectory
 from .batch import LegBatch
@@ -271,27 +276,32 @@ def candidate_batch(spec: DesignSpec, X: ArrayLike, index: ArrayLike
         p_max = parameter(leg.muscles, "p_max")
         maxc = parameter(leg.muscles, "max_contraction")
         over, meet, axis = path_faults(value, l0[live])
-        # check_taut_somewhere: ok at some of 65 lengths from the longest down
-        lengths = np.linspace(value[..., SHORTEST], value[..., LONGEST], 65)[::-1]
+        # check_taut_somewhere: ok at one of its lengths, tried from the longest down
+        lengths = taut_lengths(value[..., SHORTEST], value[..., LONGEST])
         states = muscle_state(lengths, np.zeros_like(lengths), l0[live], alpha0, p_max, maxc)
         slack = ~np.any(states == MuscleState.OK, axis=0)
-        fault = over | meet | axis | slack                        # (live, M)
+        geometric = over | meet | axis
+        fault = geometric | slack                                 # (live, M)
         bad = np.zeros(C, bool)
         bad[live] = fault.any(axis=1)
         row = np.full(C, -1)
         row[live] = np.arange(live.size)
+        pull = np.minimum(maxc, free_contraction(alpha0))
 
         def path_message(c: int) -> str | None:
             r = row[c]
-            muscles = _muscles(leg, local[c], l0[c], d0[c])
-            for m in range(M):
-                if fault[r, m]:
-                    try:
-                        check_path_extremes(sources[c], tables[m], muscles[m],
-                                            float(seg[c, 1]), value[r, m], where[r, m])
-                    except LegError as exc:
-                        return str(exc)
-            return None
+            m = int(np.argmax(fault[r]))
+            longest, shortest = float(value[r, m, LONGEST]), float(value[r, m, SHORTEST])
+            if not geometric[r, m]:
+                return str(never_taut(sources[c], tables[m], float(l0[c, m]), shortest,
+                                      longest, int(states[0, r, m]), float(pull[m])))
+            try:
+                check_path_extremes(sources[c], tables[m], _muscle(leg, m, local[c], l0[c],
+                                                                   d0[c]),
+                                    float(seg[c, 1]), value[r, m], where[r, m])
+            except LegError as exc:
+                return str(exc)
+            raise AssertionError("a path fault the reader does not see")  # pragma: no cover
 
         refuse(bad, path_message)
 
@@ -326,19 +336,24 @@ def candidate_batch(spec: DesignSpec, X: ArrayLike, index: ArrayLike
                        f"{math.degrees(angle[c]):.2f} deg, limits [{math.degrees(lo):g}, "
                        f"{math.degrees(hi):g}] deg"))
     t, pos, _, acc = trajectory(tk, leg.gravity)
-    ik = inverse_kinematics(segs, pos, branch)                     # (C, n)
-    reach = ik.reachable
+    live = np.flatnonzero(alive)
+    knee = np.full((C, t.size), np.nan)
+    hip = np.full((C, t.size), np.nan)
+    reach = np.ones((C, t.size), bool)
+    if live.size:
+        ik = inverse_kinematics(_Segs(seg[live, 0], seg[live, 1], seg[live, 2]), pos, branch)
+        knee[live], hip[live], reach[live] = ik.knee, ik.hip, ik.reachable
     refuse(~np.all(reach, axis=1), lambda c: (
         f"{sources[c]}: [takeoff]: the centroid path leaves the leg's reach at t = "
         f"{t[int(np.argmin(reach[c]))]:.4g} s ({pos[int(np.argmin(reach[c])), 0]:.4g}, "
         f"{pos[int(np.argmin(reach[c])), 1]:.4g}) m"))
     outside = {}
-    for name, angle, lim in (("knee", ik.knee, leg.limits.knee), ("hip", ik.hip, leg.limits.hip)):
+    for name, angle, lim in (("knee", knee, leg.limits.knee), ("hip", hip, leg.limits.hip)):
         outside[name] = (angle < lim[0]) | (angle > lim[1])
 
     def limit_message(c: int) -> str:
-        for name, angle, lim in (("knee", ik.knee[c], leg.limits.knee),
-                                 ("hip", ik.hip[c], leg.limits.hip)):
+        for name, angle, lim in (("knee", knee[c], leg.limits.knee),
+                                 ("hip", hip[c], leg.limits.hip)):
             bad = np.flatnonzero(outside[name][c])
             if bad.size:
                 i = bad[np.argmax(np.maximum(lim[0] - angle[bad], angle[bad] - lim[1]))]
@@ -373,17 +388,14 @@ def candidate_batch(spec: DesignSpec, X: ArrayLike, index: ArrayLike
         max_contraction=np.broadcast_to(parameter(leg.muscles, "max_contraction"),
                                         shape).copy(),
         spring_k=k_sum, spring_rest_torque=rest_sum, t=np.asarray(t, float).copy(),
-        knee=ik.knee[keep], hip=ik.hip[keep], force=force)
+        knee=knee[keep], hip=hip[keep], force=force)
     return batch, ok, reasons
 
 
-def _muscles(leg: Leg, local: NDArray, l0: NDArray, d0: NDArray) -> Sequence[Any]:
-    """The base leg's muscles with one candidate's attachments, rest lengths and diameters."""
-    out = []
-    for m, mu in enumerate(leg.muscles):
-        ends = [Attachment(e.body, float(local[k, m, 0]), float(local[k, m, 1]))
-                for k, e in enumerate((mu.origin, mu.insertion))]
-        out.append(dataclasses.replace(mu, origin=ends[0], insertion=ends[1],
-                                       l0=float(l0[m]), d0=float(d0[m])))
-    return out
-
+def _muscle(leg: Leg, m: int, local: NDArray, l0: NDArray, d0: NDArray) -> Any:
+    """The base leg's muscle `m` with one candidate's attachments, rest length, diameter."""
+    mu = leg.muscles[m]
+    ends = [Attachment(e.body, float(local[k, m, 0]), float(local[k, m, 1]))
+            for k, e in enumerate((mu.origin, mu.insertion))]
+    return dataclasses.replace(mu, origin=ends[0], insertion=ends[1], l0=float(l0[m]),
+                               d0=float(d0[m]))

@@ -29,7 +29,7 @@ from .tables import Table
 
 __all__ = ["AXIS_CLEARANCE", "MAX_BRAID_DEG", "check_muscle_paths",
            "check_no_tension_when_stretched", "check_path_extremes", "check_taut_somewhere",
-           "path_faults",
+           "never_taut", "path_faults", "taut_lengths",
            "legacy_muscles", "read_muscles", "read_springs"]
 
 MAX_BRAID_DEG = 54.7  # at or above arctan(sqrt 2) the muscle cannot contract
@@ -368,18 +368,55 @@ def check_taut_somewhere(source: str, table: str, muscle: Muscle, shortest: floa
     law = LAWS[muscle.law]
     # the 'ok' lengths are one interval; for Chou's law it reaches up to the
     # stretch bound, for a measured map only up to the map's longest length
-    lengths = np.linspace(shortest, longest, 65)[::-1, None]
+    lengths = taut_lengths(shortest, longest)[:, None]
     states = law.state(lengths, np.zeros_like(lengths), [muscle])[:, 0]
     if np.any(states == MuscleState.OK):
         return
-    state = int(states[0])
     pull = min(muscle.max_contraction, float(law.free_contraction([muscle])[0]))
-    raise LegError(source, table, "l0",
-                   f"the PAM is never taut over the joint limits: {state_names(state)} "
-                   f"everywhere (its length {shortest:.4g}-{longest:.4g} m is a contraction "
-                   f"of at least {100 * (1 - longest / muscle.l0):.3g} % of rest length "
-                   f"{muscle.l0:g} m; it pulls only below {100 * pull:.3g} %, set by "
-                   "max_contraction and alpha0_deg)")
+    raise never_taut(source, table, muscle.l0, shortest, longest, int(states[0]), pull)
+
+
+def taut_lengths(shortest: Any, longest: Any) -> np.ndarray:
+    """The lengths :func:`check_taut_somewhere` tries, from `longest` down to `shortest`.
+
+    Parameters
+    ----------
+    shortest, longest : float or ndarray, m
+        Broadcast against each other (a batch of muscles).
+
+    Returns
+    -------
+    ndarray, m, ``(65,) + broadcast shape``
+    """
+    return np.linspace(shortest, longest, 65)[::-1]
+
+
+def never_taut(source: str, table: str, l0: float, shortest: float, longest: float,
+               state: int, pull: float) -> LegError:
+    """The error of :func:`check_taut_somewhere` for a muscle that is never taut.
+
+    Parameters
+    ----------
+    source, table : str
+    l0 : float, m
+    shortest, longest : float, m
+        Extremes of its length over the joint limits.
+    state : int
+        Its :class:`MuscleState` at `longest` (zero pressure).
+    pull : float
+        Largest contraction at which it pulls (``min(max_contraction, free contraction)``).
+
+    Returns
+    -------
+    LegError
+        Naming `table` and ``l0``.
+    """
+    return LegError(source, table, "l0",
+                    f"the PAM is never taut over the joint limits: {state_names(state)} "
+                    f"everywhere (its length {shortest:.4g}-{longest:.4g} m is a contraction "
+                    f"of at least {100 * (1 - longest / l0):.3g} % of rest length "
+                    f"{l0:g} m; it pulls only below {100 * pull:.3g} %, set by "
+                    "max_contraction and alpha0_deg)")
 
 
 def _segment_distance(o: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
