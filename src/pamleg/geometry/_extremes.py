@@ -408,8 +408,8 @@ def _compile() -> bool:
                 jit = base._JIT
                 _point = njit(**jit)(_point)
                 _seg_dist = njit(**jit)(_seg_dist)
-                _measures = njit(**jit)(_measures)
-                _signed = njit(**jit)(_signed)
+                _measures = njit(inline="always", **jit)(_measures)
+                _signed = njit(inline="always", **jit)(_signed)
                 _done = njit(**jit)(_done)
                 _golden = njit(**jit)(_golden)
                 _bi_length2 = njit(**jit)(_bi_length2)
