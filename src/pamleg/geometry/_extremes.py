@@ -312,6 +312,13 @@ def _kernel(body, local, l2, limits, n1, n2, out_value, out_where):  # pragma: n
                             best, bk, bh = val, k, x
                     length, _ = _measures(geo[0], geo[1], geo[2], geo[3], geo[4], geo[5], L2,
                                           ka, ha, bk, bh)
+                    if length < NEAR_ZERO:
+                        # ends nearly meeting: |D|^2 + |w|^2 - 2 rho cancels, and l^2 to
+                        # 1e-17 locates l only to 1e-9 m; refine on the length itself
+                        sgn = 1.0 if e == 0 else -1.0
+                        fe, bk, bh, _, _ = _pattern(geo, axes, e, bk, bh, sgn * length,
+                                                    (klo, khi, hlo, hhi), 1e-6, 1e-6, 0.0)
+                        length = sgn * fe
                     out_value[c, m, e] = length
                     out_where[c, m, e, 0] = bk
                     out_where[c, m, e, 1] = bh
