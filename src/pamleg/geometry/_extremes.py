@@ -11,14 +11,20 @@ and what a design search checks for every candidate.
 Method.  A mono-articular muscle's measures depend on the one joint it spans
 (the other is held at its lower limit, where the posture is reported): a grid
 of :data:`GRID_1D` points, then a golden-section search on the two grid
-intervals beside the grid's extreme, to :data:`STEP_TOL` rad.  A bi-articular
-muscle's: a :data:`GRID_2D` x :data:`GRID_2D` grid, then a pattern search
-(the eight compass and diagonal neighbours, the step halved when none
-improves, kept inside the box so that extremes on an edge or at a corner are
-found too) down to :data:`STEP_TOL` rad.  The refined value replaces the
-grid's only if it is better.  ``tests/test_extremes.py`` checks the values
-against a dense grid refined by SciPy's L-BFGS-B on random geometries to
-1e-9 m.
+intervals beside each of the grid's :data:`STARTS` best local extrema.  A
+bi-articular muscle's length, and its clearance from the knee axis, have a
+closed-form extreme over the knee at each hip angle (:func:`_bi_length2`,
+:func:`_bi_knee_gap`), so they are searched over the hip alone, as above, on
+:data:`GRID_2D` points; its clearance from the hip axis takes a
+:data:`GRID_2D` x :data:`GRID_2D` grid, then a pattern search (compass and
+diagonal neighbours, the step halved when none improves, kept inside the box
+so that extremes on an edge or at a corner are found too) from each of the
+grid's best local minima to :data:`COARSE_STEP`, the best of them on to the
+end.  Searches stop at a step of :data:`SMOOTH_TOL` rad (an error of order
+its square where the measure is smooth), or of :data:`STEP_TOL` within
+:data:`NEAR_ZERO` of zero, where a measure can have a corner (ends meeting, a
+path through an axis).  ``tests/test_extremes.py`` checks the values against a
+dense grid refined by SciPy's L-BFGS-B on random geometries to 1e-9 m.
 
 The kernel is plain Python compiled by numba on first use (``cache=True``);
 without numba (or with ``PAMLEG_NO_NUMBA`` set) the same functions run in the
@@ -199,6 +205,44 @@ def _golden_bi(geo, klo, khi, e, a, b):  # pragma: no cover - compiled
     return f2, k2, x2
 
 
+def _bi_knee_gap(geo, h, klo, khi):  # pragma: no cover - compiled
+    """Closest clearance of a trunk-shank path from the knee axis over the knee, at hip `h`.
+
+    Seen from the knee, the path runs from ``D`` (the trunk end) to ``W``
+    (the shank end, on a circle of radius ``|W|``).  Its distance from the
+    knee is ``|D| |W| |sin psi| / |W - D|`` where the foot of the
+    perpendicular falls inside (``cos psi < min(|D|/|W|, |W|/|D|)``), else
+    ``min(|D|, |W|)``, with ``psi`` the angle between them; both pieces
+    are nondecreasing in ``cos psi``, so the minimum over an arc of knee
+    angles is where ``cos psi`` is least: where the path is longest
+    (:func:`_bi_length2`, e 0).  Returns (minus the clearance, knee).
+    """
+    b0, u0, v0, b1, u1, v1, l2 = geo
+    _, k = _bi_length2(geo, h, klo, khi, 0)
+    _, gap = _measures(b0, u0, v0, b1, u1, v1, l2, True, False, k, h)
+    return -gap, k
+
+
+def _golden_knee(geo, klo, khi, a, b):  # pragma: no cover - compiled
+    """Golden-section search over the hip on [a, b] of :func:`_bi_knee_gap`: (value, knee, hip)."""
+    x1 = b - _GOLD * (b - a)
+    x2 = a + _GOLD * (b - a)
+    f1, k1 = _bi_knee_gap(geo, x1, klo, khi)
+    f2, k2 = _bi_knee_gap(geo, x2, klo, khi)
+    while not _done(b - a, max(f1, f2)):
+        if f1 >= f2:
+            b, x2, f2, k2 = x2, x1, f1, k1
+            x1 = b - _GOLD * (b - a)
+            f1, k1 = _bi_knee_gap(geo, x1, klo, khi)
+        else:
+            a, x1, f1, k1 = x1, x2, f2, k2
+            x2 = a + _GOLD * (b - a)
+            f2, k2 = _bi_knee_gap(geo, x2, klo, khi)
+    if f1 >= f2:
+        return f1, k1, x1
+    return f2, k2, x2
+
+
 def _pattern(geo, axes, e, k, h, fk, box, step_k, step_h, floor):  # pragma: no cover
     """Pattern search for the max of extreme e's objective over the box from (k, h).
 
@@ -322,7 +366,29 @@ def _kernel(body, local, l2, limits, n1, n2, out_value, out_where):  # pragma: n
                     out_value[c, m, e] = length
                     out_where[c, m, e, 0] = bk
                     out_where[c, m, e, 1] = bh
-                # clearance: a grid, then a pattern search from its best local minima
+                # clearance from the knee axis: over the hip, each hip's closest over the
+                # knee in closed form (_bi_knee_gap), from the grid's best local minima
+                for i in range(n2):
+                    h = hlo + i * sh_ if i < n2 - 1 else hhi
+                    f1d[2, i], _ = _bi_knee_gap(geo, h, klo, khi)
+                _starts_1d(f1d[2, :n2], top_v, top_i, top_j)
+                best, bk, bh = -math.inf, klo, hlo
+                for r in range(STARTS):
+                    bi = top_i[r]
+                    if bi < 0:
+                        break
+                    h = hlo + bi * sh_ if bi < n2 - 1 else hhi
+                    val, k = _bi_knee_gap(geo, h, klo, khi)
+                    if val > best:
+                        best, bk, bh = val, k, h
+                    a = hlo + (bi - 1) * sh_ if bi > 0 else hlo
+                    b = hlo + (bi + 1) * sh_ if bi < n2 - 2 else hhi
+                    val, k, x = _golden_knee(geo, klo, khi, a, b)
+                    if val > best:
+                        best, bk, bh = val, k, x
+                # clearance from the hip axis: a grid, then a pattern search from its
+                # best local minima, each down to COARSE_STEP, then the best to the end
+                hip_only = (False, True)
                 sk = (khi - klo) / (n2 - 1)
                 shp = (hhi - hlo) / (n2 - 1)
                 for i in range(n2):
@@ -330,24 +396,25 @@ def _kernel(body, local, l2, limits, n1, n2, out_value, out_where):  # pragma: n
                     for jj in range(n2):
                         h = hlo + jj * shp if jj < n2 - 1 else hhi
                         _, gap = _measures(geo[0], geo[1], geo[2], geo[3], geo[4], geo[5],
-                                           L2, ka, ha, k, h)
+                                           L2, False, True, k, h)
                         F[i, jj] = -gap
                 _starts_2d(F, top_v, top_i, top_j)
-                # every start down to COARSE_STEP, then the best one to the end
-                best, bk, bh, bsk, bsh = -math.inf, klo, hlo, sk, shp
+                hbest, hk, hh, bsk, bsh = -math.inf, klo, hlo, sk, shp
                 for r in range(STARTS):
                     i, jj = top_i[r], top_j[r]
                     if i < 0:
                         break
                     k = klo + i * sk if i < n2 - 1 else khi
                     h = hlo + jj * shp if jj < n2 - 1 else hhi
-                    fe, k, h, tk, th = _pattern(geo, axes, 2, k, h, top_v[r],
+                    fe, k, h, tk, th = _pattern(geo, hip_only, 2, k, h, top_v[r],
                                                 (klo, khi, hlo, hhi), 0.5 * sk, 0.5 * shp,
                                                 COARSE_STEP)
-                    if fe > best:
-                        best, bk, bh, bsk, bsh = fe, k, h, tk, th
-                best, bk, bh, _, _ = _pattern(geo, axes, 2, bk, bh, best, (klo, khi, hlo, hhi),
-                                              bsk, bsh, 0.0)
+                    if fe > hbest:
+                        hbest, hk, hh, bsk, bsh = fe, k, h, tk, th
+                hbest, hk, hh, _, _ = _pattern(geo, hip_only, 2, hk, hh, hbest,
+                                               (klo, khi, hlo, hhi), bsk, bsh, 0.0)
+                if hbest > best:
+                    best, bk, bh = hbest, hk, hh
                 out_value[c, m, 2] = -best
                 out_where[c, m, 2, 0] = bk
                 out_where[c, m, 2, 1] = bh
@@ -385,7 +452,8 @@ def _kernel(body, local, l2, limits, n1, n2, out_value, out_where):  # pragma: n
 
 
 _ORIGINALS = {f.__name__: f for f in (_point, _seg_dist, _measures, _signed, _done, _golden,
-                                      _bi_length2, _golden_bi, _pattern, _insert, _starts_1d,
+                                      _bi_length2, _golden_bi, _bi_knee_gap, _golden_knee, _pattern,
+                                      _insert, _starts_1d,
                                       _starts_2d, _kernel)}
 
 
@@ -404,7 +472,7 @@ _state: list[bool] = []
 
 def _compile() -> bool:
     global _point, _seg_dist, _measures, _signed, _done, _golden, _bi_length2, _golden_bi
-    global _pattern, _insert, _starts_1d, _starts_2d, _kernel
+    global _bi_knee_gap, _golden_knee, _pattern, _insert, _starts_1d, _starts_2d, _kernel
     with _lock:
         if not _state:
             if not base.available():
@@ -421,6 +489,8 @@ def _compile() -> bool:
                 _golden = njit(**jit)(_golden)
                 _bi_length2 = njit(**jit)(_bi_length2)
                 _golden_bi = njit(**jit)(_golden_bi)
+                _bi_knee_gap = njit(**jit)(_bi_knee_gap)
+                _golden_knee = njit(**jit)(_golden_knee)
                 _pattern = njit(**jit)(_pattern)
                 _insert = njit(**jit)(_insert)
                 _starts_1d = njit(**jit)(_starts_1d)
