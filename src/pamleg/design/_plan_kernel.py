@@ -1,0 +1,490 @@
+"""Compiled take-off plans of a whole candidate batch (numba), one sample at a time.
+
+For every candidate ``c`` and take-off sample ``i`` the kernel builds what
+:func:`pamleg.planning.plan_takeoff_pressures` builds for that leg, with the
+same formulas in the same order:
+
+* the Jacobian of Eq. (11) and its closed-form inverse, the requested
+  ``K_q = J^T K_F J`` (ERRATA 6) plus, loaded, the load term
+  ``(dJ^T/dq) f`` (ERRATA 7), the needed torque ``J^T (-f)``;
+* every muscle's affine terms ``C_m``, ``T_m`` and geometric state (the
+  compiled path and Chou primitives of :mod:`pamleg.stiffness._kernels`);
+* the weighted system of :mod:`pamleg.planning.pressures` (foot-stiffness
+  rows, foot-force rows with torque), a muscle that is not ``ok`` held at 0 Pa;
+* its bounded least squares by :func:`_bvls`, a per-sample transcription of
+  :func:`pamleg.planning.bvls.bounded_lstsq` (the same unit-column Gram
+  matrix, ``LDL^T`` with the same pivot tolerance, the same Newton and
+  refinement steps from the same start, the same active-set iterations and
+  guard), so that it returns the same basic minimiser where the system is
+  rank deficient;
+* the realised foot stiffness, the error and ``exact`` of
+  :func:`pamleg.planning.solve_pressures`.
+
+Only the per-candidate figures leave the kernel (counts, sums, extremes);
+:mod:`pamleg.design.static` turns them into :class:`StaticMetrics`.  The
+functions are plain Python until :func:`_compile` replaces them by numba
+dispatchers (lazy, ``cache=True``, under a lock); the NumPy twin is
+:func:`pamleg.design.static._numpy_metrics`.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+
+import numpy as np
+
+from .. import _kernels as base
+from ..stiffness import _kernels as sk
+
+#: ``pamleg.planning.bvls.PIVOT_TOL``, copied by the wrapper (checked in the tests).
+PIVOT_TOL = 1e-13
+#: ``rtol`` of :func:`pamleg.planning.bvls.bounded_lstsq`'s default.
+BVLS_RTOL = 1e-10
+_MAX_M = 8
+_SQRT2 = math.sqrt(2.0)
+
+
+def _ldl(G, nm, state, use_state, L, E, inv, t):  # pragma: no cover - compiled
+    """``LDL^T`` of the free block of the unit-column Gram matrix (``bvls._ldl``)."""
+    for k in range(nm):
+        for i in range(k, nm):
+            acc = 0.0
+            for j in range(k):
+                acc += L[i, j] * E[k, j]
+            t[i] = G[i, k] - acc if k else G[i, k]
+        ok = t[k] > PIVOT_TOL
+        if use_state and state[k] != 0:
+            ok = False
+        inv[k] = 1.0 / t[k] if ok else 0.0
+        for i in range(k + 1, nm):
+            L[i, k] = t[i] * inv[k]
+            E[i, k] = t[i] if ok else 0.0
+
+
+def _ldl_solve(L, inv, nm, y):  # pragma: no cover - compiled
+    """``L D L^T y = rhs`` in place (``bvls._ldl_solve``)."""
+    for k in range(1, nm):
+        acc = 0.0
+        for j in range(k):
+            acc += L[k, j] * y[j]
+        y[k] -= acc
+    for k in range(nm):
+        y[k] *= inv[k]
+    for k in range(nm - 2, -1, -1):
+        acc = 0.0
+        for i in range(k + 1, nm):
+            acc += L[i, k] * y[i]
+        y[k] -= acc
+
+
+def _gradient(A, b, mr, nm, x, inv_s, r, w):  # pragma: no cover - compiled
+    """``w = S^-1 A^T (b - A x)`` (``bvls._scaled_gradient`` of ``bvls._residual``)."""
+    for i in range(mr):
+        acc = 0.0
+        for j in range(nm):
+            acc += A[i, j] * x[j]
+        r[i] = b[i] - acc
+    for j in range(nm):
+        acc = 0.0
+        for i in range(mr):
+            acc += A[i, j] * r[i]
+        w[j] = acc * inv_s[j]
+
+
+def _bvls(A, b, mr, nm, lo, hi, max_iter, x, ws, iws):  # pragma: no cover - compiled
+    """:func:`pamleg.planning.bvls.bounded_lstsq` of one sample: ``x`` in place.
+
+    `ws` (float, ``(>= 12, _MAX_M)`` rows of work) and `iws` (int, ``(3, _MAX_M)``)
+    are scratch space.  Returns the number of active-set iterations.
+    """
+    s, inv_s, inv, t, w, y, z, step, r = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], \
+        ws[7], ws[8]
+    G = ws[9:9 + _MAX_M]
+    L = ws[9 + _MAX_M:9 + 2 * _MAX_M]
+    E = ws[9 + 2 * _MAX_M:9 + 3 * _MAX_M]
+    state, blocked, fixed = iws[0], iws[1], iws[2]
+    # unit-column Gram matrix, lower triangle (bvls._gram)
+    for k in range(nm):
+        for j in range(k, nm):
+            acc = 0.0
+            for i in range(mr):
+                acc += A[i, j] * A[i, k]
+            G[j, k] = acc
+    for k in range(nm):
+        s[k] = math.sqrt(G[k, k])
+        inv_s[k] = 1.0 / s[k] if s[k] > 0.0 else 1.0
+    for k in range(nm):
+        for j in range(k, nm):
+            G[j, k] *= inv_s[j] * inv_s[k]
+    # the unconstrained solve: a Newton step from clip(0, lower, upper), refined once
+    _ldl(G, nm, state, False, L, E, inv, t)
+    for j in range(nm):
+        x[j] = max(lo[j], min(0.0, hi[j]))
+    for _ in range(2):
+        _gradient(A, b, mr, nm, x, inv_s, r, y)
+        _ldl_solve(L, inv, nm, y)
+        for j in range(nm):
+            x[j] += y[j] * inv_s[j]
+    start = False
+    for j in range(nm):
+        if x[j] < lo[j] or x[j] > hi[j]:
+            start = True
+    if not start:
+        return 0
+    # the active-set iterations (bvls._active_set_block), from the clipped solution
+    bnorm = 0.0
+    for i in range(mr):
+        bnorm += b[i] * b[i]
+    bnorm = math.sqrt(bnorm)
+    for j in range(nm):
+        fixed[j] = lo[j] == hi[j]
+        state[j] = 1 if x[j] > hi[j] else 0
+        if x[j] < lo[j] or fixed[j]:
+            state[j] = -1
+        x[j] = min(max(x[j], lo[j]), hi[j])
+        blocked[j] = 0
+    released, side, it = -1, 0, 0
+    live = max_iter > 0
+    _gradient(A, b, mr, nm, x, inv_s, r, w)
+    while live:
+        _ldl(G, nm, state, True, L, E, inv, t)
+        for j in range(nm):
+            y[j] = w[j]
+        _ldl_solve(L, inv, nm, y)
+        for j in range(nm):
+            step[j] = y[j] * inv_s[j]
+            z[j] = x[j] + step[j]
+        it += 1
+        # Stark and Parker's guard: a just-released variable that does not move into
+        # the box is bound again, not to be released until x moves
+        wrong = released >= 0 and (z[released] - x[released]) * side >= 0.0
+        if not wrong:
+            for j in range(nm):
+                blocked[j] = 0
+        else:
+            for j in range(nm):
+                z[j] = x[j]
+            state[released] = side
+            blocked[released] = 1
+        released = -1
+        # full step, or the interpolation step to the first bound met
+        infeasible = False
+        for j in range(nm):
+            if z[j] < lo[j] or z[j] > hi[j]:
+                infeasible = True
+        if infeasible:
+            jmin, amin = 0, math.inf
+            for j in range(nm):
+                if z[j] < lo[j]:
+                    a = (lo[j] - x[j]) / step[j]
+                elif z[j] > hi[j]:
+                    a = (hi[j] - x[j]) / step[j]
+                else:
+                    a = 1.0
+                if a < amin:  # the first of equal minima, as argmin
+                    jmin, amin = j, a
+            hit_low = z[jmin] < lo[jmin]
+            for j in range(nm):
+                z[j] = x[j] + amin * step[j]
+            state[jmin] = -1 if hit_low else 1
+            z[jmin] = lo[jmin] if hit_low else hi[jmin]
+            for j in range(nm):
+                low, high = z[j] <= lo[j], z[j] >= hi[j]
+                if high:
+                    state[j] = 1
+                if low:
+                    state[j] = -1
+                if low:
+                    z[j] = lo[j]
+                if high:
+                    z[j] = hi[j]
+        for j in range(nm):
+            x[j] = z[j]
+        _gradient(A, b, mr, nm, x, inv_s, r, w)
+        check = not infeasible
+        if check and not wrong:  # one refinement step with the same factors (w kept)
+            for j in range(nm):
+                y[j] = w[j]
+            _ldl_solve(L, inv, nm, y)
+            for j in range(nm):
+                x[j] += y[j] * inv_s[j]
+        for j in range(nm):
+            x[j] = min(max(x[j], lo[j]), hi[j])
+        conv = False
+        if check:  # the multipliers: release the most violated one, or stop
+            acc = 0.0
+            for j in range(nm):
+                acc += s[j] * abs(x[j])
+            tol = BVLS_RTOL * (bnorm + acc)
+            jb, vmax = 0, -math.inf
+            for j in range(nm):
+                if state[j] == 0 or fixed[j] or blocked[j]:
+                    v = -math.inf
+                else:
+                    v = w[j] if state[j] == -1 else -w[j]
+                if v > vmax:  # the first of equal maxima, as argmax
+                    jb, vmax = j, v
+            if nm and vmax > tol:
+                side = state[jb]
+                state[jb] = 0
+                released = jb
+            else:
+                conv = True
+        live = not (conv or it >= max_iter)
+    return it
+
+
+def _foot_error(g00, g01, g10, g11, K00, K01, K10, K11, F00, F01, F10, F11):  # pragma: no cover
+    """``|J^-T K J^-1 - K_F|_F`` (``congruence2`` of Eq. 16, then the Frobenius norm)."""
+    t00 = g00 * K00 + g10 * K10
+    t01 = g00 * K01 + g10 * K11
+    t10 = g01 * K00 + g11 * K10
+    t11 = g01 * K01 + g11 * K11
+    e00 = t00 * g00 + t01 * g10 - F00
+    e01 = t00 * g01 + t01 * g11 - F01
+    e10 = t10 * g00 + t11 * g10 - F10
+    e11 = t10 * g01 + t11 * g11 - F11
+    return math.sqrt(e00 * e00 + e01 * e01 + e10 * e10 + e11 * e11)
+
+
+def _static_kernel(knee, hip, l1, l2, body, local, l0, area, beta1, beta2, p_max, max_c,
+                   spring_k, spring_tau, KF, force, loaded, torque, weight, stretch,
+                   n_exact, n_exact_torque, error_sum, peak, all_ok, reach, regular,
+                   iterations):  # pragma: no cover - compiled
+    """Per candidate: exact counts, error sum, peak pressure, states, K_q reach.
+
+    `KF` ``(n, 4)`` the requested foot stiffness (C order), `force` ``(n, 2)``
+    the ground reaction (zeros without one).  Outputs per candidate ``(C,)``
+    (`reach` ``(C, 4)``: knee low, knee high, hip low, hip high); a candidate
+    with a singular posture (``|sin knee| <= 1e-6``) is left with
+    ``regular = False`` and its outputs unset.
+    """
+    nc, n = knee.shape
+    nm = body.shape[1]
+    trig = np.empty((4, n))
+    Cm = np.empty((nm, 3))
+    Tm = np.empty((nm, 2))
+    A = np.empty((5, _MAX_M))
+    bb = np.empty(5)
+    lo = np.zeros(_MAX_M)
+    hi = np.empty(_MAX_M)
+    x = np.empty(_MAX_M)
+    ws = np.empty((9 + 3 * _MAX_M, _MAX_M))
+    iws = np.zeros((3, _MAX_M), np.int64)
+    state = np.empty(nm, np.int64)
+    max_iter = 10 * nm + 10
+    for c in range(nc):
+        kc, hc = knee[c], hip[c]
+        L1, L2 = l1[c], l2[c]
+        bad = False
+        for i in range(n):
+            if abs(math.sin(kc[i])) <= 1e-6:  # kinematics.singular
+                bad = True
+        regular[c] = not bad
+        if bad:
+            continue
+        sk._angles(kc, hc, trig, base._in_range(kc, hc))
+        kk, kh = spring_k[c, 0], spring_k[c, 1]
+        ne, net, es, pk, okc, its = 0, 0, 0.0, -math.inf, True, 0
+        r0, r1, r2, r3 = -math.inf, math.inf, -math.inf, math.inf
+        for i in range(n):
+            sh, ch, ss, cs = trig[0, i], trig[1, i], trig[2, i], trig[3, i]
+            # Eq. (11): q = pi/2 + knee + hip, sin q = cos(knee + hip), cos q = -sin(...)
+            J00 = -L1 * cs
+            J01 = -L1 * cs - L2 * ch
+            J10 = L1 * ss
+            J11 = L2 * sh + L1 * ss
+            inv_det = 1.0 / (J00 * J11 - J01 * J10)
+            g00, g01, g10, g11 = J11 * inv_det, -J01 * inv_det, -J10 * inv_det, J00 * inv_det
+            # K_q target = J^T K_F J (ERRATA 6, congruence2 order)
+            k00, k01, k10, k11 = KF[i, 0], KF[i, 1], KF[i, 2], KF[i, 3]
+            t00 = J00 * k00 + J10 * k10
+            t01 = J00 * k01 + J10 * k11
+            t10 = J01 * k00 + J11 * k10
+            t11 = J01 * k01 + J11 * k11
+            K00 = t00 * J00 + t01 * J10
+            K01 = t00 * J01 + t01 * J11
+            K10 = t10 * J00 + t11 * J10
+            K11 = t10 * J01 + t11 * J11
+            f0, f1 = force[i, 0], force[i, 1]
+            G00 = G01 = G11 = 0.0
+            F00, F01, F10, F11 = k00, k01, k10, k11
+            if loaded:  # + (dJ^T/dq) f (ERRATA 7); the foot target is J^-T (K_q - G) J^-1
+                G00 = f0 * (L1 * ss) + f1 * (L1 * cs)
+                G01 = G00
+                G11 = f0 * (L1 * ss + L2 * sh) + f1 * (L1 * cs + L2 * ch)
+                K00, K01, K10, K11 = K00 + G00, K01 + G01, K10 + G01, K11 + G11
+                S00, S01, S10, S11 = K00 - G00, K01 - G01, K10 - G01, K11 - G11
+                u00 = g00 * S00 + g10 * S10
+                u01 = g00 * S01 + g10 * S11
+                u10 = g01 * S00 + g11 * S10
+                u11 = g01 * S01 + g11 * S11
+                F00 = u00 * g00 + u01 * g10
+                F01 = u00 * g01 + u01 * g11
+                F10 = u10 * g00 + u11 * g10
+                F11 = u10 * g01 + u11 * g11
+            norm_t = math.sqrt(F00 * F00 + F01 * F01 + F10 * F10 + F11 * F11)
+            # every muscle's affine terms per Pa and geometric state (planning._kernels)
+            lo_k, hi_k, lo_h, hi_h = kk, kk, kh, kh
+            for m in range(nm):
+                ln, gk, gh, hkk, hkh, hhh = sk._muscle(
+                    body[0, m], local[c, 0, m, 0], local[c, 0, m, 1], body[1, m],
+                    local[c, 1, m, 0], local[c, 1, m, 1], L2, sh, ch, ss, cs)
+                f, df = sk._chou_unit(ln, l0[c, m], area[c, m], beta1[c, m], beta2[c, m])
+                Cm[m, 0] = df * gk * gk + f * hkk
+                Cm[m, 1] = df * gk * gh + f * hkh
+                Cm[m, 2] = df * gh * gh + f * hhh
+                Tm[m, 0] = -f * gk
+                Tm[m, 1] = -f * gh
+                eps = (l0[c, m] - ln) / l0[c, m]
+                code = 0  # MuscleState: 0 ok, 1 slack, 2 over-contracted, 3 over-stretched
+                if beta1[c, m] * (1.0 - eps) ** 2 <= beta2[c, m]:
+                    code = 1
+                if eps > max_c[c, m]:
+                    code = 2
+                if eps < -stretch:
+                    code = 3
+                state[m] = code
+                if code != 0:
+                    okc = False
+                    hi[m] = 0.0  # held at 0 Pa: column zero, bounds [0, 0]
+                else:
+                    hi[m] = p_max[c, m]
+                    a0, a2 = p_max[c, m] * Cm[m, 0], p_max[c, m] * Cm[m, 2]
+                    lo_k += min(0.0, a0)
+                    hi_k += max(0.0, a0)
+                    lo_h += min(0.0, a2)
+                    hi_h += max(0.0, a2)
+            r0, r1, r2, r3 = max(r0, lo_k), min(r1, hi_k), max(r2, lo_h), min(r3, hi_h)
+            # the weighted rows: foot stiffness (E11, sqrt2 E12, E22) of J^-T S J^-1 (Eq. 16)
+            for m in range(nm):
+                if state[m] != 0:
+                    for rr in range(5):
+                        A[rr, m] = 0.0
+                    continue
+                s00, s01, s11 = Cm[m, 0], Cm[m, 1], Cm[m, 2]
+                A[0, m] = g00 * g00 * s00 + 2.0 * g00 * g10 * s01 + g10 * g10 * s11
+                A[1, m] = _SQRT2 * (g00 * g01 * s00 + (g00 * g11 + g10 * g01) * s01
+                                    + g10 * g11 * s11)
+                A[2, m] = g01 * g01 * s00 + 2.0 * g01 * g11 * s01 + g11 * g11 * s11
+                A[3, m] = weight * (g00 * Tm[m, 0] + g10 * Tm[m, 1])
+                A[4, m] = weight * (g01 * Tm[m, 0] + g11 * Tm[m, 1])
+            s00, s01, s11 = K00 - kk, K01, K11 - kh
+            bb[0] = g00 * g00 * s00 + 2.0 * g00 * g10 * s01 + g10 * g10 * s11
+            bb[1] = _SQRT2 * (g00 * g01 * s00 + (g00 * g11 + g10 * g01) * s01
+                              + g10 * g11 * s11)
+            bb[2] = g01 * g01 * s00 + 2.0 * g01 * g11 * s01 + g11 * g11 * s11
+            # the needed torque J^T (-f) and the springs' -k q + k rest
+            tn0 = J00 * (-f0) + J10 * (-f1)
+            tn1 = J01 * (-f0) + J11 * (-f1)
+            ts0 = -kk * kc[i] + spring_tau[c, 0]
+            ts1 = -kh * hc[i] + spring_tau[c, 1]
+            d0, d1 = tn0 - ts0, tn1 - ts1
+            bb[3] = weight * (g00 * d0 + g10 * d1)
+            bb[4] = weight * (g01 * d0 + g11 * d1)
+            for plan in range(2 if torque else 1):
+                mr = 5 if plan else 3
+                its += _bvls(A, bb, mr, nm, lo, hi, max_iter, x, ws, iws)
+                # realised K_q = K0 + sum p C and the foot-stiffness error (Eq. 16)
+                a00 = a01 = a11 = 0.0
+                for m in range(nm):
+                    a00 += x[m] * Cm[m, 0]
+                    a01 += x[m] * Cm[m, 1]
+                    a11 += x[m] * Cm[m, 2]
+                R00, R01, R11 = kk + a00, a01, kh + a11
+                err = _foot_error(g00, g01, g10, g11, R00 - G00, R01 - G01, R01 - G01,
+                                  R11 - G11, F00, F01, F10, F11)
+                exact = err <= 1e-9 * norm_t  # planning.pressures.EXACT_RTOL
+                if plan == 0:
+                    es += err / max(norm_t, 1e-300)
+                    for m in range(nm):
+                        pk = max(pk, x[m])
+                    ne += exact
+                else:
+                    b0 = b1 = 0.0
+                    for m in range(nm):
+                        b0 += x[m] * Tm[m, 0]
+                        b1 += x[m] * Tm[m, 1]
+                    e0, e1 = ts0 + b0 - tn0, ts1 + b1 - tn1
+                    scale = (math.sqrt(tn0 * tn0 + tn1 * tn1)
+                             + math.sqrt((ts0 + b0) ** 2 + (ts1 + b1) ** 2))
+                    met = math.sqrt(e0 * e0 + e1 * e1) <= 1e-9 * max(scale, 1.0)
+                    net += exact and met
+        n_exact[c], n_exact_torque[c], error_sum[c], peak[c] = ne, net, es, pk
+        all_ok[c] = okc
+        reach[c, 0], reach[c, 1], reach[c, 2], reach[c, 3] = r0, r1, r2, r3
+        iterations[c] = its
+
+
+_lock = threading.Lock()
+_state: list[bool] = []
+
+
+def _compile() -> bool:
+    global _ldl, _ldl_solve, _gradient, _bvls, _foot_error, _static_kernel
+    with _lock:
+        if not _state:
+            if not sk._compile():
+                _state.append(False)
+            else:
+                from numba import njit
+
+                jit = base._JIT
+                _ldl = njit(inline="always", **jit)(_ldl)
+                _ldl_solve = njit(inline="always", **jit)(_ldl_solve)
+                _gradient = njit(inline="always", **jit)(_gradient)
+                _bvls = njit(**jit)(_bvls)
+                _foot_error = njit(inline="always", **jit)(_foot_error)
+                _static_kernel = njit(**jit)(_static_kernel)
+                _state.append(True)
+        return _state[0]
+
+
+def available() -> bool:
+    """True when the compiled kernel can be used (numba imports, not disabled)."""
+    return _compile()
+
+
+def static_plan(batch, KF, force, loaded, torque, weight):  # noqa: ANN001, ANN201
+    """Run the compiled kernel over a :class:`~pamleg.design.batch.LegBatch`, or None.
+
+    Parameters
+    ----------
+    batch : LegBatch
+        At most 8 muscles.
+    KF : ndarray, N/m, ``(n, 2, 2)``
+    force : ndarray, N, ``(n, 2)``
+        Zeros where there is no ground reaction (then neither loaded nor torque).
+    loaded, torque : bool
+    weight : float, 1/m
+
+    Returns
+    -------
+    dict or None
+        ``n_exact``, ``n_exact_torque`` (int, ``(C,)``), ``error_sum``, ``peak``
+        (Pa), ``all_ok``, ``reach`` (N m/rad, ``(C, 4)``), ``regular``,
+        ``iterations`` (active-set iterations, ``(C,)``); None when numba is
+        not usable or the batch has more than 8 muscles.
+    """
+    from ..muscle import STRETCH_TOLERANCE
+
+    C, M = batch.l0.shape
+    if M > _MAX_M or not _compile():
+        return None
+    out = {"n_exact": np.zeros(C, np.int64), "n_exact_torque": np.zeros(C, np.int64),
+           "error_sum": np.full(C, np.nan), "peak": np.full(C, np.nan),
+           "all_ok": np.zeros(C, np.bool_), "reach": np.full((C, 4), np.nan),
+           "regular": np.zeros(C, np.bool_), "iterations": np.zeros(C, np.int64)}
+    f64 = np.ascontiguousarray
+    _static_kernel(f64(batch.knee, float), f64(batch.hip, float), f64(batch.l1, float),
+                   f64(batch.l2, float), f64(batch.body, np.int64), f64(batch.local, float),
+                   f64(batch.l0, float), f64(batch.area, float), f64(batch.beta1, float),
+                   f64(batch.beta2, float), f64(batch.p_max, float),
+                   f64(batch.max_contraction, float), f64(batch.spring_k, float),
+                   f64(batch.spring_rest_torque, float), f64(KF.reshape(-1, 4), float),
+                   f64(force, float), bool(loaded), bool(torque), float(weight),
+                   float(STRETCH_TOLERANCE), out["n_exact"], out["n_exact_torque"],
+                   out["error_sum"], out["peak"], out["all_ok"], out["reach"],
+                   out["regular"], out["iterations"])
+    return out
