@@ -16,7 +16,8 @@ same formulas in the same order:
   matrix, ``LDL^T`` with the same pivot tolerance, the same Newton and
   refinement steps from the same start, the same active-set iterations and
   guard), so that it returns the same basic minimiser where the system is
-  rank deficient;
+  rank deficient (compiled without fused multiply-adds, it rounds as
+  ``bvls.py`` does);
 * the realised foot stiffness, the error and ``exact`` of
   :func:`pamleg.planning.solve_pressures`.
 
@@ -45,194 +46,237 @@ _MAX_M = 8
 _SQRT2 = math.sqrt(2.0)
 
 
-def _ldl(G, nm, state, use_state, L, E, inv, t):  # pragma: no cover - compiled
+# Rows of the scratch array W of _bvls (vectors of _MAX_M; G, L, E matrices of
+# _MAX_M rows each) and of its int scratch IW: one array each, indexed, so that
+# no array view is made (and reference-counted) per sample.
+_S, _INV_S, _INV, _T, _W, _Y, _Z, _STEP, _R = 0, 1, 2, 3, 4, 5, 6, 7, 8
+_G, _L, _E = 9, 9 + _MAX_M, 9 + 2 * _MAX_M
+_W_ROWS = 9 + 3 * _MAX_M
+_STATE, _BLOCKED, _FIXED = 0, 1, 2
+
+
+def _ldl(W, IW, nm, use_state):  # pragma: no cover - compiled
     """``LDL^T`` of the free block of the unit-column Gram matrix (``bvls._ldl``)."""
     for k in range(nm):
         for i in range(k, nm):
             acc = 0.0
             for j in range(k):
-                acc += L[i, j] * E[k, j]
-            t[i] = G[i, k] - acc if k else G[i, k]
-        ok = t[k] > PIVOT_TOL
-        if use_state and state[k] != 0:
+                acc += W[_L + i, j] * W[_E + k, j]
+            W[_T, i] = W[_G + i, k] - acc if k else W[_G + i, k]
+        tk = W[_T, k]
+        ok = tk > PIVOT_TOL
+        if use_state and IW[_STATE, k] != 0:
             ok = False
-        inv[k] = 1.0 / t[k] if ok else 0.0
+        ik = 1.0 / tk if ok else 0.0
+        W[_INV, k] = ik
         for i in range(k + 1, nm):
-            L[i, k] = t[i] * inv[k]
-            E[i, k] = t[i] if ok else 0.0
+            W[_L + i, k] = W[_T, i] * ik
+            W[_E + i, k] = W[_T, i] if ok else 0.0
 
 
-def _ldl_solve(L, inv, nm, y):  # pragma: no cover - compiled
-    """``L D L^T y = rhs`` in place (``bvls._ldl_solve``)."""
+def _ldl_solve(W, nm):  # pragma: no cover - compiled
+    """``L D L^T y = rhs`` in place on row ``_Y`` (``bvls._ldl_solve``)."""
     for k in range(1, nm):
         acc = 0.0
         for j in range(k):
-            acc += L[k, j] * y[j]
-        y[k] -= acc
+            acc += W[_L + k, j] * W[_Y, j]
+        W[_Y, k] -= acc
     for k in range(nm):
-        y[k] *= inv[k]
+        W[_Y, k] *= W[_INV, k]
     for k in range(nm - 2, -1, -1):
         acc = 0.0
         for i in range(k + 1, nm):
-            acc += L[i, k] * y[i]
-        y[k] -= acc
+            acc += W[_L + i, k] * W[_Y, i]
+        W[_Y, k] -= acc
 
 
-def _gradient(A, b, mr, nm, x, inv_s, r, w):  # pragma: no cover - compiled
-    """``w = S^-1 A^T (b - A x)`` (``bvls._scaled_gradient`` of ``bvls._residual``)."""
+def _gradient(A, b, mr, nm, x, W, row):  # pragma: no cover - compiled
+    """Row `row` of W: ``S^-1 A^T (b - A x)`` (``bvls._scaled_gradient``, ``_residual``)."""
     for i in range(mr):
         acc = 0.0
         for j in range(nm):
             acc += A[i, j] * x[j]
-        r[i] = b[i] - acc
+        W[_R, i] = b[i] - acc
     for j in range(nm):
         acc = 0.0
         for i in range(mr):
-            acc += A[i, j] * r[i]
-        w[j] = acc * inv_s[j]
+            acc += A[i, j] * W[_R, i]
+        W[row, j] = acc * W[_INV_S, j]
 
 
-def _bvls(A, b, mr, nm, lo, hi, max_iter, x, ws, iws):  # pragma: no cover - compiled
-    """:func:`pamleg.planning.bvls.bounded_lstsq` of one sample: ``x`` in place.
+def _unconstrained(A, b, mr, nm, lo, hi, x, W, IW):  # pragma: no cover - compiled
+    """The first part of :func:`pamleg.planning.bvls.bounded_lstsq` for one sample.
 
-    `ws` (float, ``(>= 12, _MAX_M)`` rows of work) and `iws` (int, ``(3, _MAX_M)``)
-    are scratch space.  Returns the number of active-set iterations.
+    The unit-column Gram matrix, its ``LDL^T`` and the Newton step from
+    ``clip(0, lower, upper)`` with its refinement step, into `x`; `W` (float,
+    ``(_W_ROWS, _MAX_M)``) and `IW` (int, ``(3, _MAX_M)``) are scratch space
+    (they keep the Gram matrix and the column norms for :func:`_active_set`).
+    Returns True when `x` leaves the bounds (the active-set iterations follow).
     """
-    s, inv_s, inv, t, w, y, z, step, r = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], \
-        ws[7], ws[8]
-    G = ws[9:9 + _MAX_M]
-    L = ws[9 + _MAX_M:9 + 2 * _MAX_M]
-    E = ws[9 + 2 * _MAX_M:9 + 3 * _MAX_M]
-    state, blocked, fixed = iws[0], iws[1], iws[2]
     # unit-column Gram matrix, lower triangle (bvls._gram)
     for k in range(nm):
         for j in range(k, nm):
             acc = 0.0
             for i in range(mr):
                 acc += A[i, j] * A[i, k]
-            G[j, k] = acc
+            W[_G + j, k] = acc
     for k in range(nm):
-        s[k] = math.sqrt(G[k, k])
-        inv_s[k] = 1.0 / s[k] if s[k] > 0.0 else 1.0
+        sk_ = math.sqrt(W[_G + k, k])
+        W[_S, k] = sk_
+        W[_INV_S, k] = 1.0 / sk_ if sk_ > 0.0 else 1.0
     for k in range(nm):
         for j in range(k, nm):
-            G[j, k] *= inv_s[j] * inv_s[k]
+            W[_G + j, k] *= W[_INV_S, j] * W[_INV_S, k]
     # the unconstrained solve: a Newton step from clip(0, lower, upper), refined once
-    _ldl(G, nm, state, False, L, E, inv, t)
+    _ldl(W, IW, nm, False)
     for j in range(nm):
         x[j] = max(lo[j], min(0.0, hi[j]))
     for _ in range(2):
-        _gradient(A, b, mr, nm, x, inv_s, r, y)
-        _ldl_solve(L, inv, nm, y)
+        _gradient(A, b, mr, nm, x, W, _Y)
+        _ldl_solve(W, nm)
         for j in range(nm):
-            x[j] += y[j] * inv_s[j]
+            x[j] += W[_Y, j] * W[_INV_S, j]
     start = False
     for j in range(nm):
         if x[j] < lo[j] or x[j] > hi[j]:
             start = True
-    if not start:
-        return 0
-    # the active-set iterations (bvls._active_set_block), from the clipped solution
+    return start
+
+
+def _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW):  # pragma: no cover - compiled
+    """The active-set iterations of ``bvls._active_set_block`` for one sample, in place.
+
+    From the unconstrained solution `x` of :func:`_unconstrained` (with its
+    Gram matrix and column norms in `W`).  Returns the number of iterations.
+    """
     bnorm = 0.0
     for i in range(mr):
         bnorm += b[i] * b[i]
     bnorm = math.sqrt(bnorm)
     for j in range(nm):
-        fixed[j] = lo[j] == hi[j]
-        state[j] = 1 if x[j] > hi[j] else 0
-        if x[j] < lo[j] or fixed[j]:
-            state[j] = -1
+        fx = lo[j] == hi[j]
+        IW[_FIXED, j] = fx
+        IW[_STATE, j] = 1 if x[j] > hi[j] else 0
+        if x[j] < lo[j] or fx:
+            IW[_STATE, j] = -1
         x[j] = min(max(x[j], lo[j]), hi[j])
-        blocked[j] = 0
+        IW[_BLOCKED, j] = 0
     released, side, it = -1, 0, 0
     live = max_iter > 0
-    _gradient(A, b, mr, nm, x, inv_s, r, w)
+    _gradient(A, b, mr, nm, x, W, _W)
     while live:
-        _ldl(G, nm, state, True, L, E, inv, t)
+        _ldl(W, IW, nm, True)
         for j in range(nm):
-            y[j] = w[j]
-        _ldl_solve(L, inv, nm, y)
+            W[_Y, j] = W[_W, j]
+        _ldl_solve(W, nm)
         for j in range(nm):
-            step[j] = y[j] * inv_s[j]
-            z[j] = x[j] + step[j]
+            st = W[_Y, j] * W[_INV_S, j]
+            W[_STEP, j] = st
+            W[_Z, j] = x[j] + st
         it += 1
         # Stark and Parker's guard: a just-released variable that does not move into
         # the box is bound again, not to be released until x moves
-        wrong = released >= 0 and (z[released] - x[released]) * side >= 0.0
+        wrong = released >= 0 and (W[_Z, released] - x[released]) * side >= 0.0
         if not wrong:
             for j in range(nm):
-                blocked[j] = 0
+                IW[_BLOCKED, j] = 0
         else:
             for j in range(nm):
-                z[j] = x[j]
-            state[released] = side
-            blocked[released] = 1
+                W[_Z, j] = x[j]
+            IW[_STATE, released] = side
+            IW[_BLOCKED, released] = 1
         released = -1
         # full step, or the interpolation step to the first bound met
         infeasible = False
         for j in range(nm):
-            if z[j] < lo[j] or z[j] > hi[j]:
+            if W[_Z, j] < lo[j] or W[_Z, j] > hi[j]:
                 infeasible = True
         if infeasible:
             jmin, amin = 0, math.inf
             for j in range(nm):
-                if z[j] < lo[j]:
-                    a = (lo[j] - x[j]) / step[j]
-                elif z[j] > hi[j]:
-                    a = (hi[j] - x[j]) / step[j]
+                zj = W[_Z, j]
+                if zj < lo[j]:
+                    a = (lo[j] - x[j]) / W[_STEP, j]
+                elif zj > hi[j]:
+                    a = (hi[j] - x[j]) / W[_STEP, j]
                 else:
                     a = 1.0
                 if a < amin:  # the first of equal minima, as argmin
                     jmin, amin = j, a
-            hit_low = z[jmin] < lo[jmin]
+            hit_low = W[_Z, jmin] < lo[jmin]
             for j in range(nm):
-                z[j] = x[j] + amin * step[j]
-            state[jmin] = -1 if hit_low else 1
-            z[jmin] = lo[jmin] if hit_low else hi[jmin]
+                W[_Z, j] = x[j] + amin * W[_STEP, j]
+            IW[_STATE, jmin] = -1 if hit_low else 1
+            W[_Z, jmin] = lo[jmin] if hit_low else hi[jmin]
             for j in range(nm):
-                low, high = z[j] <= lo[j], z[j] >= hi[j]
+                zj = W[_Z, j]
+                low, high = zj <= lo[j], zj >= hi[j]
                 if high:
-                    state[j] = 1
+                    IW[_STATE, j] = 1
                 if low:
-                    state[j] = -1
+                    IW[_STATE, j] = -1
                 if low:
-                    z[j] = lo[j]
+                    W[_Z, j] = lo[j]
                 if high:
-                    z[j] = hi[j]
+                    W[_Z, j] = hi[j]
         for j in range(nm):
-            x[j] = z[j]
-        _gradient(A, b, mr, nm, x, inv_s, r, w)
+            x[j] = W[_Z, j]
+        _gradient(A, b, mr, nm, x, W, _W)
         check = not infeasible
         if check and not wrong:  # one refinement step with the same factors (w kept)
             for j in range(nm):
-                y[j] = w[j]
-            _ldl_solve(L, inv, nm, y)
+                W[_Y, j] = W[_W, j]
+            _ldl_solve(W, nm)
             for j in range(nm):
-                x[j] += y[j] * inv_s[j]
+                x[j] += W[_Y, j] * W[_INV_S, j]
         for j in range(nm):
             x[j] = min(max(x[j], lo[j]), hi[j])
         conv = False
         if check:  # the multipliers: release the most violated one, or stop
             acc = 0.0
             for j in range(nm):
-                acc += s[j] * abs(x[j])
+                acc += W[_S, j] * abs(x[j])
             tol = BVLS_RTOL * (bnorm + acc)
             jb, vmax = 0, -math.inf
             for j in range(nm):
-                if state[j] == 0 or fixed[j] or blocked[j]:
+                sj = IW[_STATE, j]
+                if sj == 0 or IW[_FIXED, j] or IW[_BLOCKED, j]:
                     v = -math.inf
                 else:
-                    v = w[j] if state[j] == -1 else -w[j]
+                    v = W[_W, j] if sj == -1 else -W[_W, j]
                 if v > vmax:  # the first of equal maxima, as argmax
                     jb, vmax = j, v
             if nm and vmax > tol:
-                side = state[jb]
-                state[jb] = 0
+                side = IW[_STATE, jb]
+                IW[_STATE, jb] = 0
                 released = jb
             else:
                 conv = True
         live = not (conv or it >= max_iter)
     return it
+
+
+def _bvls(A, b, mr, nm, lo, hi, max_iter, x, W, IW):  # pragma: no cover - compiled
+    """:func:`pamleg.planning.bvls.bounded_lstsq` of one sample: ``x`` in place.
+
+    The unconstrained solve, which every sample needs, is inlined with the
+    system's size as a constant for the usual sizes (LLVM unrolls its loops:
+    the same arithmetic in the same order); the active-set iterations, which
+    few samples need, are one generic function.  Returns their number.
+    """
+    if mr == 3 and nm == 3:
+        start = _unconstrained(A, b, 3, 3, lo, hi, x, W, IW)
+    elif mr == 3 and nm == 5:
+        start = _unconstrained(A, b, 3, 5, lo, hi, x, W, IW)
+    elif mr == 5 and nm == 3:
+        start = _unconstrained(A, b, 5, 3, lo, hi, x, W, IW)
+    elif mr == 5 and nm == 5:
+        start = _unconstrained(A, b, 5, 5, lo, hi, x, W, IW)
+    else:
+        start = _unconstrained(A, b, mr, nm, lo, hi, x, W, IW)
+    if not start:
+        return 0
+    return _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW)
 
 
 def _foot_error(g00, g01, g10, g11, K00, K01, K10, K11, F00, F01, F10, F11):  # pragma: no cover
@@ -248,7 +292,7 @@ def _foot_error(g00, g01, g10, g11, K00, K01, K10, K11, F00, F01, F10, F11):  # 
     return math.sqrt(e00 * e00 + e01 * e01 + e10 * e10 + e11 * e11)
 
 
-def _static_kernel(knee, hip, l1, l2, body, local, l0, area, beta1, beta2, p_max, max_c,
+def _static_kernel(knee, hip, l1, l2, body, u0, v0, u1, v1, l0, area, beta1, beta2, p_max, max_c,
                    spring_k, spring_tau, KF, force, loaded, torque, weight, stretch,
                    n_exact, n_exact_torque, error_sum, peak, all_ok, reach, regular,
                    iterations):  # pragma: no cover - compiled
@@ -262,16 +306,16 @@ def _static_kernel(knee, hip, l1, l2, body, local, l0, area, beta1, beta2, p_max
     """
     nc, n = knee.shape
     nm = body.shape[1]
+    b0, b1 = body[0].copy(), body[1].copy()
     trig = np.empty((4, n))
-    Cm = np.empty((nm, 3))
-    Tm = np.empty((nm, 2))
+    Lb, Cb, Tb = np.empty((nm, n)), np.empty((nm, 3, n)), np.empty((nm, 2, n))
     A = np.empty((5, _MAX_M))
     bb = np.empty(5)
     lo = np.zeros(_MAX_M)
     hi = np.empty(_MAX_M)
     x = np.empty(_MAX_M)
-    ws = np.empty((9 + 3 * _MAX_M, _MAX_M))
-    iws = np.zeros((3, _MAX_M), np.int64)
+    W = np.zeros((_W_ROWS, _MAX_M))
+    IW = np.zeros((3, _MAX_M), np.int64)
     state = np.empty(nm, np.int64)
     max_iter = 10 * nm + 10
     for c in range(nc):
@@ -285,6 +329,9 @@ def _static_kernel(knee, hip, l1, l2, body, local, l0, area, beta1, beta2, p_max
         if bad:
             continue
         sk._angles(kc, hc, trig, base._in_range(kc, hc))
+        # every muscle's length and affine terms per Pa at every sample (vectorised)
+        sk._affine_kernel(kc, hc, (b0, u0[c], v0[c], b1, u1[c], v1[c], L2),
+                          (l0[c], area[c], beta1[c], beta2[c]), Lb, Cb, Tb)
         kk, kh = spring_k[c, 0], spring_k[c, 1]
         ne, net, es, pk, okc, its = 0, 0, 0.0, -math.inf, True, 0
         r0, r1, r2, r3 = -math.inf, math.inf, -math.inf, math.inf
@@ -325,19 +372,10 @@ def _static_kernel(knee, hip, l1, l2, body, local, l0, area, beta1, beta2, p_max
                 F10 = u10 * g00 + u11 * g10
                 F11 = u10 * g01 + u11 * g11
             norm_t = math.sqrt(F00 * F00 + F01 * F01 + F10 * F10 + F11 * F11)
-            # every muscle's affine terms per Pa and geometric state (planning._kernels)
+            # every muscle's geometric state (planning._kernels) and reach
             lo_k, hi_k, lo_h, hi_h = kk, kk, kh, kh
             for m in range(nm):
-                ln, gk, gh, hkk, hkh, hhh = sk._muscle(
-                    body[0, m], local[c, 0, m, 0], local[c, 0, m, 1], body[1, m],
-                    local[c, 1, m, 0], local[c, 1, m, 1], L2, sh, ch, ss, cs)
-                f, df = sk._chou_unit(ln, l0[c, m], area[c, m], beta1[c, m], beta2[c, m])
-                Cm[m, 0] = df * gk * gk + f * hkk
-                Cm[m, 1] = df * gk * gh + f * hkh
-                Cm[m, 2] = df * gh * gh + f * hhh
-                Tm[m, 0] = -f * gk
-                Tm[m, 1] = -f * gh
-                eps = (l0[c, m] - ln) / l0[c, m]
+                eps = (l0[c, m] - Lb[m, i]) / l0[c, m]
                 code = 0  # MuscleState: 0 ok, 1 slack, 2 over-contracted, 3 over-stretched
                 if beta1[c, m] * (1.0 - eps) ** 2 <= beta2[c, m]:
                     code = 1
@@ -351,7 +389,7 @@ def _static_kernel(knee, hip, l1, l2, body, local, l0, area, beta1, beta2, p_max
                     hi[m] = 0.0  # held at 0 Pa: column zero, bounds [0, 0]
                 else:
                     hi[m] = p_max[c, m]
-                    a0, a2 = p_max[c, m] * Cm[m, 0], p_max[c, m] * Cm[m, 2]
+                    a0, a2 = p_max[c, m] * Cb[m, 0, i], p_max[c, m] * Cb[m, 2, i]
                     lo_k += min(0.0, a0)
                     hi_k += max(0.0, a0)
                     lo_h += min(0.0, a2)
@@ -363,13 +401,14 @@ def _static_kernel(knee, hip, l1, l2, body, local, l0, area, beta1, beta2, p_max
                     for rr in range(5):
                         A[rr, m] = 0.0
                     continue
-                s00, s01, s11 = Cm[m, 0], Cm[m, 1], Cm[m, 2]
+                s00, s01, s11 = Cb[m, 0, i], Cb[m, 1, i], Cb[m, 2, i]
+                T0, T1 = Tb[m, 0, i], Tb[m, 1, i]
                 A[0, m] = g00 * g00 * s00 + 2.0 * g00 * g10 * s01 + g10 * g10 * s11
                 A[1, m] = _SQRT2 * (g00 * g01 * s00 + (g00 * g11 + g10 * g01) * s01
                                     + g10 * g11 * s11)
                 A[2, m] = g01 * g01 * s00 + 2.0 * g01 * g11 * s01 + g11 * g11 * s11
-                A[3, m] = weight * (g00 * Tm[m, 0] + g10 * Tm[m, 1])
-                A[4, m] = weight * (g01 * Tm[m, 0] + g11 * Tm[m, 1])
+                A[3, m] = weight * (g00 * T0 + g10 * T1)
+                A[4, m] = weight * (g01 * T0 + g11 * T1)
             s00, s01, s11 = K00 - kk, K01, K11 - kh
             bb[0] = g00 * g00 * s00 + 2.0 * g00 * g10 * s01 + g10 * g10 * s11
             bb[1] = _SQRT2 * (g00 * g01 * s00 + (g00 * g11 + g10 * g01) * s01
@@ -385,13 +424,13 @@ def _static_kernel(knee, hip, l1, l2, body, local, l0, area, beta1, beta2, p_max
             bb[4] = weight * (g01 * d0 + g11 * d1)
             for plan in range(2 if torque else 1):
                 mr = 5 if plan else 3
-                its += _bvls(A, bb, mr, nm, lo, hi, max_iter, x, ws, iws)
+                its += _bvls(A, bb, mr, nm, lo, hi, max_iter, x, W, IW)
                 # realised K_q = K0 + sum p C and the foot-stiffness error (Eq. 16)
                 a00 = a01 = a11 = 0.0
                 for m in range(nm):
-                    a00 += x[m] * Cm[m, 0]
-                    a01 += x[m] * Cm[m, 1]
-                    a11 += x[m] * Cm[m, 2]
+                    a00 += x[m] * Cb[m, 0, i]
+                    a01 += x[m] * Cb[m, 1, i]
+                    a11 += x[m] * Cb[m, 2, i]
                 R00, R01, R11 = kk + a00, a01, kh + a11
                 err = _foot_error(g00, g01, g10, g11, R00 - G00, R01 - G01, R01 - G01,
                                   R11 - G11, F00, F01, F10, F11)
@@ -402,13 +441,13 @@ def _static_kernel(knee, hip, l1, l2, body, local, l0, area, beta1, beta2, p_max
                         pk = max(pk, x[m])
                     ne += exact
                 else:
-                    b0 = b1 = 0.0
+                    c0 = c1 = 0.0
                     for m in range(nm):
-                        b0 += x[m] * Tm[m, 0]
-                        b1 += x[m] * Tm[m, 1]
-                    e0, e1 = ts0 + b0 - tn0, ts1 + b1 - tn1
+                        c0 += x[m] * Tb[m, 0, i]
+                        c1 += x[m] * Tb[m, 1, i]
+                    e0, e1 = ts0 + c0 - tn0, ts1 + c1 - tn1
                     scale = (math.sqrt(tn0 * tn0 + tn1 * tn1)
-                             + math.sqrt((ts0 + b0) ** 2 + (ts1 + b1) ** 2))
+                             + math.sqrt((ts0 + c0) ** 2 + (ts1 + c1) ** 2))
                     met = math.sqrt(e0 * e0 + e1 * e1) <= 1e-9 * max(scale, 1.0)
                     net += exact and met
         n_exact[c], n_exact_torque[c], error_sum[c], peak[c] = ne, net, es, pk
@@ -422,7 +461,8 @@ _state: list[bool] = []
 
 
 def _compile() -> bool:
-    global _ldl, _ldl_solve, _gradient, _bvls, _foot_error, _static_kernel
+    global _ldl, _ldl_solve, _gradient, _unconstrained, _active_set, _bvls, _foot_error
+    global _static_kernel
     with _lock:
         if not _state:
             if not sk._compile():
@@ -430,10 +470,15 @@ def _compile() -> bool:
             else:
                 from numba import njit
 
-                jit = base._JIT
+                # no fused multiply-add: the port then rounds as bvls.py does, step for
+                # step (bit-identical on the tests' problems), so that the ties of
+                # rank-deficient systems break the same way
+                jit = {**base._JIT, "fastmath": False}
                 _ldl = njit(inline="always", **jit)(_ldl)
                 _ldl_solve = njit(inline="always", **jit)(_ldl_solve)
                 _gradient = njit(inline="always", **jit)(_gradient)
+                _unconstrained = njit(inline="always", **jit)(_unconstrained)
+                _active_set = njit(**jit)(_active_set)
                 _bvls = njit(**jit)(_bvls)
                 _foot_error = njit(inline="always", **jit)(_foot_error)
                 _static_kernel = njit(**jit)(_static_kernel)
@@ -477,8 +522,10 @@ def static_plan(batch, KF, force, loaded, torque, weight):  # noqa: ANN001, ANN2
            "all_ok": np.zeros(C, np.bool_), "reach": np.full((C, 4), np.nan),
            "regular": np.zeros(C, np.bool_), "iterations": np.zeros(C, np.int64)}
     f64 = np.ascontiguousarray
+    loc = np.asarray(batch.local, float)
     _static_kernel(f64(batch.knee, float), f64(batch.hip, float), f64(batch.l1, float),
-                   f64(batch.l2, float), f64(batch.body, np.int64), f64(batch.local, float),
+                   f64(batch.l2, float), f64(batch.body, np.int64), f64(loc[:, 0, :, 0]),
+                   f64(loc[:, 0, :, 1]), f64(loc[:, 1, :, 0]), f64(loc[:, 1, :, 1]),
                    f64(batch.l0, float), f64(batch.area, float), f64(batch.beta1, float),
                    f64(batch.beta2, float), f64(batch.p_max, float),
                    f64(batch.max_contraction, float), f64(batch.spring_k, float),

@@ -1,0 +1,271 @@
+"""Static objectives of a candidate batch (issue 12): static_metrics against the per-leg planner.
+
+The peer is :func:`pamleg.planning.plan_takeoff_pressures` on each candidate
+leg (built by the leg reader from a perturbed shipped leg document); the
+compiled kernel is also checked against its NumPy twin, and its per-sample
+bounded least squares against :func:`pamleg.planning.bvls.bounded_lstsq`.
+
+Tolerances: fractions and the all-``ok`` flag exactly; ``peak_pressure`` to
+1e-9 relative; ``error_mean`` to 1e-9 relative plus 1e-12 absolute, since a
+sample realised exactly has an error of rounding size (1e-16), different in
+every implementation (the exact threshold is 1e-9, three orders above it).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+import tomllib
+
+import numpy as np
+import pytest
+
+from pamleg.design import _plan_kernel
+from pamleg.design.batch import LegBatch, leg_batch_from_legs
+from pamleg.design.static import StaticMetrics, _numpy_metrics, static_metrics
+from pamleg.ellipse import ellipse_from_axes
+from pamleg.errors import PamlegError
+from pamleg.leg import leg_from_dict, shipped_leg_text
+from pamleg.planning import bvls
+from pamleg.planning.pressures import EXACT_RTOL
+from pamleg.planning.takeoff import plan_takeoff_pressures
+from pamleg.stiffness import affine_terms, muscle_states
+from pamleg.takeoff import plan_takeoff
+
+A, B, THETA = 0.15, 0.09, math.pi / 2
+PER_STRUCTURE = 32
+compiled = pytest.mark.skipif(not _plan_kernel.available(), reason="numba not usable")
+
+
+def _perturbed(name: str, count: int, seed: int) -> list:
+    """Up to `count` legs: the shipped leg with attachments, l0, l1 and springs moved a little."""
+    base = tomllib.loads(shipped_leg_text(name))
+    rng = np.random.default_rng(seed)
+    legs = []
+    for k in range(3 * count):
+        doc = copy.deepcopy(base)
+        doc["segments"]["l1"] *= 1.0 + rng.uniform(-0.04, 0.04)
+        for muscle in doc["muscle"]:
+            for end in ("origin", "insertion"):
+                muscle[end]["at"] = [v + rng.uniform(-0.004, 0.004) for v in muscle[end]["at"]]
+            muscle["l0"] *= 1.0 + rng.uniform(-0.01, 0.02)
+        for spring in doc["spring"]:
+            spring["k"] *= 1.0 + rng.uniform(-0.3, 0.3)
+        try:
+            legs.append(leg_from_dict(doc, f"<{name} candidate {k}>"))
+        except PamlegError:
+            continue  # the reader refuses it: not a candidate
+        if len(legs) == count:
+            break
+    assert len(legs) == count
+    return legs
+
+
+@pytest.fixture(scope="module")
+def candidates():
+    """{structure: (legs, take-offs, batch)} for the 3- and 5-muscle shipped legs."""
+    out = {}
+    for seed, name in enumerate(("biarticular", "antagonistic")):
+        legs = _perturbed(name, PER_STRUCTURE, seed)
+        tks = [plan_takeoff(leg) for leg in legs]
+        out[name] = (legs, tks, leg_batch_from_legs(legs, tks))
+    return out
+
+
+def _K_F(batch: LegBatch) -> np.ndarray:
+    return np.broadcast_to(ellipse_from_axes(A, B, THETA).K_F, (batch.t.shape[0], 2, 2))
+
+
+def _reach(leg, tk) -> np.ndarray:  # noqa: ANN001
+    """[max_i min_p K_jj, min_i max_p K_jj] per joint from the NumPy affine terms."""
+    terms = affine_terms(leg, tk.knee, tk.hip)
+    ok = muscle_states(leg.muscles, terms.length, np.zeros_like(terms.length)) == 0
+    out = np.empty((2, 2))
+    for j in range(2):
+        gen = np.where(ok, terms.p_max * terms.C[..., j, j], 0.0)
+        out[j] = [(terms.K0[:, j, j] + np.minimum(gen, 0.0).sum(-1)).max(),
+                  (terms.K0[:, j, j] + np.maximum(gen, 0.0).sum(-1)).min()]
+    return out
+
+
+def _assert_close(a: np.ndarray, b: np.ndarray, atol: float = 0.0) -> None:
+    np.testing.assert_allclose(a, b, rtol=1e-9, atol=atol)
+
+
+@pytest.mark.parametrize("name", ["biarticular", "antagonistic"])
+@pytest.mark.parametrize("loaded", [False, True])
+def test_every_metric_is_the_per_leg_planners(candidates, name, loaded):
+    legs, tks, batch = candidates[name]
+    got = static_metrics(batch, _K_F(batch), loaded=loaded)
+    assert isinstance(got, StaticMetrics) and got.size == len(legs)
+    assert got.names == legs[0].muscle_names and got.options["loaded"] is loaded
+    want = {k: [] for k in ("fraction", "torque", "error", "peak", "ok", "reach")}
+    for leg, tk in zip(legs, tks, strict=True):
+        plan = plan_takeoff_pressures(leg, A, B, THETA, takeoff=tk, loaded=loaded)
+        with_t = plan_takeoff_pressures(leg, A, B, THETA, takeoff=tk, loaded=loaded,
+                                        with_torque=True)
+        want["fraction"].append(plan.feasible_fraction)
+        want["torque"].append(with_t.feasible_fraction)
+        want["error"].append(plan.error.mean())
+        want["peak"].append(plan.pressures.max())
+        want["ok"].append(bool(np.all(plan.state == 0)))
+        want["reach"].append(_reach(leg, tk))
+    np.testing.assert_array_equal(got.realised_fraction, want["fraction"])
+    np.testing.assert_array_equal(got.torque_fraction, want["torque"])
+    _assert_close(got.error_mean, want["error"], atol=1e-12)
+    _assert_close(got.peak_pressure, want["peak"])
+    np.testing.assert_array_equal(got.muscles_ok, want["ok"])
+    _assert_close(got.reach, np.array(want["reach"]), atol=1e-9)
+    np.testing.assert_array_equal(got.knee_reach, got.reach[:, 0])
+    np.testing.assert_array_equal(got.joint_reach("hip"), got.hip_reach)
+    assert np.all(got.regular)
+    # the perturbed legs are not all alike: the comparison sees both outcomes
+    assert len(set(want["fraction"])) > 1 or len(set(np.round(want["error"], 6))) > 1
+
+
+@compiled
+@pytest.mark.parametrize("name", ["biarticular", "antagonistic"])
+@pytest.mark.parametrize("loaded", [False, True])
+def test_the_compiled_kernel_is_its_numpy_twin(candidates, name, loaded):
+    batch = candidates[name][2]
+    fast = static_metrics(batch, _K_F(batch), loaded=loaded, torque_weight=0.7)
+    slow = _numpy_metrics(batch, _K_F(batch), loaded=loaded, torque_weight=0.7)
+    assert fast.options["compiled"] and not slow.options["compiled"]
+    np.testing.assert_array_equal(fast.realised_fraction, slow.realised_fraction)
+    np.testing.assert_array_equal(fast.torque_fraction, slow.torque_fraction)
+    np.testing.assert_array_equal(fast.muscles_ok, slow.muscles_ok)
+    _assert_close(fast.error_mean, slow.error_mean, atol=1e-12)
+    _assert_close(fast.peak_pressure, slow.peak_pressure)
+    _assert_close(fast.reach, slow.reach, atol=1e-9)
+    # the same steps: the active-set iterations agree too (to the odd rounding tie)
+    assert np.abs(fast.iterations - slow.iterations).sum() <= 0.01 * slow.iterations.sum()
+
+
+def test_a_candidate_does_not_depend_on_the_others(candidates):
+    batch = candidates["antagonistic"][2]
+    K_F = _K_F(batch)
+    whole = static_metrics(batch, K_F, loaded=True)
+    perm = np.random.default_rng(5).permutation(batch.size)
+    permuted = static_metrics(_take(batch, perm), K_F, loaded=True)
+    alone = static_metrics(_take(batch, np.array([7])), K_F, loaded=True)
+    for f in ("realised_fraction", "torque_fraction", "error_mean", "peak_pressure",
+              "muscles_ok", "reach", "iterations"):
+        np.testing.assert_array_equal(getattr(permuted, f), getattr(whole, f)[perm])
+        np.testing.assert_array_equal(getattr(alone, f), getattr(whole, f)[[7]])
+
+
+def _take(batch: LegBatch, idx: np.ndarray) -> LegBatch:
+    shared = ("names", "law", "body", "t", "force")
+    return dataclasses.replace(batch, **{f.name: getattr(batch, f.name)[idx]
+                                         for f in dataclasses.fields(batch)
+                                         if f.name not in shared})
+
+
+def test_a_stiffer_request_is_realised_less(candidates):
+    """Property: scaling K_F up past what p_max gives lowers the realised fraction."""
+    batch = candidates["biarticular"][2]
+    base = static_metrics(batch, _K_F(batch), torque=False)
+    stiff = static_metrics(batch, 4.0 * _K_F(batch), torque=False)
+    assert np.all(stiff.realised_fraction <= base.realised_fraction)
+    assert np.mean(stiff.realised_fraction) < np.mean(base.realised_fraction)
+    assert np.all(stiff.peak_pressure >= base.peak_pressure - 1e-6)
+
+
+def test_without_torque_or_body_the_torque_fraction_is_nan(candidates):
+    legs, tks, batch = candidates["biarticular"]
+    off = static_metrics(batch, _K_F(batch), torque=False)
+    assert np.all(np.isnan(off.torque_fraction)) and not off.options["torque"]
+    no_body = dataclasses.replace(batch, force=None)
+    got = static_metrics(no_body, _K_F(batch))
+    assert np.all(np.isnan(got.torque_fraction))
+    np.testing.assert_array_equal(got.realised_fraction, off.realised_fraction)
+    with pytest.raises(ValueError, match="loaded needs"):
+        static_metrics(no_body, _K_F(batch), loaded=True)
+
+
+def test_bad_arguments_name_themselves(candidates):
+    batch = candidates["biarticular"][2]
+    with pytest.raises(ValueError, match="K_F must have shape"):
+        static_metrics(batch, np.eye(2))
+    bad = np.array(_K_F(batch))
+    bad[3, 0, 0] = np.nan
+    with pytest.raises(ValueError, match="K_F must be finite"):
+        static_metrics(batch, bad)
+    with pytest.raises(ValueError, match="torque_weight"):
+        static_metrics(batch, _K_F(batch), torque_weight=0.0)
+
+
+@pytest.mark.parametrize("twin", [False, True])
+def test_a_singular_posture_gives_nan_figures(candidates, twin):
+    batch = candidates["biarticular"][2]
+    knee = batch.knee.copy()
+    knee[2, 50] = 0.0  # a straight knee: det J = 0, the planner refuses it
+    bent = dataclasses.replace(batch, knee=knee)
+    run = _numpy_metrics if twin else static_metrics
+    got = run(bent, _K_F(batch))
+    good = run(batch, _K_F(batch))
+    assert not got.regular[2] and np.all(np.delete(got.regular, 2))
+    for f in ("realised_fraction", "torque_fraction", "error_mean", "peak_pressure"):
+        assert np.isnan(getattr(got, f)[2])
+        np.testing.assert_array_equal(np.delete(getattr(got, f), 2),
+                                      np.delete(getattr(good, f), 2))
+    assert np.all(np.isnan(got.reach[2])) and not got.muscles_ok[2]
+
+
+# ------------------------------------------------- the per-sample bounded least squares
+
+
+def test_the_kernel_uses_the_planners_tolerances():
+    assert _plan_kernel.PIVOT_TOL == bvls.PIVOT_TOL
+    assert EXACT_RTOL == 1e-9  # written into the kernel
+
+
+def _problems(rng: np.random.Generator, count: int):
+    """Small bounded least-squares problems: square, under- and over-determined,
+    rank deficient (repeated and zero columns), fixed variables, active bounds."""
+    for k in range(count):
+        m = (3, 5)[k % 2]
+        M = (3, 4, 5)[(k // 2) % 3]
+        A = rng.normal(size=(m, M)) * 10.0 ** rng.uniform(-3, 3, size=M)
+        kind = k % 7
+        if kind == 1 and M > 3:
+            A[:, 3] = A[:, 1] * 2.5            # a dependent column
+        if kind == 2:
+            A[:, 0] = 0.0                      # a held muscle
+        x_true = rng.uniform(-0.5, 1.5, M)
+        b = A @ x_true + (rng.normal(size=m) if kind == 3 else 0.0)
+        lo = np.zeros(M)
+        hi = rng.uniform(0.5, 2.0, M)
+        if kind == 4:
+            hi[M - 1] = lo[M - 1]              # a fixed variable
+        if kind == 5:
+            lo = rng.uniform(-1.0, 0.3, M)
+        yield A, b, lo, hi
+
+
+@compiled
+def test_the_ported_bvls_picks_the_same_minimiser():
+    rng = np.random.default_rng(12)
+    probs = list(_problems(rng, 600))
+    W = np.zeros((_plan_kernel._W_ROWS, _plan_kernel._MAX_M))
+    IW = np.zeros((3, _plan_kernel._MAX_M), np.int64)
+    worst, moved, diff_it = 0.0, 0, 0
+    for A, b, lo, hi in probs:
+        m, M = A.shape
+        want = bvls.bounded_lstsq(A[None], b[None], lo, hi)
+        Ap = np.zeros((5, _plan_kernel._MAX_M))
+        Ap[:m, :M] = A
+        bp = np.zeros(5)
+        bp[:m] = b
+        x = np.zeros(_plan_kernel._MAX_M)
+        lop, hip = np.zeros(_plan_kernel._MAX_M), np.zeros(_plan_kernel._MAX_M)
+        lop[:M], hip[:M] = lo, hi
+        it = _plan_kernel._bvls(Ap, bp, m, M, lop, hip, 10 * M + 10, x, W, IW)
+        scale = np.maximum(np.abs(want.x[0]), hi - lo) + 1e-300
+        worst = max(worst, float(np.max(np.abs(x[:M] - want.x[0]) / scale)))
+        moved += it > 0
+        diff_it += it != want.iterations[0]
+    assert worst <= 1e-9
+    assert moved > 100            # the active-set iterations are exercised
+    assert diff_it <= 3           # and take the same steps (to the odd rounding tie)
