@@ -222,50 +222,60 @@ def test_the_kernel_uses_the_planners_tolerances():
 
 
 def _problems(rng: np.random.Generator, count: int):
-    """Small bounded least-squares problems: square, under- and over-determined,
-    rank deficient (repeated and zero columns), fixed variables, active bounds."""
+    """Small bounded least-squares problems with bounds ``[0, upper]`` (as the plans'):
+    square, under- and over-determined, rank deficient (repeated and zero
+    columns), fixed variables (a held muscle: upper 0), active bounds."""
     for k in range(count):
         m = (3, 5)[k % 2]
         M = (3, 4, 5)[(k // 2) % 3]
         A = rng.normal(size=(m, M)) * 10.0 ** rng.uniform(-3, 3, size=M)
-        kind = k % 7
+        kind = k % 6
         if kind == 1 and M > 3:
             A[:, 3] = A[:, 1] * 2.5            # a dependent column
         if kind == 2:
-            A[:, 0] = 0.0                      # a held muscle
+            A[:, 0] = 0.0                      # a held muscle: zero column ...
         x_true = rng.uniform(-0.5, 1.5, M)
-        b = A @ x_true + (rng.normal(size=m) if kind == 3 else 0.0)
-        lo = np.zeros(M)
+        b = A @ x_true
+        if kind == 3:
+            b = b + rng.normal(size=m) * (np.abs(b).mean() + 1e-300)  # not in the span
         hi = rng.uniform(0.5, 2.0, M)
-        if kind == 4:
-            hi[M - 1] = lo[M - 1]              # a fixed variable
-        if kind == 5:
-            lo = rng.uniform(-1.0, 0.3, M)
-        yield A, b, lo, hi
+        if kind in (2, 4):
+            hi[0 if kind == 2 else M - 1] = 0.0  # ... and bounds [0, 0]
+        yield A, b, hi
 
 
 @compiled
 def test_the_ported_bvls_picks_the_same_minimiser():
+    """The kernel's bounded least squares (lanes + active set) against bounded_lstsq."""
     rng = np.random.default_rng(12)
     probs = list(_problems(rng, 600))
-    W = np.zeros((_plan_kernel._W_ROWS, _plan_kernel._MAX_M))
-    IW = np.zeros((3, _plan_kernel._MAX_M), np.int64)
-    worst, moved, diff_it = 0.0, 0, 0
-    for A, b, lo, hi in probs:
-        m, M = A.shape
-        want = bvls.bounded_lstsq(A[None], b[None], lo, hi)
-        Ap = np.zeros((5, _plan_kernel._MAX_M))
-        Ap[:m, :M] = A
-        bp = np.zeros(5)
-        bp[:m] = b
-        x = np.zeros(_plan_kernel._MAX_M)
-        lop, hip = np.zeros(_plan_kernel._MAX_M), np.zeros(_plan_kernel._MAX_M)
-        lop[:M], hip[:M] = lo, hi
-        it = _plan_kernel._bvls(Ap, bp, m, M, lop, hip, 10 * M + 10, x, W, IW)
-        scale = np.maximum(np.abs(want.x[0]), hi - lo) + 1e-300
-        worst = max(worst, float(np.max(np.abs(x[:M] - want.x[0]) / scale)))
-        moved += it > 0
-        diff_it += it != want.iterations[0]
+    n, P = len(probs), _plan_kernel._MAX_M
+    results = {}
+    for m in (3, 5):
+        for M in (3, 4, 5):
+            group = [(i, p) for i, p in enumerate(probs) if p[0].shape == (m, M)]
+            Av = np.zeros((5, M, len(group)))
+            bv = np.zeros((5, len(group)))
+            hiv = np.zeros((M, len(group)))
+            for lane, (_, (A, b, hi)) in enumerate(group):
+                Av[:m, :, lane], bv[:m, lane], hiv[:, lane] = A, b, hi
+            xv = np.zeros((M, len(group)))
+            lanes = tuple(np.zeros(shape) for shape in [(M, M, len(group))] * 3
+                          + [(M, len(group))] * 5 + [(5, len(group))])
+            its = _plan_kernel._solve_lanes(
+                Av, bv, hiv, m, M, len(group), 10 * M + 10, xv, lanes, np.zeros((5, P)),
+                np.zeros(5), np.zeros(P), np.zeros(P), np.zeros(P),
+                np.zeros((_plan_kernel._W_ROWS, P)), np.zeros((3, P), np.int64))
+            want = bvls.bounded_lstsq(np.stack([p[0] for _, p in group]),
+                                      np.stack([p[1] for _, p in group]), 0.0,
+                                      np.stack([p[2] for _, p in group]))
+            assert its == want.iterations.sum()   # the same steps
+            for lane, (i, _) in enumerate(group):
+                results[i] = (xv[:, lane], want.x[lane])
+    assert len(results) == n
+    worst = max(float(np.max(np.abs(x - w) / (np.maximum(np.abs(w), 1.0)))) for x, w in
+                results.values())
     assert worst <= 1e-9
-    assert moved > 100            # the active-set iterations are exercised
-    assert diff_it <= 3           # and take the same steps (to the odd rounding tie)
+    moved = sum(np.any((results[i][1] == 0.0) | (results[i][1] == p[2]))
+                for i, p in enumerate(probs))
+    assert moved > 100  # many solutions on a bound: the iterations are exercised

@@ -11,7 +11,7 @@ same formulas in the same order:
   compiled path and Chou primitives of :mod:`pamleg.stiffness._kernels`);
 * the weighted system of :mod:`pamleg.planning.pressures` (foot-stiffness
   rows, foot-force rows with torque), a muscle that is not ``ok`` held at 0 Pa;
-* its bounded least squares by :func:`_bvls`, a per-sample transcription of
+* its bounded least squares by :func:`_solve_lanes`, a transcription of
   :func:`pamleg.planning.bvls.bounded_lstsq` (the same unit-column Gram
   matrix, ``LDL^T`` with the same pivot tolerance, the same Newton and
   refinement steps from the same start, the same active-set iterations and
@@ -46,7 +46,7 @@ _MAX_M = 8
 _SQRT2 = math.sqrt(2.0)
 
 
-# Rows of the scratch array W of _bvls (vectors of _MAX_M; G, L, E matrices of
+# Rows of the scratch array W of _active_set (vectors of _MAX_M; G, L, E matrices of
 # _MAX_M rows each) and of its int scratch IW: one array each, indexed, so that
 # no array view is made (and reference-counted) per sample.
 _S, _INV_S, _INV, _T, _W, _Y, _Z, _STEP, _R = 0, 1, 2, 3, 4, 5, 6, 7, 8
@@ -104,49 +104,10 @@ def _gradient(A, b, mr, nm, x, W, row):  # pragma: no cover - compiled
         W[row, j] = acc * W[_INV_S, j]
 
 
-def _unconstrained(A, b, mr, nm, lo, hi, x, W, IW):  # pragma: no cover - compiled
-    """The first part of :func:`pamleg.planning.bvls.bounded_lstsq` for one sample.
-
-    The unit-column Gram matrix, its ``LDL^T`` and the Newton step from
-    ``clip(0, lower, upper)`` with its refinement step, into `x`; `W` (float,
-    ``(_W_ROWS, _MAX_M)``) and `IW` (int, ``(3, _MAX_M)``) are scratch space
-    (they keep the Gram matrix and the column norms for :func:`_active_set`).
-    Returns True when `x` leaves the bounds (the active-set iterations follow).
-    """
-    # unit-column Gram matrix, lower triangle (bvls._gram)
-    for k in range(nm):
-        for j in range(k, nm):
-            acc = 0.0
-            for i in range(mr):
-                acc += A[i, j] * A[i, k]
-            W[_G + j, k] = acc
-    for k in range(nm):
-        sk_ = math.sqrt(W[_G + k, k])
-        W[_S, k] = sk_
-        W[_INV_S, k] = 1.0 / sk_ if sk_ > 0.0 else 1.0
-    for k in range(nm):
-        for j in range(k, nm):
-            W[_G + j, k] *= W[_INV_S, j] * W[_INV_S, k]
-    # the unconstrained solve: a Newton step from clip(0, lower, upper), refined once
-    _ldl(W, IW, nm, False)
-    for j in range(nm):
-        x[j] = max(lo[j], min(0.0, hi[j]))
-    for _ in range(2):
-        _gradient(A, b, mr, nm, x, W, _Y)
-        _ldl_solve(W, nm)
-        for j in range(nm):
-            x[j] += W[_Y, j] * W[_INV_S, j]
-    start = False
-    for j in range(nm):
-        if x[j] < lo[j] or x[j] > hi[j]:
-            start = True
-    return start
-
-
 def _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW):  # pragma: no cover - compiled
     """The active-set iterations of ``bvls._active_set_block`` for one sample, in place.
 
-    From the unconstrained solution `x` of :func:`_unconstrained` (with its
+    From the unconstrained solution `x` of :func:`_solve_lanes` (with its
     Gram matrix and column norms in `W`).  Returns the number of iterations.
     """
     bnorm = 0.0
@@ -256,27 +217,141 @@ def _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW):  # pragma: no cover -
     return it
 
 
-def _bvls(A, b, mr, nm, lo, hi, max_iter, x, W, IW):  # pragma: no cover - compiled
-    """:func:`pamleg.planning.bvls.bounded_lstsq` of one sample: ``x`` in place.
+# The unconstrained solve of every sample of a candidate at once, samples along
+# the last axis ("lanes"): the same arithmetic in the same order as bvls.py's
+# first pass (_gram, _ldl, the Newton and refinement steps), one sample per lane, with the sample loop innermost so that
+# LLVM vectorises it and the CPU overlaps the samples' dependency chains.
 
-    The unconstrained solve, which every sample needs, is inlined with the
-    system's size as a constant for the usual sizes (LLVM unrolls its loops:
-    the same arithmetic in the same order); the active-set iterations, which
-    few samples need, are one generic function.  Returns their number.
+
+def _gram_lanes(Av, mr, nm, n, Gv, sv, isv):  # pragma: no cover - compiled
+    """Unit-column Gram matrices ``(nm, nm, n)`` (lower triangle) and column norms."""
+    for k in range(nm):
+        for j in range(k, nm):
+            for i in range(n):
+                Gv[j, k, i] = 0.0
+            for r in range(mr):
+                for i in range(n):
+                    Gv[j, k, i] += Av[r, j, i] * Av[r, k, i]
+    for k in range(nm):
+        for i in range(n):
+            sq = math.sqrt(Gv[k, k, i])
+            sv[k, i] = sq
+            isv[k, i] = 1.0 / sq if sq > 0.0 else 1.0
+    for k in range(nm):
+        for j in range(k, nm):
+            for i in range(n):
+                Gv[j, k, i] *= isv[j, i] * isv[k, i]
+
+
+def _ldl_lanes(Gv, nm, n, Lv, Ev, invv, tv):  # pragma: no cover - compiled
+    """:func:`_ldl` (no bound variables) in every lane."""
+    for k in range(nm):
+        for r in range(k, nm):
+            for i in range(n):
+                tv[r, i] = 0.0
+            for j in range(k):
+                for i in range(n):
+                    tv[r, i] += Lv[r, j, i] * Ev[k, j, i]
+            if k:
+                for i in range(n):
+                    tv[r, i] = Gv[r, k, i] - tv[r, i]
+            else:
+                for i in range(n):
+                    tv[r, i] = Gv[r, k, i]
+        for i in range(n):
+            tk = tv[k, i]
+            ok = tk > PIVOT_TOL
+            invv[k, i] = 1.0 / tk if ok else 0.0
+        for r in range(k + 1, nm):
+            for i in range(n):
+                ik = invv[k, i]
+                Lv[r, k, i] = tv[r, i] * ik
+                Ev[r, k, i] = tv[r, i] if ik != 0.0 else 0.0
+
+
+def _newton_lanes(Av, bv, mr, nm, n, xv, isv, Lv, invv, rv, yv, tv):  # pragma: no cover
+    """One Newton step ``x += S^-1 (L D L^T)^-1 S^-1 A^T (b - A x)`` in every lane."""
+    for r in range(mr):
+        for i in range(n):
+            tv[0, i] = 0.0
+        for j in range(nm):
+            for i in range(n):
+                tv[0, i] += Av[r, j, i] * xv[j, i]
+        for i in range(n):
+            rv[r, i] = bv[r, i] - tv[0, i]
+    for j in range(nm):
+        for i in range(n):
+            yv[j, i] = 0.0
+        for r in range(mr):
+            for i in range(n):
+                yv[j, i] += Av[r, j, i] * rv[r, i]
+        for i in range(n):
+            yv[j, i] *= isv[j, i]
+    for k in range(1, nm):
+        for i in range(n):
+            tv[0, i] = 0.0
+        for j in range(k):
+            for i in range(n):
+                tv[0, i] += Lv[k, j, i] * yv[j, i]
+        for i in range(n):
+            yv[k, i] -= tv[0, i]
+    for k in range(nm):
+        for i in range(n):
+            yv[k, i] *= invv[k, i]
+    for k in range(nm - 2, -1, -1):
+        for i in range(n):
+            tv[0, i] = 0.0
+        for r in range(k + 1, nm):
+            for i in range(n):
+                tv[0, i] += Lv[r, k, i] * yv[r, i]
+        for i in range(n):
+            yv[k, i] -= tv[0, i]
+    for j in range(nm):
+        for i in range(n):
+            xv[j, i] += yv[j, i] * isv[j, i]
+
+
+def _solve_lanes(Av, bv, hiv, mr, nm, n, max_iter, xv, lanes, A, b, lo, hi, x, W, IW
+                 ):  # pragma: no cover - compiled
+    """:func:`pamleg.planning.bvls.bounded_lstsq` of `n` samples, bounds ``[0, hiv]``.
+
+    `Av` ``(>= mr, nm, n)``, `bv` ``(>= mr, n)``, `hiv` ``(nm, n)``; the solutions
+    into `xv` ``(nm, n)``.  The unconstrained solve (bvls' first pass: the
+    unit-column Gram matrix, ``LDL^T``, the Newton step from 0 and its
+    refinement) runs in lanes; the samples whose solution leaves the box go
+    through :func:`_active_set` one at a time (scalar scratch `A`, `b`, `lo`
+    (zeros), `hi`, `x`, `W`, `IW`).  `lanes` holds the lane scratch ``(Gv, Lv,
+    Ev, sv, isv, invv, tv, yv, rv)``.  Returns the active-set iterations.
     """
-    if mr == 3 and nm == 3:
-        start = _unconstrained(A, b, 3, 3, lo, hi, x, W, IW)
-    elif mr == 3 and nm == 5:
-        start = _unconstrained(A, b, 3, 5, lo, hi, x, W, IW)
-    elif mr == 5 and nm == 3:
-        start = _unconstrained(A, b, 5, 3, lo, hi, x, W, IW)
-    elif mr == 5 and nm == 5:
-        start = _unconstrained(A, b, 5, 5, lo, hi, x, W, IW)
-    else:
-        start = _unconstrained(A, b, mr, nm, lo, hi, x, W, IW)
-    if not start:
-        return 0
-    return _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW)
+    Gv, Lv, Ev, sv, isv, invv, tv, yv, rv = lanes
+    _gram_lanes(Av, mr, nm, n, Gv, sv, isv)
+    _ldl_lanes(Gv, nm, n, Lv, Ev, invv, tv)
+    for j in range(nm):
+        for i in range(n):
+            xv[j, i] = 0.0  # clip(0, 0, upper)
+    for _ in range(2):  # the Newton step and its refinement
+        _newton_lanes(Av, bv, mr, nm, n, xv, isv, Lv, invv, rv, yv, tv)
+    its = 0
+    for i in range(n):
+        start = False
+        for m in range(nm):
+            if xv[m, i] < 0.0 or xv[m, i] > hiv[m, i]:
+                start = True
+        if not start:
+            continue
+        for k in range(nm):  # this sample's system and factors, for the iterations
+            W[_S, k], W[_INV_S, k] = sv[k, i], isv[k, i]
+            x[k], hi[k] = xv[k, i], hiv[k, i]
+            for j in range(k, nm):
+                W[_G + j, k] = Gv[j, k, i]
+            for r in range(mr):
+                A[r, k] = Av[r, k, i]
+        for r in range(mr):
+            b[r] = bv[r, i]
+        its += _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW)
+        for k in range(nm):
+            xv[k, i] = x[k]
+    return its
 
 
 def _foot_error(g00, g01, g10, g11, K00, K01, K10, K11, F00, F01, F10, F11):  # pragma: no cover
@@ -311,6 +386,13 @@ def _static_kernel(knee, hip, l1, l2, body, u0, v0, u1, v1, l0, area, beta1, bet
     Lb, Cb, Tb = np.empty((nm, n)), np.empty((nm, 3, n)), np.empty((nm, 2, n))
     A = np.empty((5, _MAX_M))
     bb = np.empty(5)
+    # the lanes: every sample of a candidate (systems, bounds, per-sample scalars)
+    Av, bv, hiv = np.zeros((5, nm, n)), np.empty((5, n)), np.empty((nm, n))
+    Gv, Lv, Ev = np.zeros((nm, nm, n)), np.zeros((nm, nm, n)), np.zeros((nm, nm, n))
+    sv, isv, invv = np.empty((nm, n)), np.empty((nm, n)), np.empty((nm, n))
+    tv, xv, yv, rv = np.empty((nm, n)), np.empty((nm, n)), np.empty((nm, n)), np.empty((5, n))
+    lanes = (Gv, Lv, Ev, sv, isv, invv, tv, yv, rv)
+    Sv = np.empty((16, n))
     lo = np.zeros(_MAX_M)
     hi = np.empty(_MAX_M)
     x = np.empty(_MAX_M)
@@ -386,9 +468,9 @@ def _static_kernel(knee, hip, l1, l2, body, u0, v0, u1, v1, l0, area, beta1, bet
                 state[m] = code
                 if code != 0:
                     okc = False
-                    hi[m] = 0.0  # held at 0 Pa: column zero, bounds [0, 0]
+                    hiv[m, i] = 0.0  # held at 0 Pa: column zero, bounds [0, 0]
                 else:
-                    hi[m] = p_max[c, m]
+                    hiv[m, i] = p_max[c, m]
                     a0, a2 = p_max[c, m] * Cb[m, 0, i], p_max[c, m] * Cb[m, 2, i]
                     lo_k += min(0.0, a0)
                     hi_k += max(0.0, a0)
@@ -399,32 +481,43 @@ def _static_kernel(knee, hip, l1, l2, body, u0, v0, u1, v1, l0, area, beta1, bet
             for m in range(nm):
                 if state[m] != 0:
                     for rr in range(5):
-                        A[rr, m] = 0.0
+                        Av[rr, m, i] = 0.0
                     continue
                 s00, s01, s11 = Cb[m, 0, i], Cb[m, 1, i], Cb[m, 2, i]
                 T0, T1 = Tb[m, 0, i], Tb[m, 1, i]
-                A[0, m] = g00 * g00 * s00 + 2.0 * g00 * g10 * s01 + g10 * g10 * s11
-                A[1, m] = _SQRT2 * (g00 * g01 * s00 + (g00 * g11 + g10 * g01) * s01
-                                    + g10 * g11 * s11)
-                A[2, m] = g01 * g01 * s00 + 2.0 * g01 * g11 * s01 + g11 * g11 * s11
-                A[3, m] = weight * (g00 * T0 + g10 * T1)
-                A[4, m] = weight * (g01 * T0 + g11 * T1)
+                Av[0, m, i] = g00 * g00 * s00 + 2.0 * g00 * g10 * s01 + g10 * g10 * s11
+                Av[1, m, i] = _SQRT2 * (g00 * g01 * s00 + (g00 * g11 + g10 * g01) * s01
+                                        + g10 * g11 * s11)
+                Av[2, m, i] = g01 * g01 * s00 + 2.0 * g01 * g11 * s01 + g11 * g11 * s11
+                Av[3, m, i] = weight * (g00 * T0 + g10 * T1)
+                Av[4, m, i] = weight * (g01 * T0 + g11 * T1)
             s00, s01, s11 = K00 - kk, K01, K11 - kh
-            bb[0] = g00 * g00 * s00 + 2.0 * g00 * g10 * s01 + g10 * g10 * s11
-            bb[1] = _SQRT2 * (g00 * g01 * s00 + (g00 * g11 + g10 * g01) * s01
-                              + g10 * g11 * s11)
-            bb[2] = g01 * g01 * s00 + 2.0 * g01 * g11 * s01 + g11 * g11 * s11
+            bv[0, i] = g00 * g00 * s00 + 2.0 * g00 * g10 * s01 + g10 * g10 * s11
+            bv[1, i] = _SQRT2 * (g00 * g01 * s00 + (g00 * g11 + g10 * g01) * s01
+                                 + g10 * g11 * s11)
+            bv[2, i] = g01 * g01 * s00 + 2.0 * g01 * g11 * s01 + g11 * g11 * s11
             # the needed torque J^T (-f) and the springs' -k q + k rest
             tn0 = J00 * (-f0) + J10 * (-f1)
             tn1 = J01 * (-f0) + J11 * (-f1)
             ts0 = -kk * kc[i] + spring_tau[c, 0]
             ts1 = -kh * hc[i] + spring_tau[c, 1]
             d0, d1 = tn0 - ts0, tn1 - ts1
-            bb[3] = weight * (g00 * d0 + g10 * d1)
-            bb[4] = weight * (g01 * d0 + g11 * d1)
-            for plan in range(2 if torque else 1):
-                mr = 5 if plan else 3
-                its += _bvls(A, bb, mr, nm, lo, hi, max_iter, x, W, IW)
+            bv[3, i] = weight * (g00 * d0 + g10 * d1)
+            bv[4, i] = weight * (g01 * d0 + g11 * d1)
+            Sv[0, i], Sv[1, i], Sv[2, i], Sv[3, i] = g00, g01, g10, g11
+            Sv[4, i], Sv[5, i], Sv[6, i] = G00, G01, G11
+            Sv[7, i], Sv[8, i], Sv[9, i], Sv[10, i] = F00, F01, F10, F11
+            Sv[11, i], Sv[12, i], Sv[13, i], Sv[14, i], Sv[15, i] = norm_t, tn0, tn1, ts0, ts1
+        for plan in range(2 if torque else 1):
+            mr = 5 if plan else 3
+            its += _solve_lanes(Av, bv, hiv, mr, nm, n, max_iter, xv, lanes, A, bb, lo, hi,
+                                x, W, IW)
+            for i in range(n):
+                for m in range(nm):
+                    x[m] = xv[m, i]
+                g00, g01, g10, g11 = Sv[0, i], Sv[1, i], Sv[2, i], Sv[3, i]
+                G00, G01, G11 = Sv[4, i], Sv[5, i], Sv[6, i]
+                norm_t = Sv[11, i]
                 # realised K_q = K0 + sum p C and the foot-stiffness error (Eq. 16)
                 a00 = a01 = a11 = 0.0
                 for m in range(nm):
@@ -433,7 +526,7 @@ def _static_kernel(knee, hip, l1, l2, body, u0, v0, u1, v1, l0, area, beta1, bet
                     a11 += x[m] * Cb[m, 2, i]
                 R00, R01, R11 = kk + a00, a01, kh + a11
                 err = _foot_error(g00, g01, g10, g11, R00 - G00, R01 - G01, R01 - G01,
-                                  R11 - G11, F00, F01, F10, F11)
+                                  R11 - G11, Sv[7, i], Sv[8, i], Sv[9, i], Sv[10, i])
                 exact = err <= 1e-9 * norm_t  # planning.pressures.EXACT_RTOL
                 if plan == 0:
                     es += err / max(norm_t, 1e-300)
@@ -441,6 +534,7 @@ def _static_kernel(knee, hip, l1, l2, body, u0, v0, u1, v1, l0, area, beta1, bet
                         pk = max(pk, x[m])
                     ne += exact
                 else:
+                    tn0, tn1, ts0, ts1 = Sv[12, i], Sv[13, i], Sv[14, i], Sv[15, i]
                     c0 = c1 = 0.0
                     for m in range(nm):
                         c0 += x[m] * Tb[m, 0, i]
@@ -461,8 +555,8 @@ _state: list[bool] = []
 
 
 def _compile() -> bool:
-    global _ldl, _ldl_solve, _gradient, _unconstrained, _active_set, _bvls, _foot_error
-    global _static_kernel
+    global _ldl, _ldl_solve, _gradient, _active_set, _solve_lanes, _foot_error
+    global _gram_lanes, _ldl_lanes, _newton_lanes, _static_kernel
     with _lock:
         if not _state:
             if not sk._compile():
@@ -477,9 +571,11 @@ def _compile() -> bool:
                 _ldl = njit(inline="always", **jit)(_ldl)
                 _ldl_solve = njit(inline="always", **jit)(_ldl_solve)
                 _gradient = njit(inline="always", **jit)(_gradient)
-                _unconstrained = njit(inline="always", **jit)(_unconstrained)
                 _active_set = njit(**jit)(_active_set)
-                _bvls = njit(**jit)(_bvls)
+                _gram_lanes = njit(**jit)(_gram_lanes)
+                _ldl_lanes = njit(**jit)(_ldl_lanes)
+                _newton_lanes = njit(**jit)(_newton_lanes)
+                _solve_lanes = njit(**jit)(_solve_lanes)
                 _foot_error = njit(inline="always", **jit)(_foot_error)
                 _static_kernel = njit(**jit)(_static_kernel)
                 _state.append(True)
