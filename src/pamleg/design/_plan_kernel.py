@@ -219,8 +219,9 @@ def _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW):  # pragma: no cover -
 
 # The unconstrained solve of every sample of a candidate at once, samples along
 # the last axis ("lanes"): the same arithmetic in the same order as bvls.py's
-# first pass (_gram, _ldl, the Newton and refinement steps), one sample per lane, with the sample loop innermost so that
-# LLVM vectorises it and the CPU overlaps the samples' dependency chains.
+# first pass (_gram, _ldl, the Newton and refinement steps), one sample per
+# lane, with the sample loop innermost so that LLVM vectorises it and the CPU
+# overlaps the samples' dependency chains.
 
 
 def _gram_lanes(Av, mr, nm, n, Gv, sv, isv):  # pragma: no cover - compiled
@@ -571,7 +572,7 @@ def _compile() -> bool:
                 _ldl = njit(inline="always", **jit)(_ldl)
                 _ldl_solve = njit(inline="always", **jit)(_ldl_solve)
                 _gradient = njit(inline="always", **jit)(_gradient)
-                _active_set = njit(**jit)(_active_set)
+                _active_set = njit(inline="always", **jit)(_active_set)
                 _gram_lanes = njit(**jit)(_gram_lanes)
                 _ldl_lanes = njit(**jit)(_ldl_lanes)
                 _newton_lanes = njit(**jit)(_newton_lanes)
