@@ -187,6 +187,7 @@ def static_metrics(batch: LegBatch, K_F: ArrayLike, *, loaded: bool = False,
 
     Examples
     --------
+    >>> import numpy as np
     >>> from pamleg.design.batch import leg_batch_from_legs
     >>> from pamleg.ellipse import ellipse_from_axes
     >>> from pamleg.leg import shipped_leg
