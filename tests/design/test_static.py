@@ -26,6 +26,7 @@ from pamleg.design.batch import LegBatch, leg_batch_from_legs
 from pamleg.design.static import StaticMetrics, _numpy_metrics, static_metrics
 from pamleg.ellipse import ellipse_from_axes
 from pamleg.errors import PamlegError
+from pamleg.kinematics import SINGULAR_TOL
 from pamleg.leg import leg_from_dict, shipped_leg_text
 from pamleg.planning import bvls
 from pamleg.planning.pressures import EXACT_RTOL
@@ -218,7 +219,8 @@ def test_a_singular_posture_gives_nan_figures(candidates, twin):
 
 def test_the_kernel_uses_the_planners_tolerances():
     assert _plan_kernel.PIVOT_TOL == bvls.PIVOT_TOL
-    assert EXACT_RTOL == 1e-9  # written into the kernel
+    assert _plan_kernel.BVLS_RTOL == 1e-10  # bounded_lstsq's default rtol
+    assert EXACT_RTOL == 1e-9 and SINGULAR_TOL == 1e-6  # written into the kernel
 
 
 def _problems(rng: np.random.Generator, count: int):

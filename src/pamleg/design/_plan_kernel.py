@@ -1,4 +1,4 @@
-"""Compiled take-off plans of a whole candidate batch (numba), one sample at a time.
+"""Compiled take-off plans of a whole candidate batch (numba), a candidate at a time.
 
 For every candidate ``c`` and take-off sample ``i`` the kernel builds what
 :func:`pamleg.planning.plan_takeoff_pressures` builds for that leg, with the
@@ -21,7 +21,10 @@ same formulas in the same order:
 * the realised foot stiffness, the error and ``exact`` of
   :func:`pamleg.planning.solve_pressures`.
 
-Only the per-candidate figures leave the kernel (counts, sums, extremes);
+Per candidate, the systems of all its samples are built first, then solved
+together: the unconstrained solve that every sample needs runs in lanes (the
+sample loop innermost, vectorised), the active-set iterations that a few
+need run one sample at a time.  Only the per-candidate figures leave the kernel (counts, sums, extremes);
 :mod:`pamleg.design.static` turns them into :class:`StaticMetrics`.  The
 functions are plain Python until :func:`_compile` replaces them by numba
 dispatchers (lazy, ``cache=True``, under a lock); the NumPy twin is
