@@ -24,8 +24,9 @@ same formulas in the same order:
 Per candidate, the systems of all its samples are built first, then solved
 together: the unconstrained solve that every sample needs runs in lanes (the
 sample loop innermost, vectorised), the active-set iterations that a few
-need run one sample at a time.  Only the per-candidate figures leave the kernel (counts, sums, extremes);
-:mod:`pamleg.design.static` turns them into :class:`StaticMetrics`.  The
+need run one sample at a time.  Only the per-candidate figures leave the
+kernel (counts, sums, extremes); :mod:`pamleg.design.static` turns them into
+:class:`StaticMetrics`.  The
 functions are plain Python until :func:`_compile` replaces them by numba
 dispatchers (lazy, ``cache=True``, under a lock); the NumPy twin is
 :func:`pamleg.design.static._numpy_metrics`.
