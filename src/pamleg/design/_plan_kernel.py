@@ -26,10 +26,9 @@ together: the unconstrained solve that every sample needs runs in lanes (the
 sample loop innermost, vectorised), the active-set iterations that a few
 need run one sample at a time.  Only the per-candidate figures leave the
 kernel (counts, sums, extremes); :mod:`pamleg.design.static` turns them into
-:class:`StaticMetrics`.  The
-functions are plain Python until :func:`_compile` replaces them by numba
-dispatchers (lazy, ``cache=True``, under a lock); the NumPy twin is
-:func:`pamleg.design.static._numpy_metrics`.
+:class:`StaticMetrics`.  The functions are plain Python until
+:func:`_compile` replaces them by numba dispatchers (lazy, ``cache=True``,
+under a lock); the NumPy twin is :func:`pamleg.design.static._numpy_metrics`.
 """
 
 from __future__ import annotations
