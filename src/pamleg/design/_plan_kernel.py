@@ -352,7 +352,10 @@ def _solve_lanes(Av, bv, hiv, mr, nm, n, max_iter, xv, lanes, A, b, lo, hi, x, W
                 A[r, k] = Av[r, k, i]
         for r in range(mr):
             b[r] = bv[r, i]
-        its += _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW)
+        if mr == 3 and nm == 5:  # the most frequent: sizes known, loops unrolled
+            its += _active_set(A, b, 3, 5, lo, hi, max_iter, x, W, IW)
+        else:
+            its += _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW)
         for k in range(nm):
             xv[k, i] = x[k]
     return its
