@@ -144,3 +144,39 @@ def test_every_constraint_kind_is_read():
     assert spec.constraints["knee_stiffness"] == (1.0, 2.0)
     assert "landing_stable_fraction" in needs(spec)
     assert list(itertools.islice(spec.objectives, 1)) == ["realised_fraction"]
+
+
+_TWIN_SPECS = {
+    "smallest": {"base": "biarticular",
+                 "vary": {"segments.l1": [0.22, 0.28], "muscle.bi.l0": [0.30, 0.45],
+                          "muscle.bi.insertion.at": [[0.02, 0.02], [0.06, 0.06]]},
+                 "constraints": {"muscles_ok": True}},
+    "near the calibrated leg": {
+        "base": "biarticular",
+        "vary": {"segments.l1": [0.245, 0.255], "muscle.bi.insertion.at": [[0.035, 0.012],
+                                                                            [0.040, 0.016]],
+                 "spring.knee.k": [0.0, 1.0], "muscle.knee.l0": [0.2433, 0.25]},
+        "constraints": {"knee_stiffness": [4.0, 6.0], "hip_stiffness": [10.0, 20.0]}},
+    "antagonistic": {"base": "antagonistic",
+                     "vary": {"segments.l1": [0.24, 0.26],
+                              "muscle.bi.insertion.at": [[0.03, 0.0], [0.05, 0.02]],
+                              "spring.knee.k": [0.0, 1.0]}},
+}
+
+
+@pytest.mark.parametrize("name", list(_TWIN_SPECS))
+def test_the_batched_path_gives_the_one_by_one_figures_and_reasons(name):
+    doc = {**_TWIN_SPECS[name], "objectives": ALL}
+    spec = spec_from_dict(doc, "spec.toml")
+    X = sample_parameters(spec, 48, 11)
+    fast = evaluate_batch(spec, X, 1000, fast=True)
+    slow = evaluate_batch(spec, X, 1000, fast=False)
+    np.testing.assert_array_equal(fast.status, slow.status)
+    assert fast.reasons == slow.reasons
+    np.testing.assert_allclose(fast.metrics, slow.metrics, rtol=1e-9, atol=1e-9)
+    np.testing.assert_array_equal(np.isnan(fast.metrics), np.isnan(slow.metrics))
+    assert np.sum(fast.status == CandidateStatus.EVALUATED) >= 8
+    # a candidate's figures do not depend on its batch: alone it scores the same
+    i = int(np.flatnonzero(fast.status == CandidateStatus.EVALUATED)[0])
+    alone = evaluate_batch(spec, X[i:i + 1], 1000 + i, fast=True)
+    np.testing.assert_array_equal(alone.metrics[0], fast.metrics[i])

@@ -51,7 +51,9 @@ from ..planning.schedule import takeoff_ellipse
 from ..stiffness import evaluate_muscles, muscle_states
 from ..takeoff import TakeoffPlan, plan_takeoff
 from .candidates import candidate_leg
+from .fastlegs import base_leg, candidate_batch, fast_eligibility
 from .result import CandidateStatus
+from .static import static_metrics
 
 __all__ = ["METRICS", "BatchOutcome", "constraints_met", "evaluate_batch",
            "failure_reason", "foot_stiffness_target", "leg_metrics", "needs", "plan_ellipse"]
@@ -283,10 +285,59 @@ def _one(spec: DesignSpec, x: NDArray, index: int, wanted: frozenset[str]
         return {}, CandidateStatus.REFUSED, str(exc), None
 
 
-def evaluate_batch(spec: DesignSpec, X: ArrayLike, start: int) -> BatchOutcome:
+def _static_one_by_one(spec: DesignSpec, X: NDArray, start: int, wanted: frozenset[str],
+                       rows: NDArray, metrics: NDArray, status: NDArray, reasons: list[str]
+                       ) -> None:
+    """The static figures of candidates `rows`, each read as a leg and planned alone."""
+    for i in rows:
+        try:
+            values, st, why, _ = _one(spec, X[i], start + int(i), wanted)
+        except Exception as exc:  # noqa: BLE001 - isolate the candidate, report it
+            values, st, why = {}, CandidateStatus.FAILED, failure_reason(exc)
+        metrics[i] = np.nan
+        for k, v in values.items():
+            metrics[i, METRICS.index(k)] = v
+        status[i], reasons[i] = st, why
+
+
+def _static_batched(spec: DesignSpec, X: NDArray, start: int, wanted: frozenset[str],
+                    metrics: NDArray, status: NDArray, reasons: list[str]) -> None:
+    """The static figures of every candidate at once (:mod:`pamleg.design.fastlegs`,
+    :mod:`pamleg.design.static`); a singular take-off posture is redone one by one,
+    for the planner's own line."""
+    B = X.shape[0]
+    batch, ok, why = candidate_batch(spec, X, start + np.arange(B))
+    reasons[:] = why
+    status[:] = np.where(ok, CandidateStatus.EVALUATED, CandidateStatus.REFUSED)
+    if batch is None:
+        return
+    rows = np.flatnonzero(ok)
+    K_F = foot_stiffness_target(spec, base_leg(spec), batch.t)
+    s = spec.plan
+    m = static_metrics(batch, K_F, loaded=s.loaded, torque="torque_fraction" in wanted,
+                       torque_weight=s.torque_weight)
+    figures = {"realised_fraction": m.realised_fraction, "torque_fraction": m.torque_fraction,
+               "error_mean": m.error_mean, "peak_pressure": m.peak_pressure,
+               "muscles_ok": m.muscles_ok.astype(float),
+               "knee_reach_low": m.reach[:, 0, 0], "knee_reach_high": m.reach[:, 0, 1],
+               "hip_reach_low": m.reach[:, 1, 0], "hip_reach_high": m.reach[:, 1, 1]}
+    for k, v in figures.items():
+        if k in wanted:
+            metrics[rows, METRICS.index(k)] = v
+    singular = rows[~m.regular]
+    if singular.size:
+        _static_one_by_one(spec, X, start, wanted, singular, metrics, status, reasons)
+
+
+def evaluate_batch(spec: DesignSpec, X: ArrayLike, start: int, *, fast: bool | None = None
+                   ) -> BatchOutcome:
     """Score candidates ``start .. start + len(X) - 1`` of a run.
 
-    The static figures first; then, where the spec asks for
+    The static figures first: vectorised across the batch where the spec
+    allows it (:func:`pamleg.design.fastlegs.fast_eligibility`: Chou's law and
+    varied numbers whose checks the batched reader knows; the same figures and
+    reasons as one by one, ``tests/design/test_evaluate.py``), else each
+    candidate read as a leg and planned alone.  Then, where the spec asks for
     ``landing_stable_fraction``, the landing trials of every candidate that
     meets all other constraints.  A candidate whose evaluation raises
     (anything but a refusal) is marked ``failed`` with the exception's type,
@@ -299,6 +350,9 @@ def evaluate_batch(spec: DesignSpec, X: ArrayLike, start: int) -> BatchOutcome:
         The candidates' varied numbers (rows of :func:`pamleg.design.sample_parameters`).
     start : int
         Index of the first row in the run.
+    fast : bool, optional, keyword-only
+        True: the batched path (an error if the spec does not allow it);
+        False: one by one; default: batched where the spec allows it.
 
     Returns
     -------
@@ -311,15 +365,16 @@ def evaluate_batch(spec: DesignSpec, X: ArrayLike, start: int) -> BatchOutcome:
     metrics = np.full((B, len(METRICS)), np.nan)
     status = np.zeros(B, np.int8)
     reasons = [""] * B
-    legs: list[Leg | None] = [None] * B
-    for i in range(B):
+    batched = fast_eligibility(spec) is None if fast is None else fast
+    done = False
+    if batched and B:
         try:
-            values, st, why, leg = _one(spec, X[i], start + i, wanted)
-        except Exception as exc:  # noqa: BLE001 - isolate the candidate, report it
-            values, st, why, leg = {}, CandidateStatus.FAILED, failure_reason(exc), None
-        for k, v in values.items():
-            metrics[i, METRICS.index(k)] = v
-        status[i], reasons[i], legs[i] = st, why, leg
+            _static_batched(spec, X, start, wanted, metrics, status, reasons)
+            done = True
+        except Exception:  # noqa: BLE001 - find the candidate: one by one below
+            metrics[:] = np.nan
+    if not done:
+        _static_one_by_one(spec, X, start, wanted, np.arange(B), metrics, status, reasons)
     if "landing_stable_fraction" in wanted:
         rest = {k: v for k, v in spec.constraints.items()
                 if k != "min_landing_stable_fraction"}
@@ -328,7 +383,10 @@ def evaluate_batch(spec: DesignSpec, X: ArrayLike, start: int) -> BatchOutcome:
         j = METRICS.index("landing_stable_fraction")
         for i in np.flatnonzero(static & (status == CandidateStatus.EVALUATED)):
             try:
-                metrics[i, j] = _landing_fraction(spec, legs[i])
+                leg, why = candidate_leg(spec, X[i], f"candidate {start + i}")
+                if leg is None:  # pragma: no cover - it was read when its figures were
+                    raise PamlegError(why or "")
+                metrics[i, j] = _landing_fraction(spec, leg)
             except PamlegError as exc:
                 status[i], reasons[i] = CandidateStatus.REFUSED, str(exc)
                 metrics[i] = np.nan

@@ -59,7 +59,7 @@ from ..planning.loads import ground_reaction
 from ..takeoff import LimitViolation, trajectory
 from .batch import LegBatch
 
-__all__ = ["candidate_batch", "fast_eligibility"]
+__all__ = ["base_leg", "candidate_batch", "fast_eligibility"]
 
 _SEGMENTS = ("l1", "l2", "l3")
 _ENDS = ("origin", "insertion")
@@ -116,6 +116,26 @@ def _base(spec: DesignSpec) -> tuple[_Base | None, str | None]:
                  d0=parameter(leg.muscles, "d0"),
                  spring_k=np.array([sp.k for sp in leg.springs], float),
                  kinds=tuple(kinds)), None
+
+
+def base_leg(spec: DesignSpec) -> Leg:
+    """The spec's base leg, read as a leg file is.
+
+    Parameters
+    ----------
+    spec : DesignSpec
+
+    Returns
+    -------
+    Leg
+
+    Raises
+    ------
+    PamlegError
+        The base leg is refused (a spec read by :func:`pamleg.io.designspec.load_spec`
+        never has such a base).
+    """
+    return leg_from_dict(spec.base_data, f"<{spec.base} leg>", spec.base_dir)
 
 
 def fast_eligibility(spec: DesignSpec) -> str | None:
