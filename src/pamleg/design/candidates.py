@@ -18,11 +18,17 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.stats import qmc
 
 from ..errors import PamlegError
+from ..geometry._extremes import LONGEST, path_extremes
 from ..io.legfile import leg_from_dict
+from ..model import BODIES
 from ..model.design import DesignSpec
 from ..model.leg import Leg
 
-__all__ = ["apply_sample", "candidate_leg", "sample_parameters"]
+__all__ = ["REST_LENGTH_STEP", "apply_sample", "candidate_leg", "longest_rest_lengths",
+           "rounded_rest_length", "sample_parameters"]
+
+#: Rest lengths set by ``rest_lengths = "longest"`` are rounded up to this, m.
+REST_LENGTH_STEP = 1e-4
 
 
 def sample_parameters(spec: DesignSpec, n: int, seed: int) -> NDArray:
@@ -52,6 +58,69 @@ def sample_parameters(spec: DesignSpec, n: int, seed: int) -> NDArray:
     return qmc.scale(unit, lo, hi)
 
 
+def longest_rest_lengths(body: ArrayLike, local: ArrayLike, l2: ArrayLike, limits: ArrayLike
+                         ) -> NDArray:
+    """Rest lengths that are never stretched: the longest attachment distance, rounded up.
+
+    The longest length of each muscle's straight path over the box of joint
+    limits (:func:`pamleg.geometry._extremes.path_extremes`, the extreme the
+    leg reader checks ``l0`` against), rounded up to :data:`REST_LENGTH_STEP`.
+
+    Parameters
+    ----------
+    body : array_like of int, ``(2, M)``
+    local : array_like, m, ``(C, 2, M, 2)``
+    l2 : array_like, m, ``(C,)``
+    limits : array_like, rad, ``(C, 2, 2)``
+
+    Returns
+    -------
+    ndarray, m, ``(C, M)``
+    """
+    value, _ = path_extremes(body, local, l2, limits)
+    return rounded_rest_length(value[..., LONGEST])
+
+
+def rounded_rest_length(longest: ArrayLike) -> NDArray:
+    """`longest` rounded up to :data:`REST_LENGTH_STEP` (the rule's one rounding).
+
+    Parameters
+    ----------
+    longest : array_like, m
+
+    Returns
+    -------
+    ndarray, m
+    """
+    return np.ceil(np.asarray(longest, float) / REST_LENGTH_STEP - 1e-9) * REST_LENGTH_STEP
+
+
+def _fit_rest_lengths(spec: DesignSpec, doc: dict[str, Any]) -> None:
+    """``rest_lengths = "longest"``: write the never-stretched l0 of the free muscles into `doc`.
+
+    A document the reader will refuse anyway (a missing or malformed key) is
+    left as it is, for the reader's own line.
+    """
+    varied = {v.location[1] for v in spec.variables
+              if v.location[0] == "muscle" and v.location[2:] == ("l0",)}
+    try:
+        muscles = doc["muscle"]
+        ends = [[(m[e]["body"], m[e]["at"]) for m in muscles] for e in ("origin", "insertion")]
+        body = np.array([[BODIES.index(b) for b, _ in row] for row in ends])
+        local = np.array([[[float(a[0]), float(a[1])] for _, a in row] for row in ends])
+        limits = np.radians([doc["limits"]["knee_deg"], doc["limits"]["hip_deg"]])
+        l2 = float(doc["segments"]["l2"])
+    except (KeyError, TypeError, ValueError, IndexError):
+        return
+    if not (np.all(np.isfinite(local)) and np.all(np.isfinite(limits)) and np.isfinite(l2)
+            and l2 > 0 and np.all(limits[:, 0] < limits[:, 1]) and np.all(body[0] != body[1])):
+        return
+    l0 = longest_rest_lengths(body, local[None], np.array([l2]), limits[None])[0]
+    for i, m in enumerate(muscles):
+        if i not in varied:
+            m["l0"] = float(l0[i])
+
+
 def apply_sample(spec: DesignSpec, x: ArrayLike) -> dict[str, Any]:
     """The base leg document with one sample's values written in.
 
@@ -74,6 +143,8 @@ def apply_sample(spec: DesignSpec, x: ArrayLike) -> dict[str, Any]:
         for key in v.location[:-1]:
             node = node[key]
         node[v.location[-1]] = float(value)
+    if spec.rest_lengths == "longest":
+        _fit_rest_lengths(spec, doc)
     return doc
 
 

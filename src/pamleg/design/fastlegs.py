@@ -58,6 +58,7 @@ from ..muscle import MuscleState, beta_coefficients, free_contraction, muscle_st
 from ..planning.loads import ground_reaction
 from ..takeoff import LimitViolation, trajectory
 from .batch import LegBatch
+from .candidates import rounded_rest_length
 
 __all__ = ["base_leg", "candidate_batch", "fast_eligibility"]
 
@@ -292,6 +293,9 @@ def candidate_batch(spec: DesignSpec, X: ArrayLike, index: ArrayLike
     if live.size:
         value, where = path_extremes(base.body, local[live], seg[live, 1],
                                      np.repeat(limits[None], live.size, 0))
+        if spec.rest_lengths == "longest":  # the free muscles' l0 follow their points
+            free = [m for m in range(M) if ("l0", m) not in varied]
+            l0[np.ix_(live, free)] = rounded_rest_length(value[:, free, LONGEST])
         alpha0 = parameter(leg.muscles, "alpha0")
         p_max = parameter(leg.muscles, "p_max")
         maxc = parameter(leg.muscles, "max_contraction")

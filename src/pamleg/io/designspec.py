@@ -37,7 +37,8 @@ from .legfile import _DATA_DIR, SHIPPED_LEGS, leg_from_dict, shipped_leg_text
 
 __all__ = ["SpecError", "load_spec", "spec_from_dict"]
 
-_TOP = ("base", "vary", "constraints", "objectives", "plan", "landing")
+_TOP = ("base", "vary", "constraints", "objectives", "plan", "landing", "rest_lengths")
+_REST_LENGTHS = ("given", "longest")
 _PLAN_KEYS = ("a", "b", "theta_e_deg", "loaded", "torque_weight")
 _LANDING_KEYS = ("theta_e_deg", "ratios", "scale_factors", "hip_offsets_deg")
 _MAX_TRIALS = 64
@@ -331,6 +332,12 @@ def spec_from_dict(doc: Mapping[str, Any], source: str = "<spec>",
                         f"{', '.join(OBJECTIVES)})")
         if value not in ("max", "min"):
             raise _fail(source, f"[objectives] {key}", f'must be "max" or "min", got {value!r}')
+    rest = doc.get("rest_lengths", "given")
+    if rest not in _REST_LENGTHS:
+        raise _fail(source, "rest_lengths", f'must be "given" or "longest", got {rest!r}')
+    if rest == "longest" and "muscle" not in data:
+        raise _fail(source, "rest_lengths", '"longest" sets the l0 of [[muscle]] tables; the '
+                    "base leg has the [knee]/[hip] layout (vary knee.l0 and hip.l0 instead)")
     plan = _plan(source, doc.get("plan", {}))
     landing = _landing(source, doc.get("landing", {}))
     try:
@@ -339,7 +346,7 @@ def spec_from_dict(doc: Mapping[str, Any], source: str = "<spec>",
         raise _fail(source, "base", f"the base leg is refused: {exc}") from None
     _check_evaluable(source, leg, plan, constraints, objectives)
     return DesignSpec(source, base, data, leg_dir, tuple(variables), constraints, objectives,
-                      plan, landing)
+                      plan, landing, rest)
 
 
 def load_spec(path: str | Path) -> DesignSpec:

@@ -135,6 +135,11 @@ class DesignSpec:
         Name -> ``'max'`` or ``'min'`` (:data:`OBJECTIVES`).
     plan : PlanSettings
     landing : LandingSettings
+    rest_lengths : {'given', 'longest'}
+        ``'longest'``: every muscle whose ``l0`` the spec does not vary gets, in
+        each candidate, the longest distance between its attachments over the
+        joint limits (rounded up to 0.1 mm), so that it is never stretched, as
+        the shipped legs' calibrations set it; ``'given'``: the base leg's.
     """
 
     source: str
@@ -146,6 +151,7 @@ class DesignSpec:
     objectives: Mapping[str, str]
     plan: PlanSettings = PlanSettings()
     landing: LandingSettings = LandingSettings()
+    rest_lengths: str = "given"
 
     @property
     def names(self) -> tuple[str, ...]:
