@@ -87,6 +87,8 @@ def pareto_front(values: ArrayLike, directions: Sequence[str],
     w = v[idx]
     if not np.all(np.isfinite(w)):
         raise ValueError("objective values of the candidates on trial must be finite")
+    if w.shape[1] <= 2:
+        return np.sort(idx[_front_2d(w)])
     # sort by the objectives (lexicographic): a row can only be dominated by rows before it
     order = np.lexsort(w.T[::-1])
     w = w[order]
@@ -110,6 +112,25 @@ def pareto_front(values: ArrayLike, directions: Sequence[str],
         keep[s:s + len(block)] = ~dom
         front = np.concatenate([front, block[~dom]])
     return np.sort(idx[order[keep]])
+
+
+def _front_2d(w: NDArray) -> NDArray:
+    """Non-dominated rows of one or two minimised objectives, by one sort (O(n log n)).
+
+    In lexicographic order a row can only be dominated by rows before it: by
+    a row of a smaller first objective whose second is not larger, or by a
+    row of the same first objective whose second is smaller.
+    """
+    if w.shape[1] == 1:
+        return np.flatnonzero(w[:, 0] == w[:, 0].min())
+    order = np.lexsort((w[:, 1], w[:, 0]))
+    a, b = w[order, 0], w[order, 1]
+    first = np.r_[True, a[1:] != a[:-1]]                  # the start of each group of equal a
+    group = np.cumsum(first) - 1
+    group_min = b[first]                                  # sorted: each group's smallest b
+    before = np.r_[np.inf, np.minimum.accumulate(group_min)[:-1]]   # over earlier groups
+    dominated = (before[group] <= b) | (b > group_min[group])
+    return order[~dominated]
 
 
 def best_index(values: ArrayLike, directions: Sequence[str], front: ArrayLike) -> int | None:

@@ -311,6 +311,7 @@ class _Collector:
         self.status = np.full(n, -1, np.int8)
         self.reasons = [""] * n
         self.new = 0
+        self._front = np.empty(0, np.intp)
 
     def add(self, o: BatchOutcome, new: bool = True) -> None:
         if np.any(self.status[o.start:o.stop] >= 0):
@@ -320,6 +321,12 @@ class _Collector:
         self.reasons[o.start:o.stop] = o.reasons
         if new:
             self.new += o.stop - o.start
+        # the front of the union is the front of the old front and the new candidates
+        rows = np.r_[self._front, np.arange(o.start, o.stop)]
+        obj = self._objectives()[rows]
+        take = self.feasible(rows)
+        self._front = rows[pareto_front(obj, tuple(self.spec.objectives.values()), take)]
+        self._front.sort()
 
     @property
     def done(self) -> int:
@@ -328,18 +335,19 @@ class _Collector:
     def todo(self) -> NDArray:
         return np.flatnonzero(self.status < 0)
 
-    def feasible(self) -> NDArray:
-        values = {k: self.metrics[:, j] for j, k in enumerate(METRICS)}
-        ok = (self.status == CandidateStatus.EVALUATED) & constraints_met(self.spec, values)
-        obj = self._objectives()
+    def feasible(self, rows: NDArray | None = None) -> NDArray:
+        m = self.metrics if rows is None else self.metrics[rows]
+        st = self.status if rows is None else self.status[rows]
+        values = {k: m[:, j] for j, k in enumerate(METRICS)}
+        ok = (st == CandidateStatus.EVALUATED) & constraints_met(self.spec, values)
+        obj = m[:, [METRICS.index(k) for k in self.spec.objectives]]
         return ok & np.all(np.isfinite(obj), axis=1)
 
     def _objectives(self) -> NDArray:
         return self.metrics[:, [METRICS.index(k) for k in self.spec.objectives]]
 
     def front(self) -> NDArray:
-        return pareto_front(self._objectives(), tuple(self.spec.objectives.values()),
-                            self.feasible())
+        return self._front
 
 
 def run_design(spec: DesignSpec, samples: int, seed: int, *, scheduler: str | None = None,
