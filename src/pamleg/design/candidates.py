@@ -92,7 +92,8 @@ def rounded_rest_length(longest: ArrayLike) -> NDArray:
     -------
     ndarray, m
     """
-    return np.ceil(np.asarray(longest, float) / REST_LENGTH_STEP - 1e-9) * REST_LENGTH_STEP
+    per_m = round(1.0 / REST_LENGTH_STEP)  # whole steps per metre: 0.2433, not 0.24330000000000002
+    return np.ceil(np.asarray(longest, float) * per_m - 1e-6) / per_m
 
 
 def _fit_rest_lengths(spec: DesignSpec, doc: dict[str, Any]) -> None:
