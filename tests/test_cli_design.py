@@ -230,3 +230,28 @@ def test_an_unreachable_scheduler_is_one_line(tmp_path, capsys, monkeypatch):
                            "tcp://127.0.0.1:9"], capsys)
     assert code == 2 and out == "" and "--scheduler tcp://127.0.0.1:9: cannot connect" in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_the_progress_line_on_a_terminal(tmp_path, monkeypatch):
+    import io
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    err = Tty()
+    monkeypatch.setattr(sys, "stderr", err)
+    out = io.StringIO()
+    monkeypatch.setattr(sys, "stdout", out)
+    assert main(["design", _spec(tmp_path, CHEAP), "--samples", "64", "--workers", "1",
+                 "--json"]) == 0
+    lines = err.getvalue().split("\r")
+    last = lines[-1].strip()
+    assert last.startswith("[##############################] 64/64 candidates, ")
+    assert "/s, front " in last and json.loads(out.getvalue())["evaluated"] == 64
+    assert any(" 0/64 candidates" in x for x in lines)  # it started from nothing
+
+
+def test_no_progress_line_when_stderr_is_not_a_terminal(tmp_path, capsys):
+    code, out, err = _run(["design", _spec(tmp_path, CHEAP), "--samples", "8", "--json"], capsys)
+    assert code == 0 and err == ""
