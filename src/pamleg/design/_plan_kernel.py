@@ -361,6 +361,87 @@ def _solve_lanes(Av, bv, hiv, mr, nm, n, max_iter, xv, lanes, A, b, lo, hi, x, W
     return its
 
 
+# The planner's muscle paths and affine terms, in its own arithmetic.  The shipped
+# antagonistic leg has pairs of muscles whose columns of A are parallel (two
+# one-joint muscles about the same joint): the bounded least squares then has a
+# segment of minimisers, and which end bvls.py returns is decided by the last bits
+# of A (the multipliers of the pair are equal but for rounding).  So the kernel
+# builds every entry of the system as the per-leg planner does, operation for
+# operation: the sines of libm (``math.sin``, as ``np.sin``), the Jacobian of
+# kinematics.jacobian, the frames and points of geometry.paths, the einsum sums of
+# paths_from_geometry (two terms each), Chou's law as muscle.chou_force, and the
+# products of stiffness.muscleset._assemble, without fused multiply-adds.
+
+
+def _end_planner(b, u, v, l2, sh, ch, ss, cs):  # pragma: no cover - compiled
+    """One attachment as ``geometry.paths._points``: P (2), dP (2 x 2), ddP (kk, kh, hh) x 2."""
+    if b == 0:  # trunk: fixed
+        ax, ay, cx, cy = 0.0, -1.0, 1.0, 0.0
+        ox = oy = doxh = doyh = ddox = ddoy = 0.0
+        dk, dh = 0.0, 0.0
+    elif b == 1:  # thigh: turned by the hip
+        ax, ay, cx, cy = -sh, -ch, ch, -sh
+        ox = oy = doxh = doyh = ddox = ddoy = 0.0
+        dk, dh = 0.0, 1.0
+    else:  # shank: turned by knee + hip about the knee l2 a_thigh
+        ax, ay, cx, cy = -ss, -cs, cs, -ss
+        ox, oy = l2 * -sh, l2 * -ch
+        doxh, doyh = -l2 * ch, -l2 * -sh
+        ddox, ddoy = -l2 * -sh, -l2 * -ch
+        dk, dh = 1.0, 1.0
+    wx, wy = u * ax + v * cx, u * ay + v * cy
+    w1x, w1y = -u * cx + v * ax, -u * cy + v * ay
+    kk, kh, hh = dk * dk, dk * dh, dh * dh
+    return (ox + wx, oy + wy,
+            0.0 + w1x * dk, doxh + w1x * dh, 0.0 + w1y * dk, doyh + w1y * dh,
+            -wx * kk, -wx * kh, -wx * hh + ddox, -wy * kk, -wy * kh, -wy * hh + ddoy)
+
+
+def _terms_planner(knee, hip, L1, L2, b0, u0, v0, b1, u1, v1, l0, area, beta1, beta2,
+                   trig, out_l, out_C, out_T):  # pragma: no cover - compiled
+    """Trig (6, n), lengths (M, n), C (M, 3, n), T (M, 2, n) as the planner's NumPy path.
+
+    `trig` rows: sin, cos of the hip; of knee + hip; of ``pi/2 + knee + hip``
+    (kinematics.jacobian's ``q``).
+    """
+    half_pi = math.pi / 2
+    for i in range(knee.shape[0]):
+        h = hip[i]
+        kq = knee[i] + h
+        qj = (half_pi + knee[i]) + h
+        sh, ch, ss, cs = math.sin(h), math.cos(h), math.sin(kq), math.cos(kq)
+        trig[0, i], trig[1, i], trig[2, i], trig[3, i] = sh, ch, ss, cs
+        trig[4, i], trig[5, i] = math.sin(qj), math.cos(qj)
+        for m in range(b0.shape[0]):
+            p = _end_planner(b0[m], u0[m], v0[m], L2, sh, ch, ss, cs)
+            q = _end_planner(b1[m], u1[m], v1[m], L2, sh, ch, ss, cs)
+            dx, dy = q[0] - p[0], q[1] - p[1]
+            axk, axh, ayk, ayh = q[2] - p[2], q[3] - p[3], q[4] - p[4], q[5] - p[5]
+            l = math.sqrt(dx * dx + dy * dy)
+            gk = (dx * axk + dy * ayk) / l
+            gh = (dx * axh + dy * ayh) / l
+            hkk = (((axk * axk + ayk * ayk) + (dx * (q[6] - p[6]) + dy * (q[9] - p[9])))
+                   - gk * gk) / l
+            hkh = (((axk * axh + ayk * ayh) + (dx * (q[7] - p[7]) + dy * (q[10] - p[10])))
+                   - gk * gh) / l
+            hhh = (((axh * axh + ayh * ayh) + (dx * (q[8] - p[8]) + dy * (q[11] - p[11])))
+                   - gh * gh) / l
+            # muscle.chou_force and chou_force_slope at 1 Pa (Eq. 2)
+            r = l / l0[m]
+            bracket = beta1[m] * (r * r) - beta2[m]
+            if bracket > 0.0:
+                f = (1.0 * area[m]) * bracket
+                df = (((2.0 * 1.0) * area[m]) * beta1[m]) * l / (l0[m] * l0[m])
+            else:
+                f, df = 0.0, 0.0
+            out_l[m, i] = l
+            out_C[m, 0, i] = df * (gk * gk) + f * hkk
+            out_C[m, 1, i] = df * (gk * gh) + f * hkh
+            out_C[m, 2, i] = df * (gh * gh) + f * hhh
+            out_T[m, 0, i] = -f * gk
+            out_T[m, 1, i] = -f * gh
+
+
 def _foot_error(g00, g01, g10, g11, K00, K01, K10, K11, F00, F01, F10, F11):  # pragma: no cover
     """``|J^-T K J^-1 - K_F|_F`` (``congruence2`` of Eq. 16, then the Frobenius norm)."""
     t00 = g00 * K00 + g10 * K10
@@ -389,7 +470,7 @@ def _static_kernel(knee, hip, l1, l2, body, u0, v0, u1, v1, l0, area, beta1, bet
     nc, n = knee.shape
     nm = body.shape[1]
     b0, b1 = body[0].copy(), body[1].copy()
-    trig = np.empty((4, n))
+    trig = np.empty((6, n))
     Lb, Cb, Tb = np.empty((nm, n)), np.empty((nm, 3, n)), np.empty((nm, 2, n))
     A = np.empty((5, _MAX_M))
     bb = np.empty(5)
@@ -417,20 +498,20 @@ def _static_kernel(knee, hip, l1, l2, body, u0, v0, u1, v1, l0, area, beta1, bet
         regular[c] = not bad
         if bad:
             continue
-        sk._angles(kc, hc, trig, base._in_range(kc, hc))
-        # every muscle's length and affine terms per Pa at every sample (vectorised)
-        sk._affine_kernel(kc, hc, (b0, u0[c], v0[c], b1, u1[c], v1[c], L2),
-                          (l0[c], area[c], beta1[c], beta2[c]), Lb, Cb, Tb)
+        # every muscle's length and affine terms per Pa at every sample, as the planner
+        _terms_planner(kc, hc, L1, L2, b0, u0[c], v0[c], b1, u1[c], v1[c], l0[c], area[c],
+                       beta1[c], beta2[c], trig, Lb, Cb, Tb)
         kk, kh = spring_k[c, 0], spring_k[c, 1]
         ne, net, es, pk, okc, its = 0, 0, 0.0, -math.inf, True, 0
         r0, r1, r2, r3 = -math.inf, math.inf, -math.inf, math.inf
         for i in range(n):
             sh, ch, ss, cs = trig[0, i], trig[1, i], trig[2, i], trig[3, i]
-            # Eq. (11): q = pi/2 + knee + hip, sin q = cos(knee + hip), cos q = -sin(...)
-            J00 = -L1 * cs
-            J01 = -L1 * cs - L2 * ch
-            J10 = L1 * ss
-            J11 = L2 * sh + L1 * ss
+            sq, cq = trig[4, i], trig[5, i]
+            # Eq. (11), as kinematics.jacobian: q = pi/2 + knee + hip
+            J00 = -L1 * sq
+            J01 = -L1 * sq - L2 * ch
+            J10 = -L1 * cq
+            J11 = L2 * sh - L1 * cq
             inv_det = 1.0 / (J00 * J11 - J01 * J10)
             g00, g01, g10, g11 = J11 * inv_det, -J01 * inv_det, -J10 * inv_det, J00 * inv_det
             # K_q target = J^T K_F J (ERRATA 6, congruence2 order)
@@ -563,7 +644,8 @@ _state: list[bool] = []
 
 def _compile() -> bool:
     global _ldl, _ldl_solve, _gradient, _active_set, _solve_lanes, _foot_error
-    global _gram_lanes, _ldl_lanes, _newton_lanes, _static_kernel
+    global _gram_lanes, _ldl_lanes, _newton_lanes, _static_kernel, _end_planner
+    global _terms_planner
     with _lock:
         if not _state:
             if not sk._compile():
@@ -584,6 +666,8 @@ def _compile() -> bool:
                 _newton_lanes = njit(**jit)(_newton_lanes)
                 _solve_lanes = njit(**jit)(_solve_lanes)
                 _foot_error = njit(inline="always", **jit)(_foot_error)
+                _end_planner = njit(inline="always", **jit)(_end_planner)
+                _terms_planner = njit(**jit)(_terms_planner)
                 _static_kernel = njit(**jit)(_static_kernel)
                 _state.append(True)
         return _state[0]
