@@ -21,11 +21,12 @@ import tomllib
 import numpy as np
 import pytest
 
-from pamleg.design import _plan_kernel
+from pamleg.design import _plan_kernel, candidate_leg, sample_parameters
 from pamleg.design.batch import LegBatch, leg_batch_from_legs
 from pamleg.design.static import StaticMetrics, _numpy_metrics, static_metrics
 from pamleg.ellipse import ellipse_from_axes
 from pamleg.errors import PamlegError
+from pamleg.io.designspec import spec_from_dict
 from pamleg.kinematics import SINGULAR_TOL
 from pamleg.leg import leg_from_dict, shipped_leg_text
 from pamleg.planning import bvls
@@ -281,3 +282,117 @@ def test_the_ported_bvls_picks_the_same_minimiser():
     moved = sum(np.any((results[i][1] == 0.0) | (results[i][1] == p[2]))
                 for i, p in enumerate(probs))
     assert moved > 100  # many solutions on a bound: the iterations are exercised
+
+
+# ------------------------------------- ties of the antagonistic leg's parallel columns
+#
+# The antagonistic leg's two one-joint pairs (knee_ext/knee_flex, hip_ext/hip_flex)
+# give parallel columns of the plan's system: where the bounded least squares stops
+# on a pair, its minimisers form a segment and the multipliers of the pair are equal
+# but for rounding, so the end that bvls.py returns (and with it the peak pressure)
+# is decided by the last bits of A.  The kernel must build A to the bit as the
+# planner does (issue 12: the kernel's own sines and paths, equal to 1e-15, gave
+# 600 kPa where the planner gives 451 kPa).
+
+#: A design spec whose candidate 2 (48 Sobol points, seed 11) met such a tie.
+TIE_SPEC = {"base": "antagonistic",
+            "vary": {"segments.l1": [0.24, 0.26],
+                     "muscle.bi.insertion.at": [[0.03, 0.0], [0.05, 0.02]],
+                     "spring.knee.k": [0.0, 1.0]},
+            "objectives": {"peak_pressure": "min"}}
+
+
+def _kernel_pressures(batch: LegBatch, K_F: np.ndarray, loaded: bool) -> np.ndarray:
+    """The compiled stiffness-only plan's pressures, Pa, ``(C, n, M)``."""
+    force = np.zeros((batch.t.shape[0], 2)) if batch.force is None else batch.force
+    return _plan_kernel.static_plan(batch, K_F, force, loaded, False, 1.0,
+                                    pressures=True)["pressures"]
+
+
+@pytest.fixture(scope="module")
+def tie_leg():
+    spec = spec_from_dict(TIE_SPEC, "<tie spec>")
+    leg, why = candidate_leg(spec, sample_parameters(spec, 48, 11)[2])
+    assert leg is not None, why
+    tk = plan_takeoff(leg)
+    K_F = np.broadcast_to(ellipse_from_axes(leg.study.a, leg.study.b, leg.study.theta_e).K_F,
+                          (tk.knee.shape[0], 2, 2))
+    return leg, tk, K_F, plan_takeoff_pressures(leg, leg.study.a, leg.study.b,
+                                                leg.study.theta_e, takeoff=tk)
+
+
+@pytest.mark.parametrize("twin", [False, True])
+def test_a_tie_between_parallel_columns_breaks_as_in_the_planner(tie_leg, twin):
+    leg, tk, K_F, plan = tie_leg
+    # the planner's figures, as issue 12 reported them (sample 0 is coupling-sign)
+    assert plan.pressures.max() == pytest.approx(451442.76984682, rel=1e-9)
+    assert plan.reason_labels[0] == "coupling-sign"
+    run = _numpy_metrics if twin else static_metrics
+    got = run(leg_batch_from_legs([leg], [tk]), K_F)
+    assert got.options["compiled"] is (not twin and _plan_kernel.available())
+    _assert_close(got.peak_pressure, [plan.pressures.max()])       # was 600000 Pa
+    np.testing.assert_array_equal(got.realised_fraction, [plan.feasible_fraction])
+    _assert_close(got.error_mean, [plan.error.mean()], atol=1e-12)
+
+
+@compiled
+def test_the_kernel_plans_every_sample_of_the_tie_as_the_planner(tie_leg):
+    leg, tk, K_F, plan = tie_leg
+    got = _kernel_pressures(leg_batch_from_legs([leg], [tk]), K_F, False)[0]
+    # at the tie (sample 188) knee_ext 8.5 kPa and knee_flex 600 kPa realise what
+    # knee_flex at 392 kPa alone does: the same error, another minimiser
+    np.testing.assert_allclose(got, plan.pressures, rtol=0.0, atol=1e-9 * 600000.0)
+
+
+def _varied_antagonistic(count: int, seed: int) -> list:
+    """`count` antagonistic legs moved as a design search moves them (with springs near 0)."""
+    base = tomllib.loads(shipped_leg_text("antagonistic"))
+    rng = np.random.default_rng(seed)
+    legs = []
+    while len(legs) < count:
+        doc = copy.deepcopy(base)
+        doc["segments"]["l1"] = rng.uniform(0.24, 0.26)
+        for muscle in doc["muscle"]:
+            for end in ("origin", "insertion"):
+                muscle[end]["at"] = [v + rng.uniform(-0.004, 0.004) for v in muscle[end]["at"]]
+            muscle["l0"] *= 1.0 + rng.uniform(0.0, 0.02)
+        bi = next(m for m in doc["muscle"] if m["name"] == "bi")
+        bi["insertion"]["at"] = [rng.uniform(0.03, 0.05), rng.uniform(0.0, 0.02)]
+        for spring in doc["spring"]:
+            spring["k"] *= rng.choice([rng.uniform(0.0, 0.05), rng.uniform(0.7, 1.3)])
+        try:
+            legs.append(leg_from_dict(doc, "<antagonistic variant>"))
+        except PamlegError:
+            continue  # the reader refuses it: not a candidate
+    return legs
+
+
+#: Requested ellipses (a, b, theta_e): the study's, rounder, flatter, turned.
+ELLIPSES = ((0.15, 0.09, math.pi / 2), (0.12, 0.11, math.pi / 2), (0.2, 0.06, math.pi / 3),
+            (0.15, 0.09, 2.0 * math.pi / 3))
+
+
+@compiled
+@pytest.mark.parametrize("loaded", [False, True])
+def test_many_varied_antagonistic_legs_plan_every_sample_as_the_planner(loaded):
+    """Property over 4 x 40 candidates per loading: per-sample pressures, peak, fractions."""
+    per = 40
+    legs = _varied_antagonistic(len(ELLIPSES) * per, 21 + loaded)
+    tks = [plan_takeoff(leg) for leg in legs]
+    ties = 0
+    for e, (a, b, theta) in enumerate(ELLIPSES):
+        sl = slice(e * per, (e + 1) * per)
+        batch = leg_batch_from_legs(legs[sl], tks[sl])
+        K_F = np.broadcast_to(ellipse_from_axes(a, b, theta).K_F, (batch.t.shape[0], 2, 2))
+        got = static_metrics(batch, K_F, loaded=loaded)
+        pressures = _kernel_pressures(batch, K_F, loaded)
+        for c, (leg, tk) in enumerate(zip(legs[sl], tks[sl], strict=True)):
+            plan = plan_takeoff_pressures(leg, a, b, theta, takeoff=tk, loaded=loaded)
+            np.testing.assert_allclose(pressures[c], plan.pressures, rtol=0.0,
+                                       atol=1e-9 * 600000.0, err_msg=f"ellipse {e} leg {c}")
+            assert got.realised_fraction[c] == plan.feasible_fraction
+            _assert_close(got.peak_pressure[c], plan.pressures.max())
+            _assert_close(got.error_mean[c], plan.error.mean(), atol=1e-12)
+            # a pair on the segment of minimisers: both ends give the same K_q
+            ties += np.any((plan.pressures[:, 0] > 0.0) & (plan.pressures[:, 1] > 0.0))
+    assert ties > 0  # the candidates do meet the co-contraction of a pair

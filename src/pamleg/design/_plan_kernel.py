@@ -7,8 +7,11 @@ same formulas in the same order:
 * the Jacobian of Eq. (11) and its closed-form inverse, the requested
   ``K_q = J^T K_F J`` (ERRATA 6) plus, loaded, the load term
   ``(dJ^T/dq) f`` (ERRATA 7), the needed torque ``J^T (-f)``;
-* every muscle's affine terms ``C_m``, ``T_m`` and geometric state (the
-  compiled path and Chou primitives of :mod:`pamleg.stiffness._kernels`);
+* every muscle's affine terms ``C_m``, ``T_m`` and geometric state, in the
+  planner's own arithmetic (:func:`_terms_planner`: ``math.sin`` as ``np.sin``,
+  the frames of :mod:`pamleg.geometry.paths`, Chou's law as
+  :func:`pamleg.muscle.chou_force`, operation for operation), so that every
+  entry of the system is the planner's to the bit (the ties below);
 * the weighted system of :mod:`pamleg.planning.pressures` (foot-stiffness
   rows, foot-force rows with torque), a muscle that is not ``ok`` held at 0 Pa;
 * its bounded least squares by :func:`_solve_lanes`, a transcription of
@@ -458,14 +461,16 @@ def _foot_error(g00, g01, g10, g11, K00, K01, K10, K11, F00, F01, F10, F11):  # 
 def _static_kernel(knee, hip, l1, l2, body, u0, v0, u1, v1, l0, area, beta1, beta2, p_max, max_c,
                    spring_k, spring_tau, KF, force, loaded, torque, weight, stretch,
                    n_exact, n_exact_torque, error_sum, peak, all_ok, reach, regular,
-                   iterations):  # pragma: no cover - compiled
+                   iterations, pressures):  # pragma: no cover - compiled
     """Per candidate: exact counts, error sum, peak pressure, states, K_q reach.
 
     `KF` ``(n, 4)`` the requested foot stiffness (C order), `force` ``(n, 2)``
     the ground reaction (zeros without one).  Outputs per candidate ``(C,)``
     (`reach` ``(C, 4)``: knee low, knee high, hip low, hip high); a candidate
     with a singular posture (``|sin knee| <= 1e-6``) is left with
-    ``regular = False`` and its outputs unset.
+    ``regular = False`` and its outputs unset.  `pressures` ``(C, n, M)``, or
+    ``(0, 0, 0)`` for none, receives the stiffness-only plan's pressures (a
+    debugging and test output).
     """
     nc, n = knee.shape
     nm = body.shape[1]
@@ -488,6 +493,7 @@ def _static_kernel(knee, hip, l1, l2, body, u0, v0, u1, v1, l0, area, beta1, bet
     IW = np.zeros((3, _MAX_M), np.int64)
     state = np.empty(nm, np.int64)
     max_iter = 10 * nm + 10
+    keep = pressures.shape[0] == nc
     for c in range(nc):
         kc, hc = knee[c], hip[c]
         L1, L2 = l1[c], l2[c]
@@ -617,6 +623,9 @@ def _static_kernel(knee, hip, l1, l2, body, u0, v0, u1, v1, l0, area, beta1, bet
                                   R11 - G11, Sv[7, i], Sv[8, i], Sv[9, i], Sv[10, i])
                 exact = err <= 1e-9 * norm_t  # planning.pressures.EXACT_RTOL
                 if plan == 0:
+                    if keep:
+                        for m in range(nm):
+                            pressures[c, i, m] = x[m]
                     es += err / max(norm_t, 1e-300)
                     for m in range(nm):
                         pk = max(pk, x[m])
@@ -678,7 +687,7 @@ def available() -> bool:
     return _compile()
 
 
-def static_plan(batch, KF, force, loaded, torque, weight):  # noqa: ANN001, ANN201
+def static_plan(batch, KF, force, loaded, torque, weight, pressures=False):  # noqa: ANN001, ANN201
     """Run the compiled kernel over a :class:`~pamleg.design.batch.LegBatch`, or None.
 
     Parameters
@@ -690,6 +699,10 @@ def static_plan(batch, KF, force, loaded, torque, weight):  # noqa: ANN001, ANN2
         Zeros where there is no ground reaction (then neither loaded nor torque).
     loaded, torque : bool
     weight : float, 1/m
+    pressures : bool
+        Also return the stiffness-only plan's pressures (Pa, ``(C, n, M)``,
+        NaN for a candidate with a singular posture) as ``pressures``: for
+        debugging and the tests.
 
     Returns
     -------
@@ -707,7 +720,8 @@ def static_plan(batch, KF, force, loaded, torque, weight):  # noqa: ANN001, ANN2
     out = {"n_exact": np.zeros(C, np.int64), "n_exact_torque": np.zeros(C, np.int64),
            "error_sum": np.full(C, np.nan), "peak": np.full(C, np.nan),
            "all_ok": np.zeros(C, np.bool_), "reach": np.full((C, 4), np.nan),
-           "regular": np.zeros(C, np.bool_), "iterations": np.zeros(C, np.int64)}
+           "regular": np.zeros(C, np.bool_), "iterations": np.zeros(C, np.int64),
+           "pressures": np.full((C, batch.t.shape[0], M) if pressures else (0, 0, 0), np.nan)}
     f64 = np.ascontiguousarray
     loc = np.asarray(batch.local, float)
     _static_kernel(f64(batch.knee, float), f64(batch.hip, float), f64(batch.l1, float),
@@ -720,5 +734,7 @@ def static_plan(batch, KF, force, loaded, torque, weight):  # noqa: ANN001, ANN2
                    f64(force, float), bool(loaded), bool(torque), float(weight),
                    float(STRETCH_TOLERANCE), out["n_exact"], out["n_exact_torque"],
                    out["error_sum"], out["peak"], out["all_ok"], out["reach"],
-                   out["regular"], out["iterations"])
+                   out["regular"], out["iterations"], out["pressures"])
+    if not pressures:
+        del out["pressures"]
     return out
