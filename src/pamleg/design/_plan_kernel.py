@@ -42,7 +42,6 @@ import threading
 import numpy as np
 
 from .. import _kernels as base
-from ..stiffness import _kernels as sk
 
 #: ``pamleg.planning.bvls.PIVOT_TOL``, copied by the wrapper (checked in the tests).
 PIVOT_TOL = 1e-13
@@ -657,7 +656,7 @@ def _compile() -> bool:
     global _terms_planner
     with _lock:
         if not _state:
-            if not sk._compile():
+            if not base.available():
                 _state.append(False)
             else:
                 from numba import njit

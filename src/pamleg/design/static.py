@@ -26,7 +26,13 @@ Two paths compute the same numbers: the compiled kernel
 (:mod:`pamleg.design._plan_kernel`, numba: one sample at a time, the bounded
 least squares a transcription of :func:`pamleg.planning.bvls.bounded_lstsq`)
 and its NumPy twin, vectorised over every sample of every candidate at once
-(:func:`pamleg.planning.bvls.bounded_lstsq` on the stacked systems).  The
+(:func:`pamleg.planning.bvls.bounded_lstsq` on the stacked systems).  Both
+build each sample's system ``A p = b`` to the bit as the per-leg planner
+does (the same operations in the same order): with two one-joint muscles
+about the same joint (the ``antagonistic`` leg) two columns of ``A`` are
+parallel, the minimisers form a segment where the plan stops on the pair,
+and which end the bounded least squares returns, hence the peak pressure,
+is decided by the last bits of ``A``.  The
 compiled path is used when numba is usable (``PAMLEG_NO_NUMBA`` unset) and
 the batch has at most 8 muscles.
 """
