@@ -118,7 +118,9 @@ def test_an_interrupted_run_resumes_to_the_same_result(spec, reference, tmp_path
 
 
 def test_a_candidate_whose_evaluation_raises_is_marked_failed(spec, reference, monkeypatch):
-    real = ev.leg_metrics
+    """The batched path raises for candidate 7's batch; the batch is redone one by one,
+    where candidate 7 raises again, alone."""
+    real, real_static = ev.leg_metrics, ev.static_metrics
     bad = reference.params[7]
 
     def broken(spec_, leg, takeoff=None, wanted=None):
@@ -126,7 +128,13 @@ def test_a_candidate_whose_evaluation_raises_is_marked_failed(spec, reference, m
             raise ZeroDivisionError("injected")
         return real(spec_, leg, takeoff, wanted)
 
+    def broken_static(batch, *args, **kwargs):
+        if np.any(np.abs(batch.spring_k[:, 0] - bad[0]) < 1e-15):
+            raise ZeroDivisionError("injected in the batch")
+        return real_static(batch, *args, **kwargs)
+
     monkeypatch.setattr(ev, "leg_metrics", broken)
+    monkeypatch.setattr(ev, "static_metrics", broken_static)
     got = run_design(spec, N, 5, inline=True, batch_seconds=0.5)
     assert got.status[7] == CandidateStatus.FAILED
     assert got.reasons[7].startswith("ZeroDivisionError: injected (")

@@ -366,14 +366,21 @@ def evaluate_batch(spec: DesignSpec, X: ArrayLike, start: int, *, fast: bool | N
     status = np.zeros(B, np.int8)
     reasons = [""] * B
     batched = fast_eligibility(spec) is None if fast is None else fast
-    done = False
     if batched and B:
         try:
             _static_batched(spec, X, start, wanted, metrics, status, reasons)
-            done = True
-        except Exception:  # noqa: BLE001 - find the candidate: one by one below
+        except Exception:  # noqa: BLE001 - find the candidate: each alone
             metrics[:] = np.nan
-    if not done:
+            for i in range(B):  # alone, the batched path gives a candidate's same numbers
+                why = [""]
+                try:
+                    _static_batched(spec, X[i:i + 1], start + i, wanted, metrics[i:i + 1],
+                                    status[i:i + 1], why)
+                    reasons[i] = why[0]
+                except Exception:  # noqa: BLE001 - its own line or its failure
+                    _static_one_by_one(spec, X, start, wanted, np.array([i]), metrics,
+                                       status, reasons)
+    else:
         _static_one_by_one(spec, X, start, wanted, np.arange(B), metrics, status, reasons)
     if "landing_stable_fraction" in wanted:
         rest = {k: v for k, v in spec.constraints.items()
