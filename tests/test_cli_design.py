@@ -255,3 +255,28 @@ def test_the_progress_line_on_a_terminal(tmp_path, monkeypatch):
 def test_no_progress_line_when_stderr_is_not_a_terminal(tmp_path, capsys):
     code, out, err = _run(["design", _spec(tmp_path, CHEAP), "--samples", "8", "--json"], capsys)
     assert code == 0 and err == ""
+
+
+def test_on_an_existing_cluster_by_its_scheduler_address(tmp_path, capsys):
+    """--scheduler tcp://...: the same result as the local run, computed on that cluster."""
+    import logging
+
+    import distributed
+
+    spec = _spec(tmp_path, SPRINGS)
+    code, text, err = _run(["design", spec, "--samples", "2048", "--workers", "1", "--json"],
+                           capsys)
+    assert code == 0, err
+    local = json.loads(text)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None, silence_logs=logging.ERROR) as c:
+        with distributed.Client(c) as client:
+            code, text, err = _run(["design", spec, "--samples", "2048", "--scheduler",
+                                    c.scheduler_address, "--json"], capsys)
+            assert code == 0, err
+            remote = json.loads(text)
+            assert remote["ran_on"] == f"the cluster at {c.scheduler_address}"
+            # the cluster did the work (beyond the probe in the command's own process)
+            assert any(t for t in client.run_on_scheduler(
+                lambda dask_scheduler: dask_scheduler.task_prefixes.keys()) if "_task" in t)
+    assert _without_timing(remote) == _without_timing(local)

@@ -89,3 +89,13 @@ def test_bad_input():
         pareto_front(np.zeros((2, 1)), ("up",))
     with pytest.raises(ValueError, match=r"\(n, 2\)"):
         pareto_front(np.zeros((2, 1)), ("max", "min"))
+
+
+def test_three_objectives_across_blocks_match_brute_force():
+    rng = np.random.default_rng(2)
+    v = np.round(rng.normal(size=(3000, 3)), 1)  # ties and duplicates across blocks
+    take = rng.random(3000) < 0.8
+    front = pareto_front(v, ("min", "max", "min"), take)
+    w = v[take] * np.array([1.0, -1.0, 1.0])
+    dom = np.all(w[None] <= w[:, None], -1) & np.any(w[None] < w[:, None], -1)
+    np.testing.assert_array_equal(front, np.flatnonzero(take)[~dom.any(axis=1)])

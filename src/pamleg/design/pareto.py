@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["best_index", "dominates", "pareto_front"]
 
-_BLOCK = 2048
+_BLOCK = 1024
 
 
 def _as_minimised(values: ArrayLike, directions: Sequence[str]) -> NDArray:
@@ -96,21 +96,22 @@ def pareto_front(values: ArrayLike, directions: Sequence[str],
     front = np.empty((0, w.shape[1]))
     for s in range(0, len(w), _BLOCK):
         block = w[s:s + _BLOCK]
-        # dominated by a front member found in earlier blocks?
-        if len(front):
-            dom = np.zeros(len(block), bool)
-            for f in range(0, len(front), _BLOCK):
-                F = front[f:f + _BLOCK]
-                dom |= np.any(np.all(F[None] <= block[:, None], -1)
-                              & np.any(F[None] < block[:, None], -1), axis=1)
-        else:
-            dom = np.zeros(len(block), bool)
-        # within the block: by an earlier row of the block
-        inner = np.all(block[None] <= block[:, None], -1) & np.any(block[None] < block[:, None],
-                                                                    -1)
-        dom |= np.any(np.tril(inner, -1), axis=1)
-        keep[s:s + len(block)] = ~dom
-        front = np.concatenate([front, block[~dom]])
+        # dominated by the front of the rows before the block (vectorised)
+        dom = np.zeros(len(block), bool)
+        for f in range(0, len(front), _BLOCK):
+            F = front[f:f + _BLOCK]
+            dom |= np.any(np.all(F[None] <= block[:, None], -1)
+                          & np.any(F[None] < block[:, None], -1), axis=1)
+        # the survivors in order, each against the block's members found before it
+        found: list[int] = []
+        for i in np.flatnonzero(~dom):
+            if found:
+                G = block[found]
+                if np.any(np.all(G <= block[i], -1) & np.any(G < block[i], -1)):
+                    continue
+            found.append(int(i))
+        keep[s + np.array(found, dtype=np.intp)] = True
+        front = np.concatenate([front, block[found]])
     return np.sort(idx[order[keep]])
 
 

@@ -64,6 +64,7 @@ _STALE = re.compile(r"^\.(batch-\d{9}-\d{9}\.npz|\.pamleg-manifest\.json)\.\w+\.
 CONNECT_TIMEOUT = 10.0
 _PROBE_SECONDS = 0.5
 _PROBE_MAX = 256
+_PROBE_MIN = 16
 
 
 class RunError(PamlegError):
@@ -457,7 +458,9 @@ def _evaluate(spec: DesignSpec, X: NDArray, got: _Collector,
     # a probe in this process: warms up compiled kernels, measures the cost per candidate
     todo = got.todo()
     per, size, spent = None, 1, 0.0
-    while todo.size and inline is not False and spent < _PROBE_SECONDS and size <= _PROBE_MAX:
+    # (inline=False: a short probe, for the batch size only; the cluster does the rest)
+    cap = _PROBE_MAX if inline is not False else _PROBE_MIN
+    while todo.size and spent < _PROBE_SECONDS and size <= cap:
         lo = int(todo[0])
         hi = lo + min(size, _first_run(todo))
         o = evaluate_batch(spec, X[lo:hi], lo)
