@@ -271,12 +271,15 @@ def test_on_an_existing_cluster_by_its_scheduler_address(tmp_path, capsys):
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                                   dashboard_address=None, silence_logs=logging.ERROR) as c:
         with distributed.Client(c) as client:
+            def count(dask_scheduler):
+                return dask_scheduler.transition_counter
+
+            before = client.run_on_scheduler(count)
             code, text, err = _run(["design", spec, "--samples", "2048", "--scheduler",
                                     c.scheduler_address, "--json"], capsys)
             assert code == 0, err
             remote = json.loads(text)
             assert remote["ran_on"] == f"the cluster at {c.scheduler_address}"
             # the cluster did the work (beyond the probe in the command's own process)
-            assert any(t for t in client.run_on_scheduler(
-                lambda dask_scheduler: dask_scheduler.task_prefixes.keys()) if "_task" in t)
+            assert client.run_on_scheduler(count) > before + 8
     assert _without_timing(remote) == _without_timing(local)

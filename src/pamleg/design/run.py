@@ -458,8 +458,9 @@ def _evaluate(spec: DesignSpec, X: NDArray, got: _Collector,
     # a probe in this process: warms up compiled kernels, measures the cost per candidate
     todo = got.todo()
     per, size, spent = None, 1, 0.0
-    # (inline=False: a short probe, for the batch size only; the cluster does the rest)
-    cap = _PROBE_MAX if inline is not False else _PROBE_MIN
+    # (bound for a cluster: a short probe, for the batch size only; the cluster does the rest)
+    on_cluster = inline is False or (inline is None and client is not None)
+    cap = min(_PROBE_MIN, max(1, todo.size // 8)) if on_cluster else _PROBE_MAX
     while todo.size and spent < _PROBE_SECONDS and size <= cap:
         lo = int(todo[0])
         hi = lo + min(size, _first_run(todo))
