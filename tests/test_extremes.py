@@ -9,6 +9,10 @@ true extreme from the inside; the kernel's value must be at least as good to
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -119,6 +123,34 @@ def test_compiled_kernel_equals_its_interpreted_twin(g):
     v1, _ = _kernel(body, local, l2, limits)
     v2, _ = _kernel(body, local, l2, limits, compiled=False)
     np.testing.assert_allclose(v1, v2, rtol=0, atol=1e-12)
+
+
+def test_a_path_along_a_valley_of_zero_clearance_ends_and_is_right():
+    # A bi-articular path whose shank end sits 1e-8 m from the knee axis (one
+    # coordinate subnormal): its clearance from the hip axis is nearly zero along
+    # a whole curve of postures, where a pattern search that only halves its step
+    # crept along the valley for hours.  Run in a child so that a regression fails
+    # instead of hanging the suite (the bound allows a cold numba cache and load).
+    body, l2 = (0, 2), 0.43204874095869916
+    local = np.array([[0.0, 0.12], [5e-324, 1e-8]])
+    limits = [(1.4613905326622731, 2.184941345649287), (-3.141592653589793, 2.038211706673791)]
+    code = (
+        "import json, sys, numpy as np\n"
+        "from pamleg.geometry import _extremes as X\n"
+        "body, local, l2, limits = json.loads(sys.argv[1])\n"
+        "v, w = X.path_extremes(np.array(body).reshape(2, 1),\n"
+        "                       np.array(local).reshape(1, 2, 1, 2), [l2], [limits])\n"
+        "print(json.dumps([v[0, 0].tolist(), w[0, 0].tolist()]))\n")
+    args = json.dumps([body, local.tolist(), l2, limits])
+    proc = subprocess.run([sys.executable, "-c", code, args], capture_output=True, text=True,
+                          timeout=600, check=False)
+    assert proc.returncode == 0, proc.stderr
+    value, where = (np.array(x) for x in json.loads(proc.stdout))
+    signed = value * np.array([1.0, -1.0, -1.0])
+    assert np.all(signed >= _oracle(body, local, l2, limits) - 1e-9)
+    for e in range(3):
+        L, gap = _measures(body, local, l2, *where[e])
+        np.testing.assert_allclose(value[e], (L, L, gap)[e], rtol=0, atol=1e-12)
 
 
 def test_mono_articular_length_matches_the_law_of_cosines():

@@ -43,8 +43,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import _kernels as base
 
-__all__ = ["CLOSEST", "COARSE_STEP", "GRID_1D", "GRID_2D", "LONGEST", "NEAR_ZERO", "SHORTEST",
-           "SMOOTH_TOL", "STARTS", "STEP_TOL", "path_extremes"]
+__all__ = ["CLOSEST", "COARSE_STEP", "GRID_1D", "GRID_2D", "LONGEST", "NEAR_ZERO", "PATTERN_MOVES",
+           "PATTERN_RUN", "SHORTEST", "SMOOTH_TOL", "STARTS", "STEP_TOL", "path_extremes"]
 
 #: Grid points along the one joint a mono-articular muscle spans.
 GRID_1D = 33
@@ -61,6 +61,15 @@ SMOOTH_TOL = 1e-5
 STEP_TOL = 1e-11
 #: Values (m) within this of zero are refined to :data:`STEP_TOL`.
 NEAR_ZERO = 1e-4
+#: A pattern search doubles its step (never beyond the step it started with)
+#: after this many improving moves in a row at one step: along a long shallow
+#: valley (a path that passes an axis along a curve of postures) it then
+#: crosses the valley in a few moves instead of creeping along it ...
+PATTERN_RUN = 16
+#: ... and it stops after this many moves in all, whatever its step: the value
+#: it returns is attained at the posture it returns, so stopping early only
+#: leaves improvements too small to matter.
+PATTERN_MOVES = 4096
 #: Indices of the extremes on the last-but-one axis of :func:`path_extremes`'s results.
 LONGEST, SHORTEST, CLOSEST = 0, 1, 2
 
@@ -247,12 +256,18 @@ def _pattern(geo, axes, e, k, h, fk, box, step_k, step_h, floor):  # pragma: no 
     """Pattern search for the max of extreme e's objective over the box from (k, h).
 
     The four compass neighbours first, the four diagonal ones only when none
-    of those improves; the step is halved when none of the eight does.  Stops
-    at step `floor` (0: at the tolerance of :func:`_done`); returns (value, k,
-    h, step_k, step_h) so that a search stopped early can be resumed.
+    of those improves; the step is halved when none of the eight does, and
+    doubled (up to the starting step) after :data:`PATTERN_RUN` improving moves
+    in a row.  Stops at step `floor` (0: at the tolerance of :func:`_done`) or
+    after :data:`PATTERN_MOVES` moves; returns (value, k, h, step_k, step_h)
+    so that a search stopped early can be resumed.
     """
     klo, khi, hlo, hhi = box
-    while max(step_k, step_h) > floor and not _done(max(step_k, step_h), fk):
+    cap_k, cap_h = step_k, step_h
+    run, moves = 0, 0
+    while (moves < PATTERN_MOVES and max(step_k, step_h) > floor
+           and not _done(max(step_k, step_h), fk)):
+        moves += 1
         best, bk, bh = fk, k, h
         for d in range(8):
             if d == 4 and best > fk:
@@ -266,9 +281,15 @@ def _pattern(geo, axes, e, k, h, fk, box, step_k, step_h, floor):  # pragma: no 
                 best, bk, bh = val, tk, th
         if best > fk:
             fk, k, h = best, bk, bh
+            run += 1
+            if run >= PATTERN_RUN and 2.0 * step_k <= cap_k and 2.0 * step_h <= cap_h:
+                step_k *= 2.0
+                step_h *= 2.0
+                run = 0
         else:
             step_k *= 0.5
             step_h *= 0.5
+            run = 0
     return fk, k, h, step_k, step_h
 
 
