@@ -10,83 +10,57 @@ Quick start
 >>> K_q = pamleg.ellipse_to_joint(leg, 0.15, 0.09, np.pi / 2, np.radians(-60), np.radians(30))
 >>> K_q.shape
 (2, 2)
+
+Each public name is imported from its module on first use, so ``import pamleg``
+(and the command line's start) loads no physics module, SciPy or MuJoCo.
 """
 
-from .ellipse import (
-    Ellipse,
-    JointFromEllipse,
-    ellipse_from_stiffness,
-    ellipse_to_joint,
-    ellipse_to_joint_result,
-    foot_stiffness,
-    foot_stiffness_from_joint,
-    joint_stiffness_from_foot,
-    joint_to_ellipse,
-)
-from .errors import LegError, PamlegError, SingularPostureError
-from .geometry import MusclePaths, muscle_paths
-from .joint import JointResult, evaluate_joint
-from .kinematics import centroid, foot_position, inverse_kinematics, jacobian, singular
-from .leg import (
-    SHIPPED_LEGS,
-    Leg,
-    leg_from_dict,
-    load_leg,
-    reference_leg,
-    reference_leg_text,
-    shipped_leg,
-    shipped_leg_text,
-)
-from .model import Attachment, Muscle, Spring
-from .muscle import MuscleState, chou_force
-from .planning import PressurePlan, plan_takeoff_pressures, solve_pressures
-from .stiffness import MuscleSetState, evaluate_muscles, leg_stiffness, leg_torque
-from .studies.realisable import RealisableSet, realisable_set
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "SHIPPED_LEGS",
-    "Attachment",
-    "Ellipse",
-    "JointFromEllipse",
-    "JointResult",
-    "Leg",
-    "LegError",
-    "Muscle",
-    "MusclePaths",
-    "MuscleSetState",
-    "MuscleState",
-    "PamlegError",
-    "PressurePlan",
-    "RealisableSet",
-    "SingularPostureError",
-    "Spring",
-    "centroid",
-    "chou_force",
-    "ellipse_from_stiffness",
-    "ellipse_to_joint",
-    "ellipse_to_joint_result",
-    "evaluate_joint",
-    "evaluate_muscles",
-    "foot_position",
-    "foot_stiffness",
-    "foot_stiffness_from_joint",
-    "inverse_kinematics",
-    "jacobian",
-    "joint_stiffness_from_foot",
-    "joint_to_ellipse",
-    "leg_from_dict",
-    "leg_stiffness",
-    "leg_torque",
-    "load_leg",
-    "muscle_paths",
-    "plan_takeoff_pressures",
-    "realisable_set",
-    "reference_leg",
-    "reference_leg_text",
-    "shipped_leg",
-    "shipped_leg_text",
-    "singular",
-    "solve_pressures",
-]
+#: The module of each public name: imported on first use (PEP 562).
+_MODULES: dict[str, tuple[str, ...]] = {
+    "pamleg.errors": ("LegError", "PamlegError", "SingularPostureError"),
+    "pamleg.ellipse": ("Ellipse", "JointFromEllipse", "ellipse_from_stiffness",
+                       "ellipse_to_joint", "ellipse_to_joint_result", "foot_stiffness",
+                       "foot_stiffness_from_joint", "joint_stiffness_from_foot",
+                       "joint_to_ellipse"),
+    "pamleg.geometry": ("MusclePaths", "muscle_paths"),
+    "pamleg.joint": ("JointResult", "evaluate_joint"),
+    "pamleg.kinematics": ("centroid", "foot_position", "inverse_kinematics", "jacobian",
+                          "singular"),
+    "pamleg.leg": ("SHIPPED_LEGS", "Leg", "leg_from_dict", "load_leg", "reference_leg",
+                   "reference_leg_text", "shipped_leg", "shipped_leg_text"),
+    "pamleg.model": ("Attachment", "Muscle", "Spring"),
+    "pamleg.muscle": ("MuscleState", "chou_force"),
+    "pamleg.planning": ("PressurePlan", "plan_takeoff_pressures", "solve_pressures"),
+    "pamleg.stiffness": ("MuscleSetState", "evaluate_muscles", "leg_stiffness", "leg_torque"),
+    "pamleg.studies.realisable": ("RealisableSet", "realisable_set"),
+}
+_WHERE = {name: module for module, names in _MODULES.items() for name in names}
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str) -> Any:
+    """A public name on first use, or a submodule (``pamleg.kinematics``)."""
+    module = _WHERE.get(name)
+    if module is not None:
+        value = getattr(importlib.import_module(module), name)
+        globals()[name] = value
+        return value
+    if not name.startswith("__"):
+        try:
+            return importlib.import_module(f"{__name__}.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"{__name__}.{name}":
+                raise
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

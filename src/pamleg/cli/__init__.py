@@ -7,44 +7,111 @@ object on stdout (SI units, angles in radians; non-finite numbers are
 stderr, exit status 2.  Interrupted (SIGINT, SIGTERM): one line, exit status
 130 or 143 (128 + the signal), and an output folder keeps its previous set.
 
-The subcommands come from an explicit table of command modules
-(:data:`MODULES`), one per family; shared helpers live in
+The subcommands come from an explicit table, :data:`COMMANDS`: each name, the
+command module that defines it and its one-line help.  Only the chosen
+command's module is imported (with the physics, SciPy or MuJoCo it needs), so
+``pamleg --help`` and ``pamleg --version`` start at once and ``pamleg
+stiffness`` loads no simulation or design code.  Shared helpers live in
 :mod:`pamleg.cli._common`.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import re
 import signal
 import sys
 import threading
-from collections.abc import Sequence
-from typing import Any, NoReturn
+import time
+from collections.abc import Iterable, Sequence
+from types import FrameType, ModuleType
+from typing import Any, NamedTuple, NoReturn
 
 from .. import __version__
 from ..errors import PamlegError
-from . import (
-    core,
-    design,
-    explore,
-    fitpam,
-    landing,
-    plan,
-    realisable,
-    reproduce,
-    sim,
-    simulate,
-    takeoff,
-)
-from ._common import to_jsonable
 
-__all__ = ["MODULES", "CommandLineError", "Terminated", "build_parser", "command_parser",
-           "main", "to_jsonable"]
+__all__ = ["COMMANDS", "MODULES", "CommandEntry", "CommandLineError", "Terminated",
+           "build_parser", "command_parser", "find_command", "main", "to_jsonable"]
 
-#: The command modules, in the order their subcommands are listed.
-MODULES = (core, takeoff, plan, realisable, reproduce, sim, simulate, landing, fitpam, design,
-           explore)
+
+class CommandEntry(NamedTuple):
+    """A row of :data:`COMMANDS`.
+
+    Attributes
+    ----------
+    module : str
+        The command module that registers the subcommand (imported when it runs).
+    help : str
+        The one-line help ``pamleg --help`` lists.
+    """
+
+    module: str
+    help: str
+
+
+#: Every subcommand, in the order ``pamleg --help`` lists them.
+COMMANDS: dict[str, CommandEntry] = {
+    "stiffness": CommandEntry(
+        "pamleg.cli.core", "joint torque and full stiffness K_q of the leg's muscles at a "
+                           "posture and pressures (Eqs. 2-9, ERRATA 4)"),
+    "ellipse-to-joint": CommandEntry(
+        "pamleg.cli.core", "full joint stiffness J^T K_F J of a foot ellipse (Eqs. 20-21)"),
+    "joint-to-ellipse": CommandEntry(
+        "pamleg.cli.core", "foot stiffness ellipse of diagonal joint stiffness (Eq. 16)"),
+    "leg": CommandEntry(
+        "pamleg.cli.core", "print a shipped leg file (copy it and edit); --list names them"),
+    "takeoff": CommandEntry(
+        "pamleg.cli.takeoff", "centroid trajectory of Eq. (1) and its joint angles"),
+    "stiffness-range": CommandEntry(
+        "pamleg.cli.takeoff", "joint stiffness range over take-off and 0..p_max (Fig. 6)"),
+    "plan": CommandEntry(
+        "pamleg.cli.plan", "PAM pressures for a foot stiffness ellipse over take-off, with "
+                           "feasibility"),
+    "realisable": CommandEntry(
+        "pamleg.cli.realisable", "the joint stiffness set the muscles produce over 0..p_max (a "
+                                 "zonotope in K11, K12, K22) and the foot ellipses it realises "
+                                 "exactly at a posture"),
+    "reproduce": CommandEntry(
+        "pamleg.cli.reproduce", "reproduce the paper: figures, Table 1, claims and report.html"),
+    "mjcf": CommandEntry(
+        "pamleg.cli.sim", "the leg as a MuJoCo MJCF model on stdout (pamleg (x, y) = MuJoCo "
+                          "(x, z); load it with `python -m mujoco.viewer --mjcf=leg.xml`)"),
+    "simulate": CommandEntry(
+        "pamleg.cli.simulate", "take-off, flight and landing of the leg in MuJoCo, with "
+                               "pamleg's muscle forces (or ideal joint torques), and the "
+                               "landing's stability"),
+    "landing-study": CommandEntry(
+        "pamleg.cli.landing", "land the leg in MuJoCo from its own jump's touchdown over a "
+                              "grid of landing ellipses (theta_e x a/b x scale x touchdown "
+                              "hip offset x controller)"),
+    "fit-pam": CommandEntry(
+        "pamleg.cli.fitpam", "fit a PAM force law to measured forces (bounded least squares) "
+                             "and print the [pam] table of a leg file"),
+    "design": CommandEntry(
+        "pamleg.cli.design", "search leg geometries of a design spec (Sobol samples, "
+                             "pamleg's physics, Dask) and print the Pareto front"),
+    "explore": CommandEntry(
+        "pamleg.cli.explore", "serve an interactive page (leg, muscles, foot ellipse, plan) "
+                              "and its JSON API, /api/<command>?<flag>=<value> answering what "
+                              "`pamleg <command> --json` prints"),
+}
+
+
+def __getattr__(name: str) -> Any:
+    """``MODULES`` and ``to_jsonable``, imported on first use (they load every command)."""
+    if name == "MODULES":
+        modules = tuple(importlib.import_module(m)
+                        for m in dict.fromkeys(e.module for e in COMMANDS.values()))
+        globals()["MODULES"] = modules
+        return modules
+    if name == "to_jsonable":
+        return importlib.import_module("pamleg.cli._common").to_jsonable
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+#: MODULES (imported on first access): the command modules of :data:`COMMANDS`, in its order.
+MODULES: tuple[ModuleType, ...]
 
 
 _ERRATA_NOTE = ("ERRATA n (in these help texts, the leg files and the report) means item n "
@@ -107,7 +174,35 @@ class _RaisingParser(_Parser):
         raise CommandLineError((message or "").rstrip("\n"))
 
 
-def _add_flags(p: argparse.ArgumentParser, cmd: Any) -> None:
+def find_command(name: str) -> Any:
+    """The registered subcommand `name`: its flags, function and JSON function.
+
+    Imports its command module (:data:`COMMANDS`) if it is not yet imported.
+
+    Parameters
+    ----------
+    name : str
+        A subcommand of :data:`COMMANDS`.
+
+    Returns
+    -------
+    object
+        With ``func``, ``configure``, ``json_flag``, ``leg_flag`` and ``json_object``
+        (:meth:`pamleg.cli._common.CommandTable.command`).
+
+    Raises
+    ------
+    KeyError
+        No such subcommand.
+    """
+    entry = COMMANDS.get(name)
+    if entry is None:
+        raise KeyError(f"no pamleg command {name!r}")
+    return importlib.import_module(entry.module).COMMANDS.commands[name]
+
+
+def _add_flags(p: argparse.ArgumentParser, name: str) -> None:
+    cmd = find_command(name)
     if cmd.leg_flag:
         p.add_argument("--leg", metavar="FILE|NAME",
                        help="leg file, or a shipped leg's name (pamleg leg --list; "
@@ -120,20 +215,13 @@ def _add_flags(p: argparse.ArgumentParser, cmd: Any) -> None:
     p.set_defaults(func=cmd.func)
 
 
-def _find_command(name: str) -> Any:
-    for module in MODULES:
-        if name in module.COMMANDS.commands:
-            return module.COMMANDS.commands[name]
-    raise KeyError(f"no pamleg command {name!r}")
-
-
 def command_parser(name: str, *, raising: bool = False) -> argparse.ArgumentParser:
     """The parser of subcommand `name` alone, giving the same values and messages.
 
     Parameters
     ----------
     name : str
-        A subcommand of :data:`MODULES`.
+        A subcommand of :data:`COMMANDS`.
     raising : bool
         Raise :class:`CommandLineError` with the line ``pamleg`` would print
         instead of printing it and exiting.
@@ -148,30 +236,47 @@ def command_parser(name: str, *, raising: bool = False) -> argparse.ArgumentPars
     KeyError
         No such subcommand.
     """
-    cmd = _find_command(name)
-    p = (_RaisingParser if raising else _Parser)(prog=f"pamleg {name}", description=cmd.help)
-    _add_flags(p, cmd)
+    if name not in COMMANDS:
+        raise KeyError(f"no pamleg command {name!r}")
+    p = (_RaisingParser if raising else _Parser)(prog=f"pamleg {name}",
+                                                 description=COMMANDS[name].help)
+    _add_flags(p, name)
     return p
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argparse parser of ``pamleg`` with every subcommand of :data:`MODULES`.
+def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentParser:
+    """The argparse parser of ``pamleg``: every subcommand of :data:`COMMANDS`.
+
+    Parameters
+    ----------
+    commands : iterable of str, optional
+        The subcommands whose flags the parser knows (their modules are
+        imported); default: all.  Every subcommand is listed by ``--help``
+        either way.
 
     Returns
     -------
     argparse.ArgumentParser
     """
+    with_flags = set(COMMANDS if commands is None else commands)
     parser = _Parser(
         prog="pamleg", description="Joint and foot stiffness of PAM-driven robot legs.",
         epilog="Units: SI in leg files and JSON (m, rad, Pa, N m/rad); flags say theirs "
                "(deg, MPa).  " + _ERRATA_NOTE)
     parser.add_argument("--version", action="version", version=f"pamleg {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for module in MODULES:
-        for name, cmd in module.COMMANDS.commands.items():
-            p = sub.add_parser(name, help=cmd.help, description=cmd.help)
-            _add_flags(p, cmd)
+    for name, entry in COMMANDS.items():
+        p = sub.add_parser(name, help=entry.help, description=entry.help)
+        if name in with_flags:
+            _add_flags(p, name)
     return parser
+
+
+def _chosen_command(argv: Sequence[str]) -> str | None:
+    """The subcommand `argv` names: its first word that is not an option (``pamleg``'s
+    own options, ``--help`` and ``--version``, take no value)."""
+    name = next((a for a in argv if not a.startswith("-")), None)
+    return name if name in COMMANDS else None
 
 
 class Terminated(BaseException):
@@ -179,8 +284,93 @@ class Terminated(BaseException):
     ``KeyboardInterrupt`` (``finally`` blocks run: an output step removes its staging)."""
 
 
-def _raise_terminated(signum: int, frame: object) -> None:
-    raise Terminated
+class _Interrupts:
+    """:func:`main`'s SIGINT and SIGTERM handler, installed by its first instruction.
+
+    A signal unwinds the command with ``KeyboardInterrupt`` (SIGINT) or
+    :class:`Terminated` (SIGTERM), so that ``finally`` blocks clean up, but
+    never from inside an import: raised there it can come out as another
+    error (a compiled extension's ``ImportError: initialization failed``) or
+    leave a library half loaded.  A signal that arrives while the main thread
+    imports is held; a watcher thread delivers it again as soon as the import
+    is over (it looks every :data:`_POLL_S` seconds).  The first signal decides
+    the exit status; later ones are ignored while the run ends.
+    """
+
+    def __init__(self) -> None:
+        self.pending: int | None = None
+        self.raised = False
+        self.previous: dict[int, Any] = {}
+        self.watcher: threading.Thread | None = None
+        self.base: FrameType | None = None
+
+    def install(self, base: FrameType) -> None:
+        """Handle both signals; `base` is :func:`main`'s frame (imports below it do not count)."""
+        self.base = base
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            self.previous[signum] = signal.signal(signum, self.handle)
+
+    def importing(self, frame: FrameType | None) -> bool:
+        """True when `frame` runs inside an import begun since :func:`main` started."""
+        while frame is not None and frame is not self.base:
+            if frame.f_code.co_filename.startswith("<frozen importlib"):
+                return True
+            frame = frame.f_back
+        return False
+
+    def handle(self, signum: int, frame: FrameType | None) -> None:
+        """The signal handler: raise, or hold the signal while an import runs."""
+        if self.raised:
+            return
+        if self.importing(frame):
+            if self.pending is None:
+                self.pending = signum
+                self.watcher = threading.Thread(target=self._redeliver, daemon=True,
+                                                name="pamleg-interrupt")
+                self.watcher.start()
+            return
+        self.raised = True
+        raise KeyboardInterrupt if signum == signal.SIGINT else Terminated
+
+    def _redeliver(self) -> None:
+        main_id = threading.main_thread().ident
+        while not self.raised:
+            time.sleep(_POLL_S)
+            frame = sys._current_frames().get(main_id)  # noqa: SLF001 - the main thread's stack
+            if not self.raised and not self.importing(frame) and self.pending is not None:
+                signal.pthread_kill(main_id, self.pending)
+
+    def stop(self) -> None:
+        """Ignore further signals, end the watcher and put the previous handlers back."""
+        self.raised = True
+        if self.watcher is not None:
+            self.watcher.join()
+        for signum, handler in self.previous.items():
+            # signal.signal first runs a signal that is still pending: this handler ignores it
+            signal.signal(signum, handler)
+
+
+#: Seconds between two looks of the watcher at an import that holds a signal back.
+_POLL_S = 0.02
+
+
+def _run(argv: Sequence[str]) -> tuple[int, str | None]:
+    """Parse `argv` and run its command: the exit status and the line for stderr."""
+    name = _chosen_command(argv)
+    parser = build_parser([name] if name else [])
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0), None
+    try:
+        return args.func(args), None
+    except PamlegError as exc:
+        return 2, f"pamleg: error: {one_line(str(exc))}"
+    except BrokenPipeError:  # pragma: no cover - e.g. `pamleg takeoff | head`
+        return 0, None
+    except OSError as exc:  # e.g. a full disk: the output step has already cleaned up
+        where = f"{exc.filename}: " if exc.filename else ""
+        return 2, f"pamleg: error: {one_line(where + str(exc.strerror or exc))}"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -198,33 +388,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         written), 3 a ``--strict`` check failed, 130 interrupted by SIGINT
         (Ctrl-C), 143 by SIGTERM.
     """
-    parser = build_parser()
+    interrupts = _Interrupts()
+    if threading.current_thread() is threading.main_thread():
+        interrupts.install(sys._getframe())  # noqa: SLF001 - first, before the imports below
     try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:
-        return int(exc.code or 0)
-    in_main_thread = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
-    try:
-        return args.func(args)
-    except PamlegError as exc:
-        sys.stderr.write(f"pamleg: error: {one_line(str(exc))}\n")
-        return 2
-    except BrokenPipeError:  # pragma: no cover - e.g. `pamleg takeoff | head`
-        return 0
-    except OSError as exc:  # e.g. a full disk: the output step has already cleaned up
-        where = f"{exc.filename}: " if exc.filename else ""
-        sys.stderr.write(f"pamleg: error: {one_line(where + str(exc.strerror or exc))}\n")
-        return 2
+        status, line = _run(list(sys.argv[1:] if argv is None else argv))
     except KeyboardInterrupt:
-        sys.stderr.write("pamleg: interrupted\n")
-        return 128 + signal.SIGINT
+        status, line = 128 + signal.SIGINT, "pamleg: interrupted"
     except Terminated:
-        sys.stderr.write("pamleg: interrupted\n")
-        return 128 + signal.SIGTERM
+        status, line = 128 + signal.SIGTERM, "pamleg: interrupted"
     finally:
-        if in_main_thread:
-            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
+        interrupts.stop()
+    if line is not None:
+        sys.stderr.write(line + "\n")
+    return status
 
 
 if __name__ == "__main__":  # pragma: no cover

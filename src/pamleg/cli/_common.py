@@ -43,16 +43,18 @@ class CommandTable:
 
     commands: dict[str, Any] = field(default_factory=dict)
 
-    def command(self, name: str, help: str,
+    def command(self, name: str,
                 configure: Callable[[argparse.ArgumentParser], None] | None = None,
                 *, json_flag: bool = True, leg_flag: bool = True,
                 json_object: Callable[..., dict[str, Any]] | None = None) -> Callable:
         """Register ``func(args) -> int`` as subcommand `name`.
 
+        Its one-line help is in the command table, :data:`pamleg.cli.COMMANDS`,
+        which ``pamleg --help`` lists without importing the command's module.
+
         Parameters
         ----------
         name : str
-        help : str
         configure : callable, optional
             ``configure(parser)`` adds the subcommand's own arguments.
         json_flag, leg_flag : bool
@@ -69,16 +71,15 @@ class CommandTable:
         """
 
         def deco(func: Callable[[argparse.Namespace], int]) -> Callable:
-            self.commands[name] = _Command(func, help, configure, json_flag, leg_flag,
-                                           json_object)
+            self.commands[name] = _Command(func, configure, json_flag, leg_flag, json_object)
             return func
 
         return deco
 
 
 class _Command:
-    def __init__(self, func, help, configure, json_flag, leg_flag, json_object):  # noqa: ANN001
-        self.func, self.help, self.configure = func, help, configure
+    def __init__(self, func, configure, json_flag, leg_flag, json_object):  # noqa: ANN001
+        self.func, self.configure = func, configure
         self.json_flag, self.leg_flag, self.json_object = json_flag, leg_flag, json_object
 
 

@@ -132,8 +132,7 @@ def stiffness_json(args: argparse.Namespace, leg: Leg | None = None) -> dict[str
     return json_object(_stiffness(args, leg))
 
 
-@command("stiffness", "joint torque and full stiffness K_q of the leg's muscles at a posture "
-         "and pressures (Eqs. 2-9, ERRATA 4)", _cfg_stiffness, json_object=stiffness_json)
+@command("stiffness", _cfg_stiffness, json_object=stiffness_json)
 def _cmd_stiffness(args: argparse.Namespace) -> int:
     leg = leg_from_args(args)
     if args.json:
@@ -194,8 +193,7 @@ def ellipse_to_joint_json(args: argparse.Namespace, leg: Leg | None = None) -> d
                         "k_hip": r.k_hip, "coupling": r.coupling})
 
 
-@command("ellipse-to-joint", "full joint stiffness J^T K_F J of a foot ellipse (Eqs. 20-21)",
-         _cfg_e2j, json_object=ellipse_to_joint_json)
+@command("ellipse-to-joint", _cfg_e2j, json_object=ellipse_to_joint_json)
 def _cmd_e2j(args: argparse.Namespace) -> int:
     leg = leg_from_args(args)
     if args.json:
@@ -254,8 +252,7 @@ def joint_to_ellipse_json(args: argparse.Namespace, leg: Leg | None = None) -> d
                         "principal_directions": e.principal_directions})
 
 
-@command("joint-to-ellipse", "foot stiffness ellipse of diagonal joint stiffness (Eq. 16)",
-         _cfg_j2e, json_object=joint_to_ellipse_json)
+@command("joint-to-ellipse", _cfg_j2e, json_object=joint_to_ellipse_json)
 def _cmd_j2e(args: argparse.Namespace) -> int:
     leg = leg_from_args(args)
     if args.json:
@@ -279,8 +276,7 @@ def _cfg_leg(p: argparse.ArgumentParser) -> None:
     p.add_argument("--list", action="store_true", help="print the shipped legs' names")
 
 
-@command("leg", "print a shipped leg file (copy it and edit); --list names them",
-         _cfg_leg, json_flag=False, leg_flag=False)
+@command("leg", _cfg_leg, json_flag=False, leg_flag=False)
 def _cmd_leg(args: argparse.Namespace) -> int:
     if args.list:
         sys.stdout.write("".join(f"{name}\n" for name in SHIPPED_LEGS))

@@ -191,8 +191,7 @@ def _text(out: dict[str, Any]) -> None:
             f"{out['objectives'][k]})")
 
 
-@command("design", "search leg geometries of a design spec (Sobol samples, pamleg's physics, "
-         "Dask) and print the Pareto front", _cfg, leg_flag=False)
+@command("design", _cfg, leg_flag=False)
 def _cmd_design(args: argparse.Namespace) -> int:
     if args.resume and args.out is None:
         raise PamlegError("--resume: give --out DIR, the folder of the interrupted run")

@@ -50,9 +50,7 @@ def _cfg(p: argparse.ArgumentParser) -> None:
     p.add_argument("--verbose", action="store_true", help="log every request on stderr")
 
 
-@command("explore", "serve an interactive page (leg, muscles, foot ellipse, plan) and its JSON "
-         "API, /api/<command>?<flag>=<value> answering what `pamleg <command> --json` prints",
-         _cfg, json_flag=False)
+@command("explore", _cfg, json_flag=False)
 def _cmd_explore(args: argparse.Namespace) -> int:
     # The server layer sits above the command modules (its API calls their JSON
     # functions); imported here, when the command runs, as the other commands import

@@ -40,8 +40,7 @@ def _cfg(p: argparse.ArgumentParser) -> None:
                         "or one pamleg wrote, whose whole content the new set replaces at once")
 
 
-@command("fit-pam", "fit a PAM force law to measured forces (bounded least squares) and "
-         "print the [pam] table of a leg file", _cfg, leg_flag=False)
+@command("fit-pam", _cfg, leg_flag=False)
 def _cmd_fit_pam(args: argparse.Namespace) -> int:
     if args.d0 is not None and args.law not in GEOMETRIC_LAWS:
         raise PamlegError(f"--d0: law {args.law!r} has no d0 (only "

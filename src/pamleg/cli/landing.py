@@ -131,9 +131,7 @@ def _files(study: LandingStudy, text: str) -> dict[str, bytes]:
     return files
 
 
-@command("landing-study", "land the leg in MuJoCo from its own jump's touchdown over a grid "
-         "of landing ellipses (theta_e x a/b x scale x touchdown hip offset x controller)",
-         _cfg)
+@command("landing-study", _cfg)
 def _cmd_landing_study(args: argparse.Namespace) -> int:
     out = out_from_args(args)
     leg = leg_from_args(args)

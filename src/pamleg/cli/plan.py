@@ -346,8 +346,7 @@ def plan_json(args: argparse.Namespace, leg: Leg | None = None) -> dict[str, Any
     return _plan_json(_plan(args, leg))
 
 
-@command("plan", "PAM pressures for a foot stiffness ellipse over take-off, with feasibility",
-         _cfg_plan, json_object=plan_json)
+@command("plan", _cfg_plan, json_object=plan_json)
 def _cmd_plan(args: argparse.Namespace) -> int:
     ellipse_given(args)
     out = out_from_args(args)

@@ -106,9 +106,7 @@ def realisable_json(args: argparse.Namespace, leg: Leg | None = None) -> dict[st
     return json_object(_realisable(args, leg)[0])
 
 
-@command("realisable", "the joint stiffness set the muscles produce over 0..p_max (a zonotope "
-         "in K11, K12, K22) and the foot ellipses it realises exactly at a posture", _cfg,
-         json_object=realisable_json)
+@command("realisable", _cfg, json_object=realisable_json)
 def _cmd_realisable(args: argparse.Namespace) -> int:
     max_ratio = args.max_ratio
     out = out_from_args(args)

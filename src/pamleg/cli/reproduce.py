@@ -21,7 +21,7 @@ def _cfg(p: argparse.ArgumentParser) -> None:
                         "interrupted or failed run leaves the previous set")
 
 
-@command("reproduce", "reproduce the paper: figures, Table 1, claims and report.html", _cfg)
+@command("reproduce", _cfg)
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from ..report.claims import summary, verdict_counts
     from ..report.writer import check_output_dir, reproduce

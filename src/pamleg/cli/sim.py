@@ -14,9 +14,7 @@ __all__ = ["COMMANDS"]
 COMMANDS = CommandTable()
 
 
-@COMMANDS.command("mjcf", "the leg as a MuJoCo MJCF model on stdout (pamleg (x, y) = MuJoCo "
-                  "(x, z); load it with `python -m mujoco.viewer --mjcf=leg.xml`)",
-                  json_flag=False)
+@COMMANDS.command("mjcf", json_flag=False)
 def _cmd_mjcf(args: argparse.Namespace) -> int:
     text = mjcf_xml(leg_from_args(args))  # built whole before anything is printed
     sys.stdout.write(text)

@@ -115,8 +115,7 @@ def _files(r: JumpResult) -> dict[str, bytes]:
     return files
 
 
-@command("simulate", "take-off, flight and landing of the leg in MuJoCo, with pamleg's muscle "
-         "forces (or ideal joint torques), and the landing's stability", _cfg)
+@command("simulate", _cfg)
 def _cmd_simulate(args: argparse.Namespace) -> int:
     out = out_from_args(args)
     leg = leg_from_args(args)

@@ -24,7 +24,7 @@ def _cfg_takeoff(p: argparse.ArgumentParser) -> None:
                         "(the violations go to stderr)")
 
 
-@command("takeoff", "centroid trajectory of Eq. (1) and its joint angles", _cfg_takeoff)
+@command("takeoff", _cfg_takeoff)
 def _cmd_takeoff(args: argparse.Namespace) -> int:
     plan = plan_takeoff(leg_from_args(args), allow_violations=args.ignore_limits)
     for v in plan.violations:
@@ -43,7 +43,7 @@ def _cmd_takeoff(args: argparse.Namespace) -> int:
     return 0
 
 
-@command("stiffness-range", "joint stiffness range over take-off and 0..p_max (Fig. 6)")
+@command("stiffness-range")
 def _cmd_range(args: argparse.Namespace) -> int:
     rng = stiffness_range(leg_from_args(args))
     out = rng.to_dict()

@@ -15,7 +15,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.stats import qmc
 
 from ..errors import PamlegError
 from ..geometry._extremes import LONGEST, path_extremes
@@ -47,6 +46,8 @@ def sample_parameters(spec: DesignSpec, n: int, seed: int) -> NDArray:
     ndarray, ``(n, D)``
         Column ``j`` is :attr:`DesignSpec.variables` ``[j]`` in its unit.
     """
+    from scipy.stats import qmc  # heavy (about a second): only the sampling needs it
+
     if n < 1:
         raise ValueError(f"n must be at least 1, got {n}")
     lo = np.array([v.lo for v in spec.variables])

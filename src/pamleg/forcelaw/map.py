@@ -39,7 +39,6 @@ from typing import ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import PchipInterpolator
 
 from ..model import ForceMap, Muscle
 from .contraction import ContractionLaw
@@ -48,6 +47,8 @@ __all__ = ["MapLaw", "hermite_table", "map_surface"]
 
 
 def _pchip_slopes(x: NDArray, y: NDArray, axis: int) -> NDArray:
+    from scipy.interpolate import PchipInterpolator  # heavy: only a map's table needs it
+
     return PchipInterpolator(x, y, axis=axis).derivative()(x)
 
 
