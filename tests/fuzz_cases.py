@@ -338,6 +338,16 @@ def _f_leg(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[str
         st.text(max_size=8)))]
 
 
+def _f_data(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[str]:
+    from pamleg.cli.data import DATA_FILES
+
+    if draw(st.integers(0, 3)) == 0:
+        return ["--list"]
+    return [draw(st.sampled_from(sorted(DATA_FILES))) if typical else draw(st.one_of(
+        st.sampled_from(sorted(DATA_FILES)), st.sampled_from(("", "nope", "reference")),
+        st.text(max_size=8)))]
+
+
 def _f_takeoff(draw: st.DrawFn, info: LegInfo, typical: bool, tmp: Path) -> list[str]:
     return ["--ignore-limits"] if draw(st.booleans()) else []
 
@@ -557,6 +567,8 @@ COMMANDS: dict[str, Command] = {
     "ellipse-to-joint": Command(_f_e2j, weight=2),
     "joint-to-ellipse": Command(_f_j2e, weight=2),
     "leg": Command(_f_leg, json=False, leg=False),
+    # weight 0: a draw of it would reshuffle the mixed fuzz's derandomized cases
+    "data": Command(_f_data, json=False, leg=False, weight=0),
     "takeoff": Command(_f_takeoff),
     "stiffness-range": Command(_f_none),
     "plan": Command(_f_plan, nulls=PLAN_NULLS, outputs=True, weight=2),

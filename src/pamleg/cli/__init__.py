@@ -61,6 +61,9 @@ COMMANDS: dict[str, CommandEntry] = {
         "pamleg.cli.core", "foot stiffness ellipse of diagonal joint stiffness (Eq. 16)"),
     "leg": CommandEntry(
         "pamleg.cli.core", "print a shipped leg file (copy it and edit); --list names them"),
+    "data": CommandEntry(
+        "pamleg.cli.data", "print a shipped data file (a measured force map, the errata); "
+                           "--list names them"),
     "takeoff": CommandEntry(
         "pamleg.cli.takeoff", "centroid trajectory of Eq. (1) and its joint angles"),
     "stiffness-range": CommandEntry(
