@@ -108,3 +108,22 @@ def test_a_signal_during_an_import_waits_for_the_import_to_end(tmp_path):
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          env=env, timeout=TIMEOUT, check=False)
     assert (res.returncode, res.stdout, res.stderr) == (0, "interrupted True True\n", "")
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_after_the_command_ended_lets_the_program_exit_with_its_status(signum):
+    """The ``pamleg`` program (``main()`` without arguments): a signal between the end of
+    the command and the interpreter's exit neither prints a traceback nor kills it."""
+    code = textwrap.dedent(f"""\
+        import os, sys, time
+        from pamleg.cli import main
+        sys.argv = ["pamleg", "leg", "--list"]
+        status = main()
+        os.kill(os.getpid(), {int(signum)})
+        time.sleep(0.2)
+        sys.exit(status)
+    """)
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=TIMEOUT, check=False)
+    assert (res.returncode, res.stderr) == (0, "")
+    assert "reference" in res.stdout

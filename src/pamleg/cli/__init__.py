@@ -343,14 +343,15 @@ class _Interrupts:
             if not self.raised and not self.importing(frame) and self.pending is not None:
                 signal.pthread_kill(main_id, self.pending)
 
-    def stop(self) -> None:
-        """Ignore further signals, end the watcher and put the previous handlers back."""
+    def stop(self, *, exiting: bool = False) -> None:
+        """Ignore further signals and end the watcher; then put the previous handlers back
+        or, `exiting` (the process ends next), leave both signals ignored."""
         self.raised = True
         if self.watcher is not None:
             self.watcher.join()
         for signum, handler in self.previous.items():
             # signal.signal first runs a signal that is still pending: this handler ignores it
-            signal.signal(signum, handler)
+            signal.signal(signum, signal.SIG_IGN if exiting else handler)
 
 
 #: Seconds between two looks of the watcher at an import that holds a signal back.
@@ -382,7 +383,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     Parameters
     ----------
     argv : sequence of str, optional
-        Arguments without the program name (default: ``sys.argv[1:]``).
+        Arguments without the program name (default: ``sys.argv[1:]``: the
+        ``pamleg`` program, which then ignores SIGINT and SIGTERM from the
+        command's end to its exit; with `argv` given the previous handlers
+        are put back).
 
     Returns
     -------
@@ -401,7 +405,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Terminated:
         status, line = 128 + signal.SIGTERM, "pamleg: interrupted"
     finally:
-        interrupts.stop()
+        # The program (no argv): a signal once the command is done cannot cut its output
+        # short, so it is ignored while the interpreter exits with the command's status.
+        interrupts.stop(exiting=argv is None)
     if line is not None:
         sys.stderr.write(line + "\n")
     return status
