@@ -341,6 +341,7 @@ class _Interrupts:
             time.sleep(_POLL_S)
             frame = sys._current_frames().get(main_id)  # noqa: SLF001 - the main thread's stack
             if not self.raised and not self.importing(frame) and self.pending is not None:
+                # to the main thread itself, so that a system call it waits in is cut short
                 signal.pthread_kill(main_id, self.pending)
 
     def stop(self, *, exiting: bool = False) -> None:
