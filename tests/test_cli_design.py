@@ -232,6 +232,16 @@ def test_an_unreachable_scheduler_is_one_line(tmp_path, capsys, monkeypatch):
     assert len(err.strip().splitlines()) == 1
 
 
+def test_the_scheduler_flag_takes_tcp_only(tmp_path, capsys):
+    """tls://, ucx://, no port: one line from the flag's parsing, before any work."""
+    for address in ("tls://127.0.0.1:1", "ucx://127.0.0.1:1", "tcp://127.0.0.1"):
+        code, out, err = _run(["design", _spec(tmp_path, CHEAP), "--samples", "8",
+                               "--scheduler", address], capsys)
+        assert code == 2 and out == "" and len(err.splitlines()) == 1, err
+        assert err.startswith("pamleg: error: design: argument --scheduler: ")
+        assert "give tcp://HOST:PORT" in err
+
+
 def test_the_progress_line_on_a_terminal(tmp_path, monkeypatch):
     import io
 
@@ -269,7 +279,9 @@ def test_on_an_existing_cluster_by_its_scheduler_address(tmp_path, capsys):
     assert code == 0, err
     local = json.loads(text)
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                                  dashboard_address=None, silence_logs=logging.ERROR) as c:
+                                  protocol="tcp", host="127.0.0.1", dashboard_address=None,
+                                  silence_logs=logging.ERROR) as c:
+        assert c.scheduler_address.startswith("tcp://127.0.0.1:")
         with distributed.Client(c) as client:
             def count(dask_scheduler):
                 return dask_scheduler.transition_counter

@@ -76,9 +76,10 @@ def _cfg(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=_count("number", 0, 2**63 - 1), default=0,
                    help="seed of the Sobol scrambling (default 0): the same seed gives the same "
                         "candidates and the same result on any number of workers")
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="run on the Dask cluster of this scheduler (tcp://host:8786); default: "
-                        "a local cluster on this machine's cores")
+    p.add_argument("--scheduler", metavar="ADDRESS", type=_scheduler,
+                   help="run on the Dask cluster of this scheduler, tcp://HOST:PORT only (as "
+                        "`dask scheduler` prints it); default: a local cluster on this "
+                        "machine's cores")
     p.add_argument("--workers", type=_count("number", 1, _MAX_WORKERS), default=None,
                    help="worker processes of the local cluster (default: one per core)")
     p.add_argument("--resume", action="store_true",
@@ -189,6 +190,17 @@ def _text(out: dict[str, Any]) -> None:
         b = base["objectives"].get(k)
         say(f"  {k:<{width}}  {v:.4g}   (base {'-' if b is None else f'{b:.4g}'}, "
             f"{out['objectives'][k]})")
+
+
+def _scheduler(text: str) -> str:
+    """``--scheduler``: ``tcp://HOST:PORT`` only, checked before any work."""
+    from ..design.scheduler import SchedulerError, parse_scheduler_address
+
+    try:
+        parse_scheduler_address(text)
+    except SchedulerError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
 
 
 @command("design", "search leg geometries of a design spec (Sobol samples, pamleg's physics, "

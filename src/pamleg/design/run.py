@@ -45,6 +45,7 @@ from .candidates import sample_parameters
 from .evaluate import METRICS, BatchOutcome, constraints_met, evaluate_batch, failure_reason
 from .pareto import best_index, pareto_front
 from .result import CandidateStatus, DesignResult
+from .scheduler import SchedulerError, check_scheduler
 
 __all__ = ["BATCH_SECONDS", "RUN_FILE", "Progress", "RunError", "RunFolder", "all_candidates",
            "run_design", "run_fingerprint"]
@@ -267,9 +268,15 @@ def _ranges(todo: NDArray, size: int) -> list[tuple[int, int]]:
 @contextmanager
 def _dask_client(scheduler: str | None, workers: int) -> Iterator[Any]:
     """A ``distributed.Client``: on the scheduler at `scheduler`, else on a new local cluster."""
-    from distributed import Client, LocalCluster
-
     if scheduler is not None:
+        # the address's form and a bounded Dask handshake first: distributed's own
+        # connection allocates whatever frame length the peer announces
+        try:
+            check_scheduler(scheduler, CONNECT_TIMEOUT)
+        except SchedulerError as exc:
+            raise RunError(f"--scheduler {scheduler}: {exc}") from None
+        from distributed import Client
+
         try:
             client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT}s")
         except (OSError, TimeoutError, ValueError) as exc:
@@ -280,6 +287,8 @@ def _dask_client(scheduler: str | None, workers: int) -> Iterator[Any]:
         finally:
             client.close()
         return
+    from distributed import Client, LocalCluster
+
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                            dashboard_address=None, silence_logs=logging.ERROR,
                            worker_dashboard_address=None)
@@ -366,8 +375,10 @@ def run_design(spec: DesignSpec, samples: int, seed: int, *, scheduler: str | No
     seed : int
         Seed of the Sobol scrambling.
     scheduler : str, optional, keyword-only
-        Address of a running Dask scheduler (``tcp://host:8786``); default a
-        new local cluster of `workers` processes.
+        Address of a running Dask scheduler, ``tcp://HOST:PORT`` only; checked
+        by :func:`pamleg.design.scheduler.check_scheduler` (a Dask handshake
+        within :data:`CONNECT_TIMEOUT` s) before any work.  Default a new local
+        cluster of `workers` processes.
     workers : int, optional, keyword-only
         Local cluster size (default ``os.cpu_count()``).
     client : distributed.Client, optional, keyword-only
@@ -392,7 +403,8 @@ def run_design(spec: DesignSpec, samples: int, seed: int, *, scheduler: str | No
     Raises
     ------
     RunError
-        A checkpoint folder of another run, or an unreachable scheduler.
+        A checkpoint folder of another run, a malformed scheduler address, an
+        unreachable scheduler or a peer there that does not speak Dask.
     OutputError
         The checkpoint folder cannot be written.
     """
