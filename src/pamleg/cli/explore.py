@@ -7,7 +7,7 @@ Usage::
 Prints the page's address and serves until interrupted (Ctrl-C: exit 130,
 SIGTERM: 143, as every command).  A port in use, or an address that cannot
 be bound: one line, exit 2.  ``--host`` other than 127.0.0.1 serves beyond
-this machine and prints a warning first.
+this machine and prints a warning once it listens there.
 """
 
 from __future__ import annotations
@@ -39,10 +39,22 @@ def _port(text: str) -> int:
     return value
 
 
+def _host(text: str) -> str:
+    """``--host``: a name or address the socket layer can take (one line otherwise)."""
+    shown = repr(text[:80] + ("..." if len(text) > 80 else ""))
+    if len(text) > 253 or any(c.isspace() or not c.isprintable() for c in text):
+        raise argparse.ArgumentTypeError(f"not a host name or address: {shown}")
+    try:
+        text.encode("idna")  # what the socket layer does with a name
+    except UnicodeError:
+        raise argparse.ArgumentTypeError(f"not a host name or address: {shown}") from None
+    return text
+
+
 def _cfg(p: argparse.ArgumentParser) -> None:
     p.add_argument("--port", type=_port, default=DEFAULT_PORT,
                    help=f"TCP port (default {DEFAULT_PORT}; 0: any free port)")
-    p.add_argument("--host", default="127.0.0.1",
+    p.add_argument("--host", type=_host, default="127.0.0.1",
                    help="address to listen on (default 127.0.0.1, this machine only; any "
                         "other serves the leg to the network: a warning is printed)")
     p.add_argument("--no-browser", action="store_true",
@@ -60,9 +72,6 @@ def _cmd_explore(args: argparse.Namespace) -> int:
     from ..server import LOOPBACK, Api, make_server
 
     api = Api(args.leg)
-    if args.host not in LOOPBACK:
-        sys.stderr.write(f"pamleg: warning: --host {args.host}: the page and its API are "
-                         "served beyond this machine, without authentication\n")
     try:
         server = make_server(api, args.host, args.port, verbose=args.verbose)
     except OSError as exc:
@@ -71,6 +80,10 @@ def _cmd_explore(args: argparse.Namespace) -> int:
                               "pamleg explore? pick another with --port, or 0 for any)") from None
         raise PamlegError(f"--host {args.host} --port {args.port}: cannot listen there: "
                           f"{exc.strerror or exc}") from None
+    # warned once listening: a --host that cannot be bound is the error's one line alone
+    if args.host not in LOOPBACK:
+        sys.stderr.write(f"pamleg: warning: --host {args.host}: the page and its API are "
+                         "served beyond this machine, without authentication\n")
     try:
         print(f"pamleg explore: serving {api.default_label} on {server.url} (Ctrl-C stops)",
               flush=True)

@@ -5,16 +5,28 @@ is the page (``static/index.html``, ``app.js``, ``style.css``, shipped in the
 package: no network needed), ``GET /api/<endpoint>?...`` the JSON API of
 :mod:`pamleg.server.api`.  Refused: a request line longer than
 :data:`MAX_URL` characters (414), a body (413), a method other than GET and
-HEAD (405), a ``Host`` header that is not the address served (421, against
-DNS rebinding).  Every refusal and every bad input is a JSON object
-``{"error": LINE}`` with LINE the one line ``pamleg`` would print; no
-traceback ever reaches the page.
+HEAD (405), a request target that is not a path (``GET http://host/...``,
+absolute form; 400), two ``Host`` headers (400), a ``Host`` header that is
+not the address served (421, against DNS rebinding).  Every refusal and
+every bad input is a JSON object ``{"error": LINE}`` with LINE the one line
+``pamleg`` would print; no traceback ever reaches the page.
+
+A connection must deliver each request line and its headers within
+:data:`REQUEST_TIMEOUT` seconds of connecting or of the previous answer,
+however slowly its bytes trickle in, and take each answer within as long;
+otherwise the server closes it and its thread ends.  At most
+:data:`MAX_CONNECTIONS` connections are served at once; one more gets a 503
+and is closed.
 """
 
 from __future__ import annotations
 
+import io
 import json
+import socket
 import sys
+import threading
+import time
 import traceback
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -24,10 +36,15 @@ from urllib.parse import parse_qsl, urlsplit
 
 from .api import Api, ApiError
 
-__all__ = ["LOOPBACK", "MAX_URL", "STATIC_FILES", "ExploreServer", "make_server"]
+__all__ = ["LOOPBACK", "MAX_CONNECTIONS", "MAX_URL", "REQUEST_TIMEOUT", "STATIC_FILES",
+           "ExploreServer", "make_server"]
 
 #: Longest request target accepted, characters (a plan query is about 60).
 MAX_URL = 2048
+#: Time a connection has to deliver a request line and headers, or to take an answer, s.
+REQUEST_TIMEOUT = 8.0
+#: Connections served at once (a browser opens about six).
+MAX_CONNECTIONS = 64
 #: Files of the page, name -> content type; nothing else is served.
 STATIC_FILES = {"index.html": "text/html; charset=utf-8",
                 "app.js": "text/javascript; charset=utf-8",
@@ -45,11 +62,42 @@ _SECURITY_HEADERS = {
 LOOPBACK = ("127.0.0.1", "localhost")
 
 
+_BUSY_BODY = json.dumps({"error": "pamleg: error: too many connections at once; try again"}
+                        ).encode("utf-8")
+_BUSY = (b"HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json; charset=utf-8"
+         b"\r\nContent-Length: " + str(len(_BUSY_BODY)).encode() + b"\r\nConnection: close"
+         b"\r\nRetry-After: 1\r\n\r\n" + _BUSY_BODY)
+
+
 class _AnyHost(set):
     """Every Host header (the user chose to serve beyond loopback)."""
 
     def __contains__(self, item: object) -> bool:
         return True
+
+
+class _DeadlineReader(io.RawIOBase):
+    """The socket's reads, each within what is left of the request's time (``deadline``)."""
+
+    def __init__(self, sock: socket.socket, timeout: float):
+        self._sock, self._timeout = sock, timeout
+        #: time.monotonic() by which the request must be read; None: the socket's timeout.
+        self.deadline: float | None = None
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, buffer: Any) -> int:
+        if self.deadline is None:
+            return self._sock.recv_into(buffer)
+        left = self.deadline - time.monotonic()
+        if left <= 0:
+            raise TimeoutError(f"no whole request within {self._timeout:g} s")
+        self._sock.settimeout(left)
+        try:
+            return self._sock.recv_into(buffer)
+        finally:
+            self._sock.settimeout(self._timeout)  # the answer's writes
 
 
 def _static(name: str) -> bytes:
@@ -66,6 +114,22 @@ class _Handler(BaseHTTPRequestHandler):
     disable_nagle_algorithm = True
 
     # ------------------------------------------------------------------ plumbing
+    def setup(self) -> None:
+        super().setup()
+        self.connection.settimeout(self.server.request_timeout)
+        self.rfile.close()  # the buffered socket file of the base class, replaced:
+        self._reader = _DeadlineReader(self.connection, self.server.request_timeout)
+        self.rfile = io.BufferedReader(self._reader)
+
+    def handle_one_request(self) -> None:
+        # the request line and headers within the time limit, counted from now: also
+        # the wait of a kept-alive connection for its next request
+        self._reader.deadline = time.monotonic() + self.server.request_timeout
+        try:
+            super().handle_one_request()
+        finally:
+            self._reader.deadline = None
+
     def _send(self, status: int, body: bytes, content_type: str) -> None:
         self.send_response(status)
         self.send_header("Content-Type", content_type)
@@ -76,7 +140,7 @@ class _Handler(BaseHTTPRequestHandler):
         if self.command != "HEAD":
             try:
                 self.wfile.write(body)
-            except (BrokenPipeError, ConnectionResetError):  # the page went away
+            except OSError:  # the page went away, or does not take the answer in time
                 self.close_connection = True
 
     def _send_json(self, status: int, obj: Any) -> None:
@@ -103,10 +167,18 @@ class _Handler(BaseHTTPRequestHandler):
             self.close_connection = True
             return self._refuse(414, f"pamleg: error: the request is longer than {MAX_URL} "
                                      "characters")
+        if not self.path.startswith("/") or self.path.startswith("//"):
+            # absolute form (http://host/...) or an authority (//host/...): another server's
+            self.close_connection = True
+            return self._refuse(400, "pamleg: error: the request target must be a path "
+                                     f"(/...), not {self.path[:80]!r}")
         if self.headers.get("Content-Length", "0") not in ("", "0") or \
                 self.headers.get("Transfer-Encoding"):
             self.close_connection = True
             return self._refuse(413, "pamleg: error: a request has no body here")
+        if len(self.headers.get_all("Host", ())) > 1:
+            self.close_connection = True
+            return self._refuse(400, "pamleg: error: a request has one Host header")
         host = self.headers.get("Host", "")
         if host not in self.server.hosts:
             return self._refuse(421, f"pamleg: error: Host {host!r} is not this server")
@@ -157,17 +229,85 @@ class ExploreServer(ThreadingHTTPServer):
     api : Api
     verbose : bool
         Log every request on stderr.
+    request_timeout : float
+        Time a connection has to deliver a request line and its headers (from
+        connecting or from the previous answer), and to take an answer, s.
+    max_connections : int
+        Connections served at once; one more gets a 503 and is closed.
     """
 
     daemon_threads = True
 
-    def __init__(self, address: tuple[str, int], api: Api, *, verbose: bool = False):
+    def __init__(self, address: tuple[str, int], api: Api, *, verbose: bool = False,
+                 request_timeout: float = REQUEST_TIMEOUT,
+                 max_connections: int = MAX_CONNECTIONS):
+        if not request_timeout > 0 or max_connections < 1:
+            raise ValueError("request_timeout must be positive and max_connections at least 1")
         self.api, self.verbose = api, verbose
+        self.request_timeout, self.max_connections = float(request_timeout), max_connections
+        self._slots = threading.BoundedSemaphore(max_connections)
         super().__init__(address, _Handler)
         port = self.server_address[1]
         #: Host headers answered: the loopback names, or any when serving beyond loopback.
         self.hosts: set[str] = ({f"127.0.0.1:{port}", f"localhost:{port}"}
                                 if address[0] in LOOPBACK else _AnyHost())
+
+    def process_request(self, request: Any, client_address: Any) -> None:
+        """Serve the connection in a thread of its own, or refuse it (503) when all are busy.
+
+        Parameters
+        ----------
+        request : socket.socket
+            The accepted connection.
+        client_address : tuple
+            The peer's address.
+        """
+        if not self._slots.acquire(blocking=False):
+            try:  # without waiting: the accepting thread never blocks on a peer
+                request.setblocking(False)
+                request.send(_BUSY)
+            except OSError:
+                pass
+            self.shutdown_request(request)
+            return
+        try:
+            super().process_request(request, client_address)
+        except BaseException:
+            self._slots.release()
+            raise
+
+    def process_request_thread(self, request: Any, client_address: Any) -> None:
+        """Serve one connection (in its thread), then free its slot.
+
+        Parameters
+        ----------
+        request : socket.socket
+            The accepted connection.
+        client_address : tuple
+            The peer's address.
+        """
+        try:
+            super().process_request_thread(request, client_address)
+        finally:
+            self._slots.release()
+
+    def handle_error(self, request: Any, client_address: Any) -> None:
+        """A connection that failed (reset, timed out): closed quietly; anything else logged.
+
+        Parameters
+        ----------
+        request : socket.socket
+            The connection.
+        client_address : tuple
+            The peer's address.
+        """
+        exc = sys.exc_info()[1]
+        if isinstance(exc, OSError):
+            if self.verbose:
+                sys.stderr.write(f"pamleg explore: {client_address[0]}: connection closed: "
+                                 f"{exc}\n")
+            return
+        super().handle_error(request, client_address)
 
     @property
     def url(self) -> str:
@@ -177,7 +317,8 @@ class ExploreServer(ThreadingHTTPServer):
 
 
 def make_server(api: Api, host: str = "127.0.0.1", port: int = 0, *,
-                verbose: bool = False) -> ExploreServer:
+                verbose: bool = False, request_timeout: float = REQUEST_TIMEOUT,
+                max_connections: int = MAX_CONNECTIONS) -> ExploreServer:
     """Bind the server (not yet serving: call ``serve_forever``).
 
     Parameters
@@ -188,6 +329,11 @@ def make_server(api: Api, host: str = "127.0.0.1", port: int = 0, *,
     port : int
         TCP port, 0 for any free one.
     verbose : bool
+    request_timeout : float
+        Time a connection has to deliver a request, or to take an answer, s
+        (:data:`REQUEST_TIMEOUT`).
+    max_connections : int
+        Connections served at once (:data:`MAX_CONNECTIONS`).
 
     Returns
     -------
@@ -198,4 +344,5 @@ def make_server(api: Api, host: str = "127.0.0.1", port: int = 0, *,
     OSError
         The address cannot be bound (e.g. the port is in use).
     """
-    return ExploreServer((host, port), api, verbose=verbose)
+    return ExploreServer((host, port), api, verbose=verbose, request_timeout=request_timeout,
+                         max_connections=max_connections)
