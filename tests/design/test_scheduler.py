@@ -266,3 +266,18 @@ def test_a_dask_scheduler_passes_the_check():
         assert c.scheduler_address.startswith("tcp://127.0.0.1:")
         check_scheduler(c.scheduler_address, 30.0)
         check_scheduler(c.scheduler_address.replace("127.0.0.1", "localhost"), 30.0)
+
+
+def test_a_worker_address_is_refused_in_one_line(tmp_path, capsys, monkeypatch):
+    """A Dask worker speaks Dask, but is no scheduler: one line, not the client's traceback."""
+    distributed = pytest.importorskip("distributed")
+    monkeypatch.setattr("pamleg.design.run.CONNECT_TIMEOUT", 30.0)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  protocol="tcp", host="127.0.0.1", dashboard_address=None,
+                                  silence_logs=logging.CRITICAL) as c:
+        worker = next(iter(c.scheduler_info["workers"]))
+        assert worker.startswith("tcp://127.0.0.1:")
+        code = main(["design", _spec(tmp_path), "--samples", "8", "--scheduler", worker])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "" and len(err.splitlines()) == 1, err
+    assert err.startswith(f"pamleg: error: --scheduler {worker}: not a Dask scheduler")

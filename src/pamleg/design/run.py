@@ -282,6 +282,11 @@ def _dask_client(scheduler: str | None, workers: int) -> Iterator[Any]:
         except (OSError, TimeoutError, ValueError) as exc:
             raise RunError(f"--scheduler {scheduler}: cannot connect: "
                            f"{' '.join(str(exc).split()) or type(exc).__name__}") from None
+        except Exception as exc:  # noqa: BLE001 - a peer that speaks Dask but is no scheduler
+            what = " ".join(str(exc).split())[:200] or type(exc).__name__
+            raise RunError(f"--scheduler {scheduler}: not a Dask scheduler, or another dask "
+                           f"version ({type(exc).__name__}: {what}); a worker's address? give "
+                           "the scheduler's") from None
         try:
             yield client
         finally:
