@@ -76,10 +76,15 @@ def _closed_by_server(s: socket.socket) -> bool:
         return False
 
 
+def _handlers() -> int:
+    """Threads serving a connection (http.server names them after their target)."""
+    return sum("process_request_thread" in t.name for t in threading.enumerate())
+
+
 def _threads_back_to(baseline: int, seconds: float) -> bool:
     end = time.monotonic() + seconds
     while time.monotonic() < end:
-        if threading.active_count() <= baseline:
+        if _handlers() <= baseline:
             return True
         time.sleep(0.05)
     return False
@@ -96,17 +101,17 @@ def test_the_default_time_limit_is_a_few_seconds():
 
 
 def test_half_open_connections_are_closed_and_their_threads_end(quick):
-    baseline = threading.active_count()
     assert _get(quick, "/api/legs")[0] == 200
-    assert _threads_back_to(baseline, 10)
+    assert _threads_back_to(0, 10)
+    baseline = _handlers()
     socks = [_connect(quick) for _ in range(3)]
     try:
         for s in socks:
             s.sendall(b"GET /api/legs HT")  # half a request line, then nothing
         end = time.monotonic() + LIMIT / 2
-        while threading.active_count() < baseline + 3 and time.monotonic() < end:
+        while _handlers() < baseline + 3 and time.monotonic() < end:
             time.sleep(0.01)
-        assert threading.active_count() == baseline + 3  # one thread each, for now
+        assert _handlers() == baseline + 3  # one thread each, for now
         t0 = time.monotonic()
         for s in socks:
             s.settimeout(LIMIT + 20)
