@@ -265,6 +265,12 @@ class ExploreServer(ThreadingHTTPServer):
         if not self._slots.acquire(blocking=False):
             try:  # without waiting: the accepting thread never blocks on a peer
                 request.setblocking(False)
+                for _ in range(4):  # what has arrived is read, so the close is no reset
+                    if not request.recv(65536):
+                        break
+            except OSError:
+                pass
+            try:
                 request.send(_BUSY)
             except OSError:
                 pass
