@@ -26,14 +26,17 @@ def test_reproduce_writes_everything(run_once):
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == ""  # no progress bar when stderr is not a terminal
     assert f"to {out}/" in proc.stdout and "claims:" in proc.stdout
-    # four counts, "consistent by construction" apart from agreement, adding up to the rows
-    m = re.search(r"claims: (\d+) agree, (\d+) disagree, (\d+) cannot be checked, "
-                  r"(\d+) consistent by construction", proc.stdout)
+    # each verdict counted apart ("consistent by construction" apart from agreement),
+    # adding up to the rows
+    text = " ".join(proc.stdout.split())
+    m = re.search(r"claims: (\d+) agree, (\d+) disagree, (\d+) existence only, (\d+) "
+                  r"depends? on the convention, (\d+) consistent by construction, (\d+) "
+                  r"cannot be checked, (\d+) findings? beyond the paper", text)
     assert m, proc.stdout
     with open(out / "claims.csv", encoding="utf-8") as f:
         table = list(csv.DictReader(f))
     assert sum(map(int, m.groups())) == len(table)
-    assert int(m[4]) == sum(r["agrees"] == "consistent by construction" for r in table) > 0
+    assert int(m[5]) == sum(r["verdict"] == "consistent by construction" for r in table) > 0
     names = {p.name for p in out.iterdir()}
     for stem in ("fig02_centroid_path", "fig03_joint_angles", "fig06_stiffness_pressure",
                  "fig08_knee_sweeps", "fig09_hip_sweeps", "fig10_ratio_sweeps",
@@ -52,7 +55,8 @@ def test_default_output_folder(tmp_path, run_main, monkeypatch):
     summary = json.loads(res.stdout)
     assert summary["out"] == "pamleg-out"
     assert "report.html" in summary["files"] and "fig11_landing_postures.png" in summary["files"]
-    assert list(summary["claims"]) == ["agree", "disagree", "cannot_check", "by_construction"]
+    assert list(summary["claims"]) == ["agree", "disagree", "existence_only", "by_convention",
+                                       "by_construction", "cannot_check", "finding"]
     assert (tmp_path / "pamleg-out" / "report.html").is_file()
     rows = (tmp_path / "pamleg-out" / "claims.csv").read_text("utf-8").splitlines()
     assert sum(summary["claims"].values()) == len(rows) - 1
@@ -61,7 +65,7 @@ def test_default_output_folder(tmp_path, run_main, monkeypatch):
 
 @pytest.mark.parametrize("json_flag", [False, True])
 def test_claim_counts_by_verdict(tmp_path, run_main, monkeypatch, json_flag):
-    """Each verdict is counted apart; by construction is not agreement (issue 10, item 5)."""
+    """Each verdict is counted apart; by construction is not agreement."""
     rows = (Claim("t", "p", "c", True, "n"), Claim("t", "p", "c", True, "n", True),
             Claim("t", "p", "c", True, "n", True), Claim("t", "p", "c", False, "n"),
             Claim("t", "p", "c", None, "n"))
@@ -74,10 +78,12 @@ def test_claim_counts_by_verdict(tmp_path, run_main, monkeypatch, json_flag):
     assert res.returncode == 0, res.stderr
     if json_flag:
         assert json.loads(res.stdout)["claims"] == {
-            "agree": 1, "disagree": 1, "cannot_check": 1, "by_construction": 2}
+            "agree": 1, "disagree": 1, "existence_only": 0, "by_convention": 0,
+            "by_construction": 2, "cannot_check": 1, "finding": 0}
     else:
-        assert ("claims: 1 agree, 1 disagree, 1 cannot be checked, "
-                "2 consistent by construction") in res.stdout
+        assert ("claims: 1 agree, 1 disagree, 0 existence only, 0 depend on the convention, "
+                "2 consistent by construction, 1 cannot be checked, 0 findings beyond the "
+                "paper") in " ".join(res.stdout.split())
 
 
 def test_unwritable_output_folder_exits_2_before_any_work(tmp_path, run_pamleg):

@@ -124,8 +124,8 @@ def test_report_has_claims_intervals_table1_and_findings(built):
         assert f'id="{stem}"' in html
 
 
-def test_claims_table_shows_the_four_verdicts(built):
-    """Issue 10, item 5: by construction is shown as such, not as agreement."""
+def test_claims_table_shows_each_verdict_and_the_legend(built):
+    """By construction, existence only and the rest are shown as such, not as agreement."""
     import csv
 
     html = (built.out / "report.html").read_text("utf-8")
@@ -134,12 +134,15 @@ def test_claims_table_shows_the_four_verdicts(built):
     assert counts["by_construction"] > 0
     assert html.count('<td class="na">consistent by construction</td>') == \
         counts["by_construction"]
-    assert html.count('<td class="yes">yes</td>') == counts["agree"]
+    assert html.count('<td class="yes">agree</td>') == counts["agree"]
+    assert "docs/claims.md" in html
+    for key in {k for c in built.claims for k in c.legend}:
+        assert f"<dt>{key}</dt>" in html
     with open(built.out / "claims.csv", encoding="utf-8") as f:
         table = list(csv.DictReader(f))
-    assert [r["agrees"] for r in table] == [claims_mod.verdict_words(c) for c in built.claims]
-    assert {r["agrees"] for r in table} == {"yes", "no", "cannot check",
-                                            "consistent by construction"}
+    assert [r["verdict"] for r in table] == [claims_mod.verdict_words(c) for c in built.claims]
+    assert [r["how checked"] for r in table] == [claims_mod.how_checked(c)
+                                                 for c in built.claims]
 
 
 def test_interval_table_says_the_range_is_the_legs(built):
@@ -168,9 +171,9 @@ def test_claims_cover_the_paper(built):
                   "Section 5.2.3", "Conclusion 2", "Section 6", "Conclusion 3"):
         assert where in topics
     assert all(isinstance(c, Claim) and c.agrees in (True, False, None) for c in built.claims)
-    assert any(c.agrees is None for c in built.claims)  # stability cannot be checked
+    assert any(c.verdict == "cannot_check" for c in built.claims)  # Table 1's numbers
     for c in built.claims:
-        assert c.paper and c.computed and c.note
+        assert c.paper and c.computed and claims_mod.how_checked(c)
         assert "nan" not in c.computed.lower()
 
 
@@ -193,7 +196,7 @@ def test_claims_are_computed_from_the_leg(computation, reference_leg_dict, table
 def test_range_claim_verdict_follows_the_numbers(reference_leg_dict):
     cl = _edited_claims(reference_leg_dict, "knee", "k", 1.5)
     knee = next(c for c in cl if "Conclusion 1" in c.topic and c.paper.startswith("knee"))
-    assert knee.agrees is False  # 3.45 * 1.5 is far outside 5 % of the paper's 3.45
+    assert knee.verdict == "disagree"  # 3.45 * 1.5 is far outside 5 % of the paper's 3.45
 
 
 # --------------------------------------------------------------------------- figures

@@ -103,7 +103,8 @@ def _flip(dyn, which, stable):
     return dataclasses.replace(dyn, **{which: tuple(runs)})
 
 
-@pytest.mark.parametrize("stable,verdict", [(True, "agree"), (False, "disagree")])
+# every run stable, with the claimed condition or without: existence, no contrast
+@pytest.mark.parametrize("stable,verdict", [(True, "existence_only"), (False, "disagree")])
 def test_changing_the_evidence_changes_the_verdicts(computation, dynamics, stable, verdict):
     for which in ("ratio", "grid"):
         dynamics = _flip(dynamics, which, stable)
@@ -114,8 +115,9 @@ def test_changing_the_evidence_changes_the_verdicts(computation, dynamics, stabl
     c3 = _row(rows, "Conclusion 3", "when the ellipse angle")
     s6 = _row(rows, "Section 6", "when the line from the centroid")
     assert (c2.verdict, c3.verdict, s6.verdict) == (verdict,) * 3
-    assert c2.computed == dynamics.jump_evidence().computed
-    assert "MuJoCo" in c2.note and "MuJoCo" in c3.note and "MuJoCo" in s6.note
+    assert dynamics.jump_evidence().computed in c2.computed
+    assert all("simulation" in c.legend for c in (c2, c3, s6))
+    assert "MuJoCo" in claims_mod.LEGEND["simulation"]
 
 
 def test_without_evidence_the_dynamics_rows_cannot_be_checked(computation):
@@ -154,12 +156,14 @@ def test_reproduce_claims_rest_on_the_simulation(built):
           "Conclusion 3": built.dynamics.landing_evidence()}
     for cl in built.claims:
         if cl.topic in ev and ("stable" in cl.paper or "land" in cl.paper):
-            assert cl.verdict == ("agree" if ev[cl.topic].stable else "disagree")
+            e = ev[cl.topic]
+            assert cl.verdict == ("disagree" if not e.stable or e.contrast() is False else
+                                  "agree" if e.contrast() else "existence_only")
             assert ev[cl.topic].computed in cl.computed
     with open(built.out / "claims.csv", encoding="utf-8") as f:
         table = list(csv.DictReader(f))
     s6 = [r for r in table if r["paper says"].startswith("when the line from the centroid")]
-    assert len(s6) == 1 and s6[0]["agrees"] in ("yes", "no")
+    assert len(s6) == 1 and s6[0]["verdict"] in ("agree", "disagree", "existence only")
     for r in table:
         assert not re.search(r"\b(nan|inf)\b", r["pamleg computes"], re.I)
 

@@ -30,8 +30,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     leg = leg_from_args(args)
     leg.require_paper_layout("reproduce")
     result = reproduce(leg, out, progress=True)
-    # agree, disagree, cannot_check, by_construction (consistent by construction: the
-    # leg was made to agree, not counted as agreement); they add up to the rows
+    # one count per verdict of CLAIM_VERDICTS (docs/claims.md), each apart from the
+    # others; they add up to the rows
     counts = verdict_counts(result.claims)
     if args.json:
         emit_json({"out": str(result.out), "files": [p.name for p in result.files],

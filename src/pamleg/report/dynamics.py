@@ -42,8 +42,8 @@ from ..sim.mjcf import build_model
 from .claims import JumpEvidence
 from .paper import PAPER
 
-__all__ = ["CARRY_SCALE", "GRID_THETA_DEG", "PERPENDICULAR_TOL_DEG", "RATIO_SCALES",
-           "Dynamics", "Run", "compute_dynamics"]
+__all__ = ["CARRY_SCALE", "GRID_THETA_DEG", "NEAR_90_DEG", "PERPENDICULAR_TOL_DEG",
+           "RATIO_SCALES", "Dynamics", "Run", "compute_dynamics"]
 
 #: The scale (a factor on the ``[study]`` held semi-axes) that carries the body:
 #: on the reference leg 0.15 x 0.2 = 0.03 m and 0.09 x 0.2 = 0.018 m, the
@@ -57,6 +57,9 @@ GRID_THETA_DEG = (30.0, 60.0, 75.0, 90.0, 105.0, 120.0, 150.0)
 #: Section 6's "centroid-foot line perpendicular to the contact surface": the
 #: hip-to-foot-point line at touchdown within this many degrees of vertical.
 PERPENDICULAR_TOL_DEG = 2.0
+#: Conclusion 3's "close to 90°": a grid θe within this of 90° (degrees); the rest
+#: of the grid is "far".
+NEAR_90_DEG = 20.0
 
 
 @dataclass(frozen=True)
@@ -194,14 +197,9 @@ class Dynamics:
 
     # ------------------------------------------------------------- evidence
     def _how(self, runs: str) -> str:
-        return (f"Simulated in MuJoCo (pamleg.sim.jump.simulate_jump): {runs}, each with the "
-                "ideal impedance controller (joint torques realising the planned K_q) and the "
-                "pam controller (the muscles at the planned pressures).  Stable as "
-                "docs/simulation.md defines it (foot never off the ground > "
-                "max_air_after_touchdown after touchdown, no joint limit hit, no trunk "
-                "contact, trunk settled within settle_within); a run that stops (diverges) "
-                "counts as not stable.  'Can' is read as: at least one of these jumps under "
-                "the claimed condition lands stably.")
+        # the simulation method and the definition of stable are the claims legend's
+        # "simulation" entry; this is what is particular to one row's runs
+        return f"Runs: {runs}."
 
     def jump_evidence(self) -> JumpEvidence:
         """Conclusion 2's "a/b = 4 and θe = 90° give stable jumping", measured.
@@ -220,13 +218,14 @@ class Dynamics:
             parts.append(f"{label} (a = {runs[0].a:.4g} m, b = {runs[0].b:.4g} m): "
                          + "; ".join(f"{r.controller} {r.summary()}" for r in runs))
         n = sum(r.stable for r in self.ratio)
+        # a/b and θe are those of the claim in every run: their effect is not measured
         return JumpEvidence(
             n > 0, f"{n} of {len(self.ratio)} simulated jumps with a/b = 4, θe = 90° land "
             "stably.  " + ".  ".join(parts),
             self._how(f"a/b = 4, θe = 90° at a = {', '.join(f'{s:g}' for s in self.scales)}"
                       f" × the [study] held a = {st.a:g} m ({CARRY_SCALE:g}: the scale of the "
                       "ellipse that lands stably, Section 5.2's own is too soft to carry the "
-                      "body)"))
+                      "body)"), with_cause=(n, len(self.ratio)))
 
     def _grid_where(self) -> tuple[float, float]:
         st = self.leg.require("study")
@@ -254,20 +253,26 @@ class Dynamics:
                         if r.controller == CONTROLLERS[0])
         n = sum(r.stable for r in at90)
         stable_far = sorted({math.degrees(r.theta_e) for r in self.grid if r.stable
-                             and abs(math.degrees(r.theta_e) - 90.0) > 20.0})
+                             and abs(math.degrees(r.theta_e) - 90.0) > NEAR_90_DEG})
         matters = (f"θe far from 90° lands stably too ({', '.join(f'{v:g}' for v in stable_far)}"
                    "°): this grid does not show θe ≈ 90° to matter"
-                   if stable_far else "no θe more than 20° from 90° lands stably")
+                   if stable_far else f"no θe more than {NEAR_90_DEG:g}° from 90° lands stably")
         at = ("; ".join(f"{r.controller} {r.summary()}" for r in at90) if at90
               else "no grid run")
+        # the contrast: impedance runs (the only ones whose landing ellipse follows θe), near
+        # 90° against far from it
+        imp = [r for r in self.grid if r.controller == "impedance"]
+        near = [r.stable for r in imp if abs(math.degrees(r.theta_e) - 90.0) <= NEAR_90_DEG]
+        far = [r.stable for r in imp if abs(math.degrees(r.theta_e) - 90.0) > NEAR_90_DEG]
         return JumpEvidence(
-            n > 0, f"at θe = 90°: {at}.  Over the grid ({self._grid_by_theta()}): {matters}.  "
+            n > 0, f"At θe = 90°: {at}.  Over the grid ({self._grid_by_theta()}): {matters}.  "
             "The pam controller lands with the [landing] pressures whatever θe, so only the "
-            "impedance runs vary the landing ellipse.",
+            "impedance runs vary the landing ellipse",
             self._how(f"θe = {ths}° at a = {a:.4g} m, "
                       f"b = {b:.4g} m ({CARRY_SCALE:g} × the [study] held ellipse, a scale "
-                      "that carries the body)") + "  A small grid; the landing study "
-                      "(issue 10, item 4) sweeps θe, a/b and scale.")
+                      "that carries the body)") + f"  Near 90°: within {NEAR_90_DEG:g}°, "
+            "impedance runs.  A small grid; `pamleg landing-study` sweeps θe, a/b and scale.",
+            with_cause=(sum(near), len(near)), without_cause=(sum(far), len(far)))
 
     def perpendicular_evidence(self) -> JumpEvidence:
         """Section 6's "centroid-foot line perpendicular to the ground gives stable landing".
@@ -286,13 +291,16 @@ class Dynamics:
         span = (f"the line at touchdown {min(lines):.1f}–{max(lines):.1f}° from the ground "
                 f"over the {len(lines)} grid runs that landed" if lines else
                 "no grid run reached touchdown")
+        slant = [r.stable for r, d in rows
+                 if d is not None and abs(d - 90.0) > PERPENDICULAR_TOL_DEG]
         return JumpEvidence(
             bool(ok), f"{len(near)} grid landings touched down with the centroid–foot line "
             f"within {PERPENDICULAR_TOL_DEG:g}° of perpendicular, {len(ok)} of them stable; "
-            f"{span}.  Only the existence is tested: the touchdown posture was not varied, so "
-            "whether a slanted line fails is left to the landing study.",
+            f"{span}" + (".  The touchdown posture was not varied, so whether a slanted line "
+                         "fails is left to the landing study" if not slant else ""),
             self._how("the landing grid") + "  The centroid is the hip (ERRATA 2); the line "
-            "is from the hip to the foot point at the first touchdown.")
+            "is from the hip to the foot point at the first touchdown.",
+            with_cause=(len(ok), len(near)), without_cause=(sum(slant), len(slant)))
 
 
 def compute_dynamics(leg: Leg, *, theta_e_deg: Sequence[float] = GRID_THETA_DEG,

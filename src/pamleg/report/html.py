@@ -11,7 +11,7 @@ import numpy as np
 
 from ..artifacts import Claim, FigureArtifact
 from ..studies import CRITERIA
-from .claims import format_intervals, summary, verdict_counts, verdict_words
+from .claims import LEGEND, format_intervals, how_checked, summary, verdict_counts, verdict_words
 from .compute import Computation
 from .errata import with_errata_appendix
 from .figures import COLUMN_WIDTH_IN, CSS_PX_PER_IN
@@ -48,9 +48,10 @@ _COLUMNS = ("paper", "exact", "posture")
 assert set(_COLUMNS) == set(CRITERIA)
 
 #: CSS class of each verdict's cell: agreement green, disagreement red, and grey
-#: both where pamleg cannot check and where the leg was made to agree.
-_VERDICT_CLASS = {"agree": "yes", "disagree": "no", "cannot_check": "na",
-                  "by_construction": "na"}
+#: for the rest (docs/claims.md).
+_VERDICT_CLASS = {"agree": "yes", "disagree": "no", "existence_only": "na",
+                  "by_convention": "na", "by_construction": "na", "cannot_check": "na",
+                  "finding": "na"}
 
 
 def _table(header: Sequence[str], rows: Sequence[Sequence[str]], num: Sequence[bool] = ()
@@ -76,10 +77,21 @@ def _claims_table(claims: Sequence[Claim]) -> str:
         cls, word = _VERDICT_CLASS[cl.verdict], verdict_words(cl)
         rows.append(f"<tr><td>{escape(cl.topic)}</td><td>{escape(cl.paper)}</td>"
                     f"<td>{escape(cl.computed)}</td><td class=\"{cls}\">{word}</td>"
-                    f"<td class=\"small\">{escape(cl.note)}</td></tr>")
+                    f"<td class=\"small\">{escape(how_checked(cl))}</td></tr>")
     head = "".join(f"<th>{h}</th>" for h in
-                   ("where", "paper says", "pamleg computes", "agrees?", "how checked"))
-    return _wide(f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>")
+                   ("where", "paper says", "pamleg computes", "verdict", "how checked"))
+    used = [k for k in LEGEND if any(k in cl.legend for cl in claims)]
+    legend = "".join(f"<dt>{escape(k)}</dt><dd>{escape(LEGEND[k])}</dd>" for k in used)
+    return (_wide(f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody>"
+                  "</table>")
+            + "<p class=\"small\">Each verdict follows a rule (docs/claims.md): agree needs "
+            "the claim's content shown (its number, or its effect under the intervention it "
+            "names), not mere coexistence; disagree needs evidence against; existence only, "
+            "depends on the convention, consistent by construction, cannot be checked and "
+            "findings beyond the paper are counted apart.  A row's sub-checks are listed in "
+            "its “pamleg computes” cell with their outcomes.  Legend of the methods "
+            "the rows name:</p>"
+            + f'<dl class="small">{legend}</dl>')
 
 
 def _interval_table(c: Computation) -> str:
@@ -397,9 +409,7 @@ def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[Fig
         "<h1>Joint stiffness of a musculoskeletal bionic leg: reproduction</h1>"
         f"<p>Leg: <code>{escape(c.leg.source)}</code>.  Everything below is computed by "
         "pamleg from the leg file; the only numbers typed in are the paper's, in the "
-        f"“paper says” columns.  <strong>{escape(counts)}.</strong>  A claim the leg was made "
-        "to agree with (calibrated to it, or its number copied into the leg file) is "
-        "“consistent by construction”, not counted as agreement.</p>"
+        f"“paper says” columns.  <strong>{escape(counts)}.</strong></p>"
         "<h2>The paper's claims</h2>" + _claims_table(claims) +
         "<h2>Feasible intervals of Section 5.2</h2>"
         "<p>Values of one ellipse parameter (the other two held) that keep the joints' "

@@ -289,7 +289,8 @@ def claims(leg: Leg) -> list[Claim]:
             f"the diagonal closest to K_F (least squares, D >= 0) lowers the mean relative "
             f"error from {b['error_mean_plain']:.2f} to {b['error_mean_best']:.2f}; feasible "
             f"samples {b['feasible_fraction_plain']:.0%} -> {b['feasible_fraction_best']:.0%}",
-            None, "Not a claim of the paper: how much a better choice of diagonal recovers."))
+            None, "Not a claim of the paper: how much a better choice of diagonal recovers.",
+            finding=True))
     if leg.body is not None:
         loaded = report_plan(leg, loaded=True).compare_unloaded()
         u = loaded["summary"]  # type: ignore[index]
@@ -302,7 +303,8 @@ def claims(leg: Leg) -> list[Claim]:
             f"(knee) and {u['dp_hip_max'] / 1e6:.2f} MPa (hip), p_max = "
             f"{leg.pam.p_max / 1e6:g} MPa; feasible {u['feasible_fraction_unloaded']:.0%} -> "
             f"{u['feasible_fraction_loaded']:.0%}",
-            None, "The paper does not consider the load; pamleg reports its size."))
+            None, "The paper does not consider the load; pamleg reports its size.",
+            finding=True))
         pre = plan.preload()
         words = []
         for joint, p in pre.items():  # type: ignore[union-attr]
@@ -317,5 +319,5 @@ def claims(leg: Leg) -> list[Claim]:
             "the joint torque",
             "; ".join(words),
             None, "Torque needed: Jᵀ(−f) from the planned centroid acceleration; produced: "
-                  "muscle and spring at the planned pressure."))
+                  "muscle and spring at the planned pressure.", finding=True))
     return out

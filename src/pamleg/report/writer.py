@@ -21,7 +21,7 @@ from ..studies.muscle_sets import MuscleSetComparison, compare_muscle_sets
 from . import figures as _figures
 from . import planner
 from .claims import claims as compute_claims
-from .claims import verdict_words
+from .claims import how_checked, verdict_words
 from .compute import Computation, compute
 from .dynamics import Dynamics, compute_dynamics
 from .html import render_html
@@ -213,8 +213,9 @@ def reproduce(leg: Leg, out: str | os.PathLike, *, progress: bool | TextIO = Fal
         cols, rows = c.landing.table()
         files["table1.csv"] = csv_bytes(cols, rows)
         files["claims.csv"] = _text_csv(
-            ("where", "paper says", "pamleg computes", "agrees", "how checked"),
-            [(cl.topic, cl.paper, cl.computed, verdict_words(cl), cl.note) for cl in cls])
+            ("where", "paper says", "pamleg computes", "verdict", "how checked"),
+            [(cl.topic, cl.paper, cl.computed, verdict_words(cl), how_checked(cl))
+             for cl in cls])
         pngs = {n[:-4]: b for n, b in files.items() if n.endswith(".png")}
         files["report.html"] = render_html(
             c, cls, arts + plan_figs, pngs, note,
