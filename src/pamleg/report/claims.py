@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -675,8 +675,11 @@ class JumpEvidence:
 
 
 def _dynamics_row(topic: str, paper: str, evidence: JumpEvidence, context: str = "") -> Claim:
-    return _row(topic, paper, evidence.checks(), evidence.how, ("simulation",),
-                context=context)
+    """A row judged on the simulation; `context` (static, not a check) closes the cell."""
+    row = _row(topic, paper, evidence.checks(), evidence.how, ("simulation",))
+    if not context:
+        return row
+    return replace(row, computed=f"{row.computed}  {_cap(context.rstrip('.'))}.")
 
 
 def stable_jump_claim(c: Computation, evidence: JumpEvidence | None = None) -> Claim:
