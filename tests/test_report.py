@@ -99,6 +99,11 @@ def test_files_are_not_private(built):
 # --------------------------------------------------------------------------- html
 
 
+def _cells(html: str) -> str:
+    """The page without the cells' data-label attributes (their column's heading)."""
+    return re.sub(r' data-label="[^"]*"', "", html)
+
+
 def test_report_is_self_contained(built):
     html = (built.out / "report.html").read_text("utf-8")
     assert html.startswith("<!DOCTYPE html>")
@@ -125,10 +130,10 @@ def test_report_has_claims_intervals_table1_and_findings(built):
 
 
 def test_claims_table_shows_the_four_verdicts(built):
-    """Issue 10, item 5: by construction is shown as such, not as agreement."""
+    """A claim made true by construction is shown as such, not as agreement."""
     import csv
 
-    html = (built.out / "report.html").read_text("utf-8")
+    html = _cells((built.out / "report.html").read_text("utf-8"))
     counts = claims_mod.verdict_counts(built.claims)
     assert f"claims: {claims_mod.summary(counts)}." in html
     assert counts["by_construction"] > 0
@@ -152,7 +157,7 @@ def test_interval_table_columns(built):
     """Regression: the paper-form and exact-form columns were once swapped."""
     from html import escape
 
-    html = (built.out / "report.html").read_text("utf-8")
+    html = _cells((built.out / "report.html").read_text("utf-8"))
     fe = built.computation.studies.feasibility
     cells = [escape(claims_mod.format_intervals(fe[("a", cr)], "knee"))
              for cr in ("paper", "exact", "posture")]
@@ -273,7 +278,7 @@ def test_failure_half_way_leaves_nothing(tmp_path, monkeypatch):
     out = tmp_path / "out"
     with pytest.raises(RuntimeError, match="figure builder failed"):
         reproduce(pamleg.reference_leg(), out, **LOW)
-    assert list(tmp_path.iterdir()) == []  # not even an empty folder (issue 9, class 5)
+    assert list(tmp_path.iterdir()) == []  # not even an empty folder
 
 
 # A failure while writing (a full disk): tests/test_output_atomic.py.
@@ -316,7 +321,7 @@ def test_plan_report_artifacts_are_included(tmp_path, monkeypatch):
                                ("t (s)", "p (Pa)"), np.array([[0.0, 1.0]]))]
 
     def cls(leg):
-        return [Claim("Issue 5", "plans are feasible", "computed", True, "test")]
+        return [Claim("Planner", "plans are feasible", "computed", True, "test")]
 
     monkeypatch.setattr(figures_mod, "BUILDERS", ("_fig11_landing_postures",))
     _fake_planner(monkeypatch, figs, cls)
@@ -325,7 +330,7 @@ def test_plan_report_artifacts_are_included(tmp_path, monkeypatch):
     assert (tmp_path / "plan_test.png").stat().st_size > 0
     html = (tmp_path / "report.html").read_text("utf-8")
     assert 'id="plan_test"' in html and "Stiffness planning" in html
-    assert res.claims[-1].topic == "Issue 5"
+    assert res.claims[-1].topic == "Planner"
 
 
 def test_plan_report_skipped_when_the_leg_lacks_a_table(tmp_path, monkeypatch):

@@ -1,4 +1,4 @@
-"""The report's Dynamics section (issue 10, item 5): simulated jumps and the claims they decide.
+"""The report's Dynamics section: simulated jumps and the claims they decide.
 
 One light reproduce (one paper figure builder, a small grid) and one small
 :func:`compute_dynamics`; the evidence tests flip a measured verdict and check

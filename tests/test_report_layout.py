@@ -1,4 +1,4 @@
-"""Layout of the report's figures and page (issue 9, class 8: report and figures).
+"""Layout of the report's figures and page.
 
 Every figure pamleg draws (the reproduction's, the planner's, the muscle-set
 plans', the realisable set's) is built once at a low resolution and checked for
@@ -11,6 +11,8 @@ comes from Matplotlib's renderer, markup from the HTML string.
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 import math
 import re
 import struct
@@ -18,10 +20,13 @@ import zlib
 
 import numpy as np
 import pytest
+from matplotlib.collections import Collection, PathCollection
 from matplotlib.colors import to_rgb
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
+from matplotlib.path import Path
 from matplotlib.text import Text
+from matplotlib.transforms import Bbox
 
 import pamleg
 from pamleg.output import PNG_DPI, render_artifact
@@ -32,7 +37,11 @@ from pamleg.report import planner
 from pamleg.report import writer as writer_mod
 from pamleg.report.claims import format_interval
 from pamleg.report.muscleset import muscle_plan_figures
+from pamleg.report.real_muscle import real_muscle_parts
 from pamleg.report.realisable import realisable_figure
+from pamleg.report.sim import sim_figures
+from pamleg.sim.control import CONTROLLERS
+from pamleg.sim.jump import simulate_jump
 from pamleg.studies import Interval
 from pamleg.studies.realisable import realisable_set
 
@@ -62,6 +71,11 @@ def artifacts(computation):
     r = realisable_set(leg, knee, hip, scale=math.sqrt(leg.study.a * leg.study.b),
                        ratio=np.linspace(1.0, 5.0, 9))
     arts.append(realisable_figure(r, leg.muscle_names))
+    arts += real_muscle_parts()[0]
+    st = computation.leg.study
+    for controller in CONTROLLERS:  # the Dynamics section's figures, named as in the report
+        jump = simulate_jump(computation.leg, st.a, st.b, st.theta_e, controller=controller)
+        arts += [dataclasses.replace(a, name=f"{a.name}_{controller}") for a in sim_figures(jump)]
     for art in arts:
         _settle(art.figure)
     return {a.name: a for a in arts}
@@ -84,6 +98,17 @@ def _settle(fig) -> None:
 
 def _renderer(fig):
     return fig._get_renderer()  # the renderer draw_without_rendering used
+
+
+def _redrawn(fig):
+    """The renderer after one more draw of the settled layout.
+
+    Saving a PNG draws at the PNG's dpi and leaves positions from that draw
+    (legends place themselves when drawn); one draw at the figure's own dpi
+    puts every text back where the other boxes are measured.
+    """
+    fig.draw_without_rendering()
+    return _renderer(fig)
 
 
 def _png_info(png: bytes) -> tuple[int, int, float]:
@@ -126,7 +151,7 @@ def _visible_texts(fig, ticks: bool = True) -> list[Text]:
 @pytest.mark.parametrize("name", ["fig02_centroid_path", "fig10_ratio_sweeps",
                                   "fig11_landing_postures"])
 def test_png_is_high_resolution_and_column_sized(artifacts, name):
-    """Regression (class 8): PNGs were 110 dpi (fig02 572 x 374 px), fig10 wider than the page."""
+    """Regression: PNGs were 110 dpi (fig02 572 x 374 px), fig10 wider than the page."""
     art = artifacts[name]
     before = art.figure.get_tightbbox(_renderer(art.figure)).bounds
     w, h, dpi = _png_info(render_artifact(art)[f"{name}.png"])
@@ -152,7 +177,7 @@ def test_every_figure_fits_the_column_and_wide_ones_fill_it(artifacts):
 
 
 def test_fonts_are_legible_at_the_column_width(artifacts):
-    """Regression (class 8): fig10 was shrunk until its tick labels were about 7 px."""
+    """Regression: fig10 was shrunk until its tick labels were about 7 px."""
     for name, art in artifacts.items():
         small = [(t.get_text(), t.get_fontsize()) for t in _visible_texts(art.figure)
                  if t.get_fontsize() < MIN_FONT_PT]
@@ -163,7 +188,7 @@ def test_fonts_are_legible_at_the_column_width(artifacts):
 
 
 def test_all_text_is_inside_the_figure(artifacts):
-    """Regression (class 8): fig11's title was clipped at the top of the canvas; a figure
+    """Regression: fig11's title was clipped at the top of the canvas; a figure
     legend wider than its figure loses its ends."""
     for name, art in artifacts.items():
         fig = art.figure
@@ -191,7 +216,7 @@ def test_titles_are_inside_the_figure(artifacts):
 
 
 def test_text_in_axes_stays_inside_the_axes(artifacts):
-    """Regression (class 8): fig14's state labels 4 and 5 sat on and above the axes' top."""
+    """Regression: fig14's state labels 4 and 5 sat on and above the axes' top."""
     for name, art in artifacts.items():
         r = _renderer(art.figure)
         for ax in art.figure.axes:
@@ -249,7 +274,7 @@ def _look(handle) -> tuple:
 
 
 def test_legend_entries_look_different(artifacts):
-    """Regression (class 8): fig13 used one purple fill for K12 and for the coupling ratio."""
+    """Regression: fig13 used one purple fill for K12 and for the coupling ratio."""
     for name, art in artifacts.items():
         for leg in _legends(art.figure):
             looks: dict[tuple, str] = {}
@@ -271,7 +296,7 @@ def _entry(fig, label: str):
                                         ("fig09_hip_sweeps", "hip"),
                                         ("fig10_ratio_sweeps", "that joint")])
 def test_both_joints_shading_is_drawn_as_legended(artifacts, name, joint):
-    """Regression (class 8): 'both joints in range' was blue over pink, a grey-purple the
+    """Regression: 'both joints in range' was blue over pink, a grey-purple the
     legend never showed.  Now the overlap is the joint's pink with a hatch, and the
     legend swatch is exactly that."""
     fig = artifacts[name].figure
@@ -294,7 +319,7 @@ def test_both_joints_shading_is_drawn_as_legended(artifacts, name, joint):
 
 @pytest.mark.parametrize("name", ["fig06_stiffness_pressure", "fig13_coupling"])
 def test_overlapping_bands_are_told_apart(artifacts, name):
-    """Regression (class 8): translucent bands of different colours overlapped into mixed
+    """Regression: translucent bands of different colours overlapped into mixed
     colours no legend shows (Fig. 6: exact over paper; Fig. 13: knee, hip and K12).  At most
     one band per panel is filled; the others are hatched, so an overlap shows both looks."""
     for ax in artifacts[name].figure.axes:
@@ -306,8 +331,147 @@ def test_overlapping_bands_are_told_apart(artifacts, name):
         assert len(set(hatches)) == len(hatches)  # two hatched bands: two directions
 
 
+# --------------------------------------------------------------------------- overlaps
+
+#: Overlap below this many PNG pixels in both directions is two boxes touching
+#: (a text's box includes its line spacing), not text printed over text.
+_TOUCH_PX = 1.0
+
+
+def _drawn_tick_labels(ax) -> list[Text]:
+    """The tick labels the renderer draws (a tick outside the view keeps an undrawn label)."""
+    out = []
+    for axis in (ax.xaxis, ax.yaxis):
+        for tick in axis._update_ticks():  # the ticks Axis.draw draws
+            out += [lab for lab in (tick.label1, tick.label2)
+                    if lab.get_visible() and lab.get_text().strip()]
+    return out
+
+
+def _all_drawn_texts(fig) -> list[Text]:
+    """Every text the figure draws: titles, axis labels, tick labels, legends, annotations."""
+    texts = _visible_texts(fig, ticks=False)
+    for ax in fig.axes:
+        if ax.get_visible():
+            texts += _drawn_tick_labels(ax)
+    for leg in _legends(fig):
+        if not leg.get_visible():
+            texts = [t for t in texts if t not in leg.get_texts() and t is not leg.get_title()]
+    return texts
+
+
+def _overlap(a: Bbox, b: Bbox) -> bool:
+    w = min(a.x1, b.x1) - max(a.x0, b.x0)
+    h = min(a.y1, b.y1) - max(a.y0, b.y0)
+    return w > _TOUCH_PX and h > _TOUCH_PX
+
+
+def test_no_two_texts_overlap(artifacts):
+    """Regression: the simulated jump's 'lift-off' and 'touchdown' labels printed over each
+    other.  Every pair of drawn texts in every figure, boxes from the renderer."""
+    for name, art in artifacts.items():
+        r = _redrawn(art.figure)
+        boxes = [(t, t.get_window_extent(r)) for t in _all_drawn_texts(art.figure)]
+        hits = [(a.get_text(), b.get_text()) for (a, ea), (b, eb)
+                in itertools.combinations(boxes, 2) if _overlap(ea, eb)]
+        assert not hits, (name, hits[:5])
+
+
+def _segments_hit(xy: np.ndarray, box: Bbox) -> bool:
+    """Whether a polyline (display coordinates; NaN breaks it) enters `box` (Liang-Barsky)."""
+    xy = np.asarray(xy, float).reshape(-1, 2)
+    if len(xy) == 1:
+        return bool(np.all(np.isfinite(xy)) and box.contains(*xy[0]))
+    p0, p1 = xy[:-1], xy[1:]
+    ok = np.all(np.isfinite(p0), axis=1) & np.all(np.isfinite(p1), axis=1)
+    p0, d = p0[ok], (p1 - p0)[ok]
+    t0, t1 = np.zeros(len(p0)), np.ones(len(p0))
+    for k, (lo, hi) in enumerate(((box.x0, box.x1), (box.y0, box.y1))):
+        for p, q in ((-d[:, k], p0[:, k] - lo), (d[:, k], hi - p0[:, k])):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                r = q / p
+            parallel = p == 0
+            t0 = np.where(parallel, np.where(q < 0, 2.0, t0), np.where(p < 0, np.maximum(t0, r),
+                                                                        t0))
+            t1 = np.where(parallel, t1, np.where(p > 0, np.minimum(t1, r), t1))
+    return bool(np.any(t0 <= t1))
+
+
+def _covered(region: Bbox, ax) -> list[str]:
+    """What of `ax`'s plotted data (lines, markers, fills, patches) lies in `region`."""
+    out = []
+    for line in ax.lines:
+        if not (line.get_visible() and len(line.get_xydata())):
+            continue
+        xy = line.get_transform().transform(line.get_xydata())
+        drawn_line = line.get_linestyle() not in ("None", "none", "", " ")
+        marker = line.get_marker() not in (None, "None", "none", "", " ")
+        if (drawn_line and _segments_hit(xy, region)) or (
+                marker and any(region.contains(x, y) for x, y in xy if np.isfinite([x, y]).all())):
+            out.append(f"line {line.get_label()!r}")
+    for c in ax.collections:
+        if not c.get_visible() or not isinstance(c, Collection):
+            continue
+        if isinstance(c, PathCollection) and len(c.get_offsets()):  # scatter markers
+            xy = c.get_offset_transform().transform(c.get_offsets())
+            if any(region.contains(x, y) for x, y in xy if np.isfinite([x, y]).all()):
+                out.append(f"markers {c.get_label()!r}")
+            continue
+        tr = c.get_transform()
+        for path in c.get_paths():
+            for poly in path.to_polygons(transform=tr, closed_only=False):
+                if len(poly) and (Path(poly).intersects_bbox(region, filled=True)
+                                  or _segments_hit(poly, region)):
+                    out.append(f"{type(c).__name__} {c.get_label()!r}")
+                    break
+            else:
+                continue
+            break
+    for patch in ax.patches:
+        if not patch.get_visible():
+            continue
+        for poly in patch.get_path().to_polygons(transform=patch.get_transform(),
+                                                 closed_only=False):
+            if len(poly) and Path(poly).intersects_bbox(region, filled=True):
+                out.append(f"patch {patch.get_label()!r}")
+                break
+    return out
+
+
+def test_no_legend_covers_plotted_data(artifacts):
+    """Regression: legends hid the simulated centroid path's apex and sat on the 1e-9 line
+    of beyond_realised_error.  Each legend's box (from the renderer), where it lies on an
+    axes, holds no line, marker, fill or patch of that axes."""
+    for name, art in artifacts.items():
+        fig = art.figure
+        r = _redrawn(fig)
+        for leg in _legends(fig):
+            if not leg.get_visible():
+                continue
+            box = leg.get_window_extent(r)
+            for ax in fig.axes:
+                frame = ax.get_window_extent(r)
+                region = Bbox.intersection(box, frame)
+                if region is None or region.width < 1 or region.height < 1:
+                    continue
+                hits = _covered(region, ax)
+                assert not hits, (name, [t.get_text() for t in leg.get_texts()][:2], hits)
+
+
+def test_the_overlap_checks_see_what_they_should():
+    """The geometry helpers above: a crossing segment, a gap, a contained fill."""
+    box = Bbox([[1, 1], [2, 2]])
+    assert _segments_hit([[0, 0], [3, 3]], box)              # passes through
+    assert not _segments_hit([[0, 0], [3, 0]], box)          # passes below
+    assert not _segments_hit([[0, 1.5], [np.nan, np.nan], [3, 1.5]], box)  # a gap over it
+    assert _segments_hit([[0, 1.5], [3, 1.5]], box)          # a horizontal line across it
+    assert Path([[0, 0], [3, 0], [3, 3], [0, 3]]).intersects_bbox(box, filled=True)
+    assert _overlap(Bbox([[0, 0], [10, 10]]), Bbox([[5, 5], [15, 15]]))
+    assert not _overlap(Bbox([[0, 0], [10, 10]]), Bbox([[10.5, 0], [20, 10]]))
+
+
 def test_plan_ellipses_legend_does_not_cover_the_ellipses(artifacts):
-    """Regression (class 8): plan_ellipses' legend sat on the first panel's ellipses."""
+    """Regression: plan_ellipses' legend sat on the first panel's ellipses."""
     fig = artifacts["plan_ellipses"].figure
     r = _renderer(fig)
     assert all(ax.get_legend() is None for ax in fig.axes)
@@ -327,41 +491,64 @@ def page(computation, artifacts):
 
 
 def test_page_has_a_viewport(page):
-    """Regression (class 8): without it a phone lays the page out at 980 px and shrinks it."""
+    """Regression: without it a phone lays the page out at 980 px and shrinks it."""
     html, _ = page
     assert re.search(r'<meta name="viewport" content="width=device-width, initial-scale=1">',
                      html)
 
 
-def test_every_table_scrolls_in_its_own_box(page):
-    """Regression (class 8): at 700 px Table 1 ran off the page."""
+def test_every_table_stacks_on_a_narrow_page(page):
+    """Regression: at 700 px Table 1 ran off the page, later the tables scrolled sideways.
+
+    Below STACK_BELOW_PX each row is a block and each cell a line led by its
+    column's heading (the cell's data-label), so no table is wider than the page."""
     html, _ = page
     n = html.count("<table")
     assert n >= 4
     assert html.count('<div class="wide"><table') == n
-    assert re.search(r"\.wide\{overflow-x:auto", html)
+    assert re.search(rf"@media \(max-width:{html_mod.STACK_BELOW_PX}px\)\{{\s*"
+                     r"\.wide table,\.wide tbody,\.wide tr,\.wide td\{display:block", html)
+    assert ".wide thead{display:none}" in html
+    assert 'td[data-label]::before{content:attr(data-label) ": "' in html
+    for table in re.findall(r"<table>.*?</table>", html, re.S):
+        heads = re.findall(r"<th>(.*?)</th>", table)
+        for row in re.findall(r"<tr>(<td.*?)</tr>", table):
+            labels = re.findall(r'<td[^>]*?(?: data-label="([^"]*)")?>', row)
+            assert labels == [h if h.strip() else "" for h in heads][:len(labels)], (heads, row)
 
 
-def test_figures_are_shown_at_their_natural_size(page):
+def test_figures_scale_to_the_column(page):
+    """Regression: figures had a min-width and scrolled sideways at 700 px.  Now each is at
+    its natural size on a wide page and scales to the column (aspect kept) on a narrow one."""
     html, arts = page
     column = round(figures_mod.COLUMN_WIDTH_IN * figures_mod.CSS_PX_PER_IN)
     assert html_mod.COLUMN_PX == column
     assert f"max-width:{column}px" in html  # the text column is the figures' column
+    assert re.search(r"figure img\{max-width:100%;height:auto;", html)
+    assert "min-width" not in html
     for art in arts:
         w_in, h_in = art.figure.get_size_inches()
         w = round(w_in * figures_mod.CSS_PX_PER_IN)
-        m = re.search(rf'<figure id="{art.name}"><h3>[^<]*</h3><div class="wide"><img [^>]*'
-                      rf'width="(\d+)" height="(\d+)" style="min-width:(\d+)px"', html)
+        m = re.search(rf'<figure id="{art.name}"><h3>[^<]*</h3><img [^>]*'
+                      rf'width="(\d+)" height="(\d+)" src=', html)
         assert m, art.name
         assert int(m[1]) == w <= column
         assert int(m[2]) == round(h_in * figures_mod.CSS_PX_PER_IN)
-        assert int(m[3]) == round(html_mod.MIN_FIGURE_SCALE * w)
         # PNG pixels per CSS pixel: 2 at 192 dpi, so the image is never upscaled.
         assert PNG_DPI / figures_mod.CSS_PX_PER_IN >= 1.5
 
 
+def test_figure_text_is_legible_at_its_natural_size(artifacts):
+    """Regression: the simulated jump's figures were embedded at 653 px with 7 pt legends.
+    At CSS_PX_PER_IN, the smallest text of every figure is at least 10 CSS px."""
+    for name, art in artifacts.items():
+        px = min(t.get_fontsize() for t in _all_drawn_texts(art.figure)) \
+            * figures_mod.CSS_PX_PER_IN / 72
+        assert px >= 10.0, (name, px)
+
+
 def test_clipped_intervals_read_as_words():
-    """Regression (class 8): '≤ 0.0400–0.3600 m (sweep end)' read as a bound."""
+    """Regression: '≤ 0.0400–0.3600 m (sweep end)' read as a bound."""
     fam = type("F", (), {"parameter": "a"})()  # format_interval reads .parameter only
     text = format_interval(fam, Interval(0.04, 0.36, True, True))
     assert text == "0.0400 (sweep start) to 0.3600 m (sweep end)"

@@ -1,4 +1,4 @@
-"""The report's section "A real DMSP-10" (issue 11, item 3).
+"""The report's section "A real DMSP-10".
 
 One study (:func:`pamleg.studies.real_muscle.real_muscle_study`) is computed per
 module and checked against direct calls of pamleg's functions on the same legs;
@@ -18,7 +18,9 @@ import pytest
 
 import pamleg
 from pamleg.landing import landing_states
+from pamleg.report import real_muscle as rm_mod
 from pamleg.report import writer as writer_mod
+from pamleg.report.html import _table
 from pamleg.report.paper import PAPER
 from pamleg.report.real_muscle import headline, real_muscle_figures, real_muscle_json
 from pamleg.studies.real_muscle import (
@@ -257,6 +259,52 @@ def test_headline_is_computed(study):
     assert "within" in text
     slack = np.flatnonzero(~m.landing_tension["hip"]) + 1
     assert ", ".join(str(i) for i in slack) in text
+
+
+def test_headline_says_one_thing_once_for_both_joints(study):
+    """Regression: "from 270 / 270 kPa ... in states 1, 2, 3, 4, 5 (knee) and 1, 2, 3, 4, 5
+    (hip)": equal joints are said once, every state as every state."""
+    text = " ".join(headline(study))
+    assert not re.search(r"\b(\d+) / \1 kPa", text)
+    assert "1, 2, 3, 4, 5" not in text
+    assert rm_mod._per_joint("270", "270", lambda v: f"from {v} kPa") == \
+        "from 270 kPa at both joints"
+    assert rm_mod._per_joint("270", "310") == "270 (knee) and 310 (hip)"
+    assert rm_mod._landing_states(np.ones(5, bool)) == "in every landing state"
+    assert rm_mod._landing_states(np.zeros(5, bool)) == "in no landing state"
+    assert rm_mod._landing_states(np.array([0, 0, 0, 1, 1], bool)) == "in landing states 4, 5"
+    for sentence in re.split(r"(?<=\.)\s{2}", text):
+        assert sentence[:1].isupper(), sentence
+
+
+def _fit(law, **params):
+    return type("Fit", (), {"law": law, "params": params})()
+
+
+def test_fit_notes_mark_non_physical_geometry():
+    """A fitted d0 or α0 at the fit's bound or outside the muscle's physical range is marked."""
+    notes = rm_mod.fit_notes(_fit("chou", d0=0.038, alpha0_deg=47.5))
+    assert set(notes) == {"d0", "alpha0_deg"}
+    assert "38 mm is outside 5–20 mm" in notes["d0"] and "47.5° is outside" in notes["alpha0_deg"]
+    notes = rm_mod.fit_notes(_fit("tondu", d0=0.0004, alpha0_deg=1.0, k=2.8))
+    assert "at the fit's bound" in notes["alpha0_deg"] and "0.4 mm" in notes["d0"]
+    assert rm_mod.fit_notes(_fit("chou", d0=0.0101, alpha0_deg=24.0)) == {}  # a DMSP-10's own
+    assert rm_mod.fit_notes(_fit("sarosi", a=1.0, b=2.0)) == {}
+    assert rm_mod.fit_notes(_fit("map")) == {}
+
+
+def test_fit_table_says_which_fits_are_not_physical(study):
+    """Regression: the table showed Chou at d0 = 38 mm, α0 = 47.5° and Tondu at α0's 1°
+    bound without a word.  Each such value carries a dagger and its row says why."""
+    page = rm_mod._fit_table(study, _table)
+    for f in study.fits:
+        notes = rm_mod.fit_notes(f)
+        row = re.search(rf'<tr><td data-label="law">{f.law}</td>(.*?)</tr>', page)[1]
+        assert row.count("†") == len(notes)
+        assert ("not physical" in row) == bool(notes)
+    chou = next(f for f in study.fits if f.law == "chou")
+    assert rm_mod.fit_notes(chou)  # Chou's law fits the measured map only with a fat muscle
+    assert "is a fitting constant, not the muscle" in page
 
 
 # --------------------------------------------------------------------------- figures

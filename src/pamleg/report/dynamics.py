@@ -165,7 +165,9 @@ def _run(leg: Leg, sim, a: float | None, b: float | None, th: float | None,  # n
     try:
         r = simulate_jump(leg, a, b, th, controller=controller, sim=sim)
     except (SimulationError, PlanError) as exc:
-        return Run(controller, a, b, th, None, str(exc))
+        # the report is about this leg: its name does not lead the reason
+        why = str(exc).removeprefix(f"{leg.source}: ")
+        return Run(controller, a, b, th, None, why)
     return Run(controller, a, b, th, r)
 
 
@@ -267,7 +269,7 @@ class Dynamics:
             self._how(f"θe = {ths}° at a = {a:.4g} m, "
                       f"b = {b:.4g} m ({CARRY_SCALE:g} × the [study] held ellipse, a scale "
                       "that carries the body)") + "  A small grid; the landing study "
-                      "(issue 10, item 4) sweeps θe, a/b and scale.")
+                      "(pamleg landing-study) sweeps θe, a/b and scale.")
 
     def perpendicular_evidence(self) -> JumpEvidence:
         """Section 6's "centroid-foot line perpendicular to the ground gives stable landing".

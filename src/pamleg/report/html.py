@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import base64
 import math
+import re
 from collections.abc import Sequence
 from html import escape
 
 import numpy as np
 
 from ..artifacts import Claim, FigureArtifact
+from ..leg import SHIPPED_LEGS
 from ..studies import CRITERIA
 from .claims import format_intervals, summary, verdict_counts, verdict_words
 from .compute import Computation
@@ -18,18 +20,19 @@ from .figures import COLUMN_WIDTH_IN, CSS_PX_PER_IN
 from .paper import PAPER
 from .real_muscle import real_muscle_html
 
-__all__ = ["dynamics_html", "findings", "render_html"]
+__all__ = ["dynamics_html", "findings", "leg_label", "render_html"]
 
 #: Width of the text column in CSS px: a figure as wide as the column is shown at
 #: its natural size (CSS_PX_PER_IN per inch), never scaled down on a wide screen.
 COLUMN_PX = round(COLUMN_WIDTH_IN * CSS_PX_PER_IN)
-#: Below this fraction of its natural size a figure scrolls sideways rather than
-#: shrinking further, so its smallest text (9 pt legends) stays about 10 CSS px.
-MIN_FIGURE_SCALE = 0.8
+
+#: Below this page width every table is stacked: each row a block, each cell a
+#: line led by its column's heading, so no table is wider than the page.
+STACK_BELOW_PX = 760
 
 _CSS = f"""
 body{{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;max-width:{COLUMN_PX}px;
-margin:2em auto;padding:0 1em;color:#222;line-height:1.45}}""" + """
+margin:2em auto;padding:0 1em;color:#222;line-height:1.45;overflow-wrap:break-word}}""" + """
 h1{font-size:1.5em}h2{font-size:1.25em;border-bottom:1px solid #ccc;padding-bottom:.2em;
 margin-top:2em}h3{font-size:1.05em}
 table{border-collapse:collapse;margin:.6em 0;font-size:.86em}
@@ -41,6 +44,13 @@ figure{margin:1.2em 0}figure img{max-width:100%;height:auto;border:1px solid #dd
 display:block;box-sizing:border-box}
 figcaption{font-size:.9em;color:#444}.small{font-size:.85em;color:#555}
 code{overflow-wrap:anywhere}
+""" + f"""@media (max-width:{STACK_BELOW_PX}px){{""" + """
+.wide table,.wide tbody,.wide tr,.wide td{display:block;width:auto}
+.wide thead{display:none}.wide tr{border:1px solid #ccc;margin:0 0 .5em}
+.wide td{border:0;border-top:1px solid #eee;overflow-wrap:anywhere}
+.wide td.num{text-align:left}
+.wide td[data-label]::before{content:attr(data-label) ": ";font-weight:600;color:#444}
+}
 """
 
 #: Criteria in the order of the interval table's columns.
@@ -53,14 +63,21 @@ _VERDICT_CLASS = {"agree": "yes", "disagree": "no", "cannot_check": "na",
                   "by_construction": "na"}
 
 
+def _label(heading: str) -> str:
+    """The ``data-label`` attribute that names a cell's column where the table is stacked."""
+    return f' data-label="{escape(heading)}"' if heading.strip() else ""
+
+
 def _table(header: Sequence[str], rows: Sequence[Sequence[str]], num: Sequence[bool] = ()
            ) -> str:
     head = "".join(f"<th>{escape(h)}</th>" for h in header)
+    labels = [_label(h) for h in header] + [""] * max(0, max(map(len, rows), default=0)
+                                                      - len(header))
     body = []
     for r in rows:
         cells = "".join(
-            f'<td class="num">{escape(v)}</td>' if (i < len(num) and num[i])
-            else f"<td>{escape(v)}</td>" for i, v in enumerate(r))
+            f'<td class="num"{labels[i]}>{escape(v)}</td>' if (i < len(num) and num[i])
+            else f"<td{labels[i]}>{escape(v)}</td>" for i, v in enumerate(r))
         body.append(f"<tr>{cells}</tr>")
     return _wide(f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>")
 
@@ -70,15 +87,19 @@ def _wide(inner: str) -> str:
     return f'<div class="wide">{inner}</div>'
 
 
+_CLAIMS_HEADER = ("where", "paper says", "pamleg computes", "agrees?", "how checked")
+
+
 def _claims_table(claims: Sequence[Claim]) -> str:
     rows = []
+    where, paper, computed, agrees, how = (_label(h) for h in _CLAIMS_HEADER)
     for cl in claims:
         cls, word = _VERDICT_CLASS[cl.verdict], verdict_words(cl)
-        rows.append(f"<tr><td>{escape(cl.topic)}</td><td>{escape(cl.paper)}</td>"
-                    f"<td>{escape(cl.computed)}</td><td class=\"{cls}\">{word}</td>"
-                    f"<td class=\"small\">{escape(cl.note)}</td></tr>")
-    head = "".join(f"<th>{h}</th>" for h in
-                   ("where", "paper says", "pamleg computes", "agrees?", "how checked"))
+        rows.append(f"<tr><td{where}>{escape(cl.topic)}</td><td{paper}>{escape(cl.paper)}</td>"
+                    f"<td{computed}>{escape(cl.computed)}</td>"
+                    f"<td class=\"{cls}\"{agrees}>{word}</td>"
+                    f"<td class=\"small\"{how}>{escape(cl.note)}</td></tr>")
+    head = "".join(f"<th>{h}</th>" for h in _CLAIMS_HEADER)
     return _wide(f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>")
 
 
@@ -180,6 +201,26 @@ def _run_cells(run) -> list[str]:  # noqa: ANN001 - dynamics.Run
             "yes" if run.stable else "no"]
 
 
+def _sentence(text: str) -> str:
+    """`text` as a sentence: capital first letter, one full stop."""
+    text = text.strip().rstrip(".")
+    return text[:1].upper() + text[1:] + "." if text else ""
+
+
+def _run_words(run) -> str:  # noqa: ANN001 - dynamics.Run
+    """A run's landing in sentences: what was measured, then why it is not stable."""
+    out = []
+    if run.result is not None:
+        ld = run.result.landing
+        settle = ("never settled" if ld["settle_time"] is None
+                  else f"settled at {ld['settle_time']:.3f} s")
+        out.append(f"Touchdown at {ld['touchdown_time']:.3f} s, peak {ld['peak_force']:.1f} N, "
+                   f"slip {1e3 * ld['slip']:.1f} mm, trunk contact "
+                   f"{'yes' if ld['trunk_contact'] else 'no'}; the trunk {settle}.")
+    out.append(_sentence("; ".join(run.reasons)) if run.reasons else "Stable.")
+    return "  ".join(out)
+
+
 def dynamics_html(dyn, figs: Sequence[str] = (),  # noqa: ANN001 - dynamics.Dynamics
                   note: str | None = None) -> str:
     """The section "Dynamics" of the report: simulated jumps, their tables and figures.
@@ -223,15 +264,8 @@ def dynamics_html(dyn, figs: Sequence[str] = (),  # noqa: ANN001 - dynamics.Dyna
     out.append(_table(("",) + head, rows, num=[False] + [True] * 9))
     items = []
     for r in dyn.jumps:
-        extra = ""
-        if r.result is not None:
-            ld = r.result.landing
-            settle = "never" if ld["settle_time"] is None else f"{ld['settle_time']:.3f} s"
-            extra = (f"touchdown {ld['touchdown_time']:.3f} s, peak {ld['peak_force']:.1f} N, "
-                     f"slip {1e3 * ld['slip']:.1f} mm, trunk contact "
-                     f"{'yes' if ld['trunk_contact'] else 'no'}, settled {settle}.  ")
-        items.append(f"<li><strong>{escape(r.controller)}</strong>: {escape(extra)}"
-                     f"{escape('; '.join(r.reasons))}</li>")
+        items.append(f"<li><strong>{escape(r.controller)}</strong>: "
+                     f"{escape(_run_words(r))}</li>")
     out.append(f"<ul>{''.join(items)}</ul>")
     out.append("<h3>Conclusion 2 (a/b = 4, θe = 90°) and the landing grid</h3>"
                "<p>Conclusion 2's ellipse at several scales of the [study] held a (1 is "
@@ -306,12 +340,29 @@ def _img(png: bytes) -> str:
 def _figure_img(art: FigureArtifact, png: bytes) -> str:
     """The figure's PNG at its natural size (CSS_PX_PER_IN per inch of figure).
 
-    Narrower pages shrink it down to MIN_FIGURE_SCALE, then it scrolls sideways.
+    A page narrower than the figure scales it down to the column (CSS
+    ``max-width: 100%``, height kept in proportion); it never scrolls sideways.
     """
     w_in, h_in = art.figure.get_size_inches()
     w, h = round(w_in * CSS_PX_PER_IN), round(h_in * CSS_PX_PER_IN)
-    return (f'<div class="wide"><img alt="{escape(art.title)}" width="{w}" height="{h}" '
-            f'style="min-width:{round(MIN_FIGURE_SCALE * w)}px" src="{_img(png)}"></div>')
+    return f'<img alt="{escape(art.title)}" width="{w}" height="{h}" src="{_img(png)}">'
+
+
+def leg_label(source: str) -> str:
+    """How the report names a leg: a shipped leg by its name, a file by its path.
+
+    Parameters
+    ----------
+    source : str
+        :attr:`pamleg.Leg.source`: a path, or ``'<NAME leg>'`` for a shipped leg.
+
+    Returns
+    -------
+    str
+        ``'reference (built-in)'`` for the shipped reference leg, else `source`.
+    """
+    m = re.fullmatch(r"<([\w-]+) leg>", source)
+    return f"{m[1]} (built-in)" if m and m[1] in SHIPPED_LEGS else source
 
 
 @with_errata_appendix
@@ -395,7 +446,7 @@ def render_html(c: Computation, claims: Sequence[Claim], artifacts: Sequence[Fig
         "<title>pamleg: reproduction of the bionic-leg joint stiffness paper</title>"
         f"<style>{_CSS}</style></head><body>"
         "<h1>Joint stiffness of a musculoskeletal bionic leg: reproduction</h1>"
-        f"<p>Leg: <code>{escape(c.leg.source)}</code>.  Everything below is computed by "
+        f"<p>Leg: <code>{escape(leg_label(c.leg.source))}</code>.  Everything below is computed by "
         "pamleg from the leg file; the only numbers typed in are the paper's, in the "
         f"“paper says” columns.  <strong>{escape(counts)}.</strong>  A claim the leg was made "
         "to agree with (calibrated to it, or its number copied into the leg file) is "

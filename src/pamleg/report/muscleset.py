@@ -27,6 +27,13 @@ def _figure(width: float, height: float):
     return Figure(figsize=(min(width, COLUMN_WIDTH_IN), height), layout="constrained")
 
 
+def _legend_below(fig, ax, ncols: int) -> None:  # noqa: ANN001
+    """The axes' legend under the figure: inside, it would sit on a curve or a p_max line."""
+    handles, labels = ax.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=min(ncols, len(labels)),
+               fontsize=9, frameon=False)
+
+
 def _prefix(label: str) -> str:
     return f"{label}_" if label else ""
 
@@ -65,7 +72,7 @@ def muscle_plan_figures(plan: PressurePlan, label: str = "") -> list[FigureArtif
     ax.set(xlabel="time t (s)", ylabel="planned pressure p (MPa)",
            title=f"{title}pressures for the full K_q" + (" and torque" if plan.with_torque
                                                         else ""))
-    ax.legend(loc="best", fontsize=9)
+    _legend_below(fig, ax, 3)
     out.append(FigureArtifact(
         f"{pre}plan_muscle_pressures", f"{title}planned muscle pressures over take-off",
         f"Pressures in 0..p_max that realise K_q = Jᵀ K_F J in all three entries "
@@ -87,7 +94,7 @@ def muscle_plan_figures(plan: PressurePlan, label: str = "") -> list[FigureArtif
         data += [plan.K_q_target[:, i, j], plan.K_q_realised[:, i, j]]
     ax.set(xlabel="time t (s)", ylabel="joint stiffness (N m/rad)",
            title=f"{title}requested and realised K_q")
-    ax.legend(loc="best", fontsize=8.5, ncol=2)
+    _legend_below(fig, ax, 3)
     out.append(FigureArtifact(
         f"{pre}plan_stiffness_entries", f"{title}requested and realised joint stiffness",
         "The three entries of the requested K_q = Jᵀ K_F J (thick) and of the K_q the "
@@ -106,7 +113,7 @@ def muscle_plan_figures(plan: PressurePlan, label: str = "") -> list[FigureArtif
                     label=f"{joint} realised")
         ax.set(xlabel="time t (s)", ylabel="joint torque (N m)",
                title=f"{title}torque needed and realised")
-        ax.legend(loc="best", fontsize=9)
+        _legend_below(fig, ax, 2)
         out.append(FigureArtifact(
             f"{pre}plan_torque", f"{title}torque needed and realised",
             "The torque the take-off needs, Jᵀ(−f) with the ground reaction f = m (a + g ŷ), "
@@ -146,7 +153,8 @@ def beyond_figures(comparisons) -> list[FigureArtifact]:  # noqa: ANN001
     ax.axhline(1e-9, color=style.COLORS["limit"], ls=":", lw=1, label="exact (1e-9)")
     ax.set(xlabel="time t (s)", ylabel="relative foot-stiffness error",
            title="Realised vs requested foot stiffness over take-off")
-    ax.legend(loc="best", fontsize=9)
+    # under the axes: the errors span the whole decade range, and the 1e-9 line its width
+    _legend_below(fig, ax, 2)
     out.append(FigureArtifact(
         "beyond_realised_error", "Requested vs realised ellipse over take-off, per leg",
         "Relative Frobenius error |K_F,real − K_F,req| / |K_F,req| of the foot stiffness the "
@@ -200,19 +208,28 @@ def beyond_figures(comparisons) -> list[FigureArtifact]:  # noqa: ANN001
                     ax.contourf(th, r.ratio, r.realisable.T.astype(float), levels=[0.5, 1.5],
                                 colors=[style.COLORS["realised"]], alpha=0.7)
                 ax.set(xlim=(0.0, 180.0), ylim=(float(r.ratio[0]), float(r.ratio[-1])))
-                ax.set_title(f"{c.name}, state {j + 1}: {r.fraction:.0%}", fontsize=9)
+                ax.set_title(f"state {j + 1}: {r.fraction:.0%} realisable", fontsize=9)
                 T, R = np.meshgrid(th, r.ratio, indexing="ij")
-                rows.append(np.column_stack([np.full(T.size, i), np.full(T.size, j + 1),
+                rows.append(np.column_stack([np.full(T.size, i + 1), np.full(T.size, j + 1),
                                              T.ravel(), R.ravel(), r.realisable.ravel()]))
-            axes[i, 0].set_ylabel("a / b")
+            axes[i, 0].set_ylabel(f"{c.name}\na / b")
         for ax in axes[-1]:
             ax.set_xlabel("θe (deg)")
+        from matplotlib.patches import Patch
+
+        fig.legend([Patch(facecolor=style.COLORS["realised"], alpha=0.7),
+                    Patch(facecolor="white", edgecolor=style.COLORS["limit"])],
+                   ["realisable: the muscles produce this ellipse's Jᵀ K_F J exactly",
+                    "not realisable"], loc="outside lower center", ncols=2, fontsize=9,
+                   frameon=False)
         out.append(FigureArtifact(
             "beyond_landing_realisable", "Realisable foot ellipses at the landing states",
             "Shaded: the ellipses of Eq. (20) at the held ellipse's √(ab) whose Jᵀ K_F J the "
             "muscles produce exactly over 0..p_max at each landing posture (a zonotope in "
-            "K11, K12, K22); rows: " + ", ".join(f"{i}: {c.name}"
-                                                 for i, c in enumerate(with_landing)) + ".",
+            "K11, K12, K22); white: not realisable.  One row of panels per leg (its name on "
+            "the left; the CSV's leg column numbers them from 1: " + ", ".join(
+                f"{i}: {c.name}" for i, c in enumerate(with_landing, start=1))
+            + "), one column per landing state.",
             fig, ("leg", "state", "theta_e (deg)", "a/b", "realisable"),
             np.concatenate(rows)))
     return out

@@ -1,4 +1,4 @@
-"""Figures and claims of the stiffness planner (issue 5) for the report (``report.planner``).
+"""Figures and claims of the stiffness planner for the report (``report.planner``).
 
 :func:`figures` and :func:`claims` are what ``pamleg reproduce`` calls;
 :func:`plan_figures` draws any :class:`~pamleg.plan.StiffnessPlan` (``pamleg
@@ -79,6 +79,12 @@ def _runs(mask: NDArray) -> list[tuple[int, int]]:
     return list(zip(edges[::2], edges[1::2] - 1, strict=True))
 
 
+def _isolated(y: NDArray) -> bool:
+    """True if some finite value of `y` has no finite neighbour (a line would not show it)."""
+    f = np.r_[False, np.isfinite(y), False]
+    return bool(np.any(f[1:-1] & ~f[:-2] & ~f[2:]))
+
+
 def _fig_pressures(plan: StiffnessPlan) -> FigureArtifact:
     t, p_max = plan.t, plan.leg.pam.p_max
     fig = _figure(7.0, 4.2)
@@ -92,11 +98,17 @@ def _fig_pressures(plan: StiffnessPlan) -> FigureArtifact:
         ok = getattr(plan, f"feasible_{joint}")
         color = style.COLORS[_COLS[joint]]
         ax.plot(t, np.where(ok, p, np.nan), color=color, lw=2, label=f"{joint}, feasible")
-        ax.plot(t, np.where(ok, np.nan, p), color=color, lw=1.2, ls="--",
-                label=f"{joint}, infeasible")
+        bad = np.where(ok, np.nan, p)
+        # a legend entry only for what is drawn: a joint feasible throughout has no dashes
+        ax.plot(t, bad, color=color, lw=1.2, ls="--", marker="." if _isolated(bad) else "",
+                ms=4, label=f"{joint}, infeasible" if np.any(np.isfinite(bad))
+                else "_nolegend_")
     ax.set(xlabel="time t (s)", ylabel="planned PAM pressure p (MPa)",
            title=f"Pressures for the planned joint stiffness ({plan.diagonal} diagonal)")
-    ax.legend(loc="best", fontsize=9)
+    # under the axes: inside, it would sit on the shaded 0..p_max band or on a curve
+    handles, labels = ax.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=min(3, len(labels)),
+               fontsize=9, frameon=False)
     s = plan.summary()
     return FigureArtifact(
         "plan_pressures", "Planned PAM pressures over the take-off",

@@ -18,6 +18,8 @@ import numpy as np
 
 from .. import style
 from ..artifacts import FigureArtifact
+from ..forcelaw.fit import DEFAULT_D0
+from ..model import ranges as R
 from ..studies.real_muscle import (
     SEARCH_STRIDE,
     TOLERANCE,
@@ -28,8 +30,15 @@ from ..studies.real_muscle import (
 from .figures import COLUMN_WIDTH_IN
 from .paper import PAPER
 
-__all__ = ["PAPER_COLOR", "real_muscle_figures", "real_muscle_html", "real_muscle_json",
-           "real_muscle_parts"]
+__all__ = ["ALPHA0_PHYSICAL_DEG", "D0_PHYSICAL", "PAPER_COLOR", "fit_notes",
+           "real_muscle_figures", "real_muscle_html", "real_muscle_json", "real_muscle_parts"]
+
+#: Inner diameters taken as physical for a DMSP-10 (10 mm nominal), m.
+D0_PHYSICAL = (0.5 * DEFAULT_D0, 2.0 * DEFAULT_D0)
+#: Braid angles taken as physical, deg (a braided muscle's is typically 20-30°).
+ALPHA0_PHYSICAL_DEG = (15.0, 40.0)
+#: The fit's bounds of the braid angle, deg (fit_law stops just below 54.7°).
+_ALPHA0_FIT_BOUNDS = (R.ALPHA0_DEG.lo, 54.69)
 
 #: Colour of the paper's published values in this section's figures.
 PAPER_COLOR = "black"
@@ -344,15 +353,80 @@ def _states(flags: np.ndarray) -> str:
     return ", ".join(str(i) for i in idx) if idx.size else "none"
 
 
+def _per_joint(knee: str, hip: str, say=lambda v: v) -> str:  # noqa: ANN001
+    """One phrase for both joints when they agree ('from 270 kPa at both joints')."""
+    if knee == hip:
+        return f"{say(knee)} at both joints"
+    return f"{say(knee)} (knee) and {say(hip)} (hip)"
+
+
+def _landing_states(flags: np.ndarray) -> str:
+    """Where a muscle pulls among the landing states: 'in every landing state', 'in states 4, 5'."""
+    flags = np.asarray(flags, bool)
+    if flags.all():
+        return "in every landing state"
+    if not flags.any():
+        return "in no landing state"
+    return f"in landing states {_states(flags)}"
+
+
+def _at(value: float, bound: float) -> bool:
+    return math.isclose(value, bound, rel_tol=1e-3)
+
+
+def fit_notes(fit) -> dict[str, str]:  # noqa: ANN001 - pamleg.studies.real_muscle.LawFit
+    """Why a fitted d0 or α0 is not the muscle's own: at the fit's bound or outside its range.
+
+    Parameters
+    ----------
+    fit : LawFit
+        One law fitted to the measured map.
+
+    Returns
+    -------
+    dict of str to str
+        By leg-file key (``'d0'``, ``'alpha0_deg'``), a few words; empty for a
+        physical fit and for laws without these parameters.
+    """
+    out = {}
+    d0, a0 = fit.params.get("d0"), fit.params.get("alpha0_deg")
+    if d0 is not None:
+        lo, hi = D0_PHYSICAL
+        if _at(d0, R.DIAMETER.lo) or _at(d0, R.DIAMETER.hi):
+            out["d0"] = f"d0 = {1e3 * d0:.3g} mm is at the fit's bound"
+        elif not lo <= d0 <= hi:
+            out["d0"] = (f"d0 = {1e3 * d0:.3g} mm is outside {1e3 * lo:g}–{1e3 * hi:g} mm "
+                         f"(a DMSP-10's is {1e3 * DEFAULT_D0:g} mm)")
+    if a0 is not None:
+        lo, hi = ALPHA0_PHYSICAL_DEG
+        if any(_at(a0, b) for b in _ALPHA0_FIT_BOUNDS):
+            out["alpha0_deg"] = f"α0 = {a0:.3g}° is at the fit's bound"
+        elif not lo <= a0 <= hi:
+            out["alpha0_deg"] = (f"α0 = {a0:.3g}° is outside {lo:g}–{hi:g}° (a braid's is "
+                                 "typically 20–30°)")
+    return out
+
+
 def _fit_table(rm: RealMuscle, table) -> str:  # noqa: ANN001 - html._table
     rows = []
     for f in rm.fits:
-        params = ", ".join(f"{k} = {v:.4g}" for k, v in f.params.items()) or "(the map itself)"
+        notes = fit_notes(f)
+        params = ", ".join(f"{k} = {v:.4g}" + (" †" if k in notes else "")
+                           for k, v in f.params.items()) or "(the map itself)"
+        note = ("not physical: " + "; ".join(notes.values()) + ".") if notes else "—"
         rows.append([f.law, params, f"{1e3 * f.rest_length:.1f}", f"{f.rms:.2f}",
-                     f"{f.max_error_pct:.2f}"])
-    return table(("law", "fitted parameters (leg-file keys, SI or _deg)", "rest length (mm)",
-                  "rms error (N)", "max error (% of the largest force)"), rows,
-                 num=[False, False, True, True, True])
+                     f"{f.max_error_pct:.2f}", note])
+    out = table(("law", "fitted parameters (leg-file keys, SI or _deg)", "rest length (mm)",
+                 "rms error (N)", "max error (% of the largest force)", "note"), rows,
+                num=[False, False, True, True, True, False])
+    if any(fit_notes(f) for f in rm.fits):
+        out += ("<p class=\"small\">† A fitted value at the fit's bound or outside the "
+                f"muscle's physical range (d0 {1e3 * D0_PHYSICAL[0]:g}–"
+                f"{1e3 * D0_PHYSICAL[1]:g} mm, α0 {ALPHA0_PHYSICAL_DEG[0]:g}–"
+                f"{ALPHA0_PHYSICAL_DEG[1]:g}°): the law matches the map only as a curve, and "
+                "that d0 or α0 is a fitting constant, not the muscle's diameter or braid "
+                "angle.</p>")
+    return out
 
 
 def _range_table(rm: RealMuscle, table) -> str:  # noqa: ANN001
@@ -562,11 +636,11 @@ def headline(rm: RealMuscle) -> list[str]:
         f"A geometry for the real muscle: with {words[0]}, and {words[1]}, the measured "
         f"muscle gives knee {_rng(new, 'knee')} and hip {_rng(new, 'hip')} N·m/rad "
         + ("(within " if within else "(not within ") + f"{100 * TOLERANCE:g} % of the paper's "
-        "maxima); the muscle then pulls at every posture from "
-        f"{_kpa(ns['knee']['threshold_pressure'])} / {_kpa(ns['hip']['threshold_pressure'])} "
-        "kPa (knee / hip) and at the landing pressures in states "
-        f"{_states(new.landing_tension['knee'])} (knee) and "
-        f"{_states(new.landing_tension['hip'])} (hip).")
+        "maxima).  The muscles then pull at every take-off posture "
+        + _per_joint(*(_kpa(ns[j]["threshold_pressure"]) for j in _JOINTS),
+                     lambda v: "never" if v == "never" else f"from {v} kPa")
+        + ", and at the [landing] pressures "
+        + _per_joint(*(_landing_states(new.landing_tension[j]) for j in _JOINTS)) + ".")
     return out
 
 

@@ -36,12 +36,37 @@ def _figure(width: float, height: float):
     return Figure(figsize=(width, height), layout="constrained")
 
 
+#: Font size of the legends and event labels, pt (12 CSS px at the figure's natural size).
+_SMALL_PT = 9.0
+#: Head room above the data for the event labels, as a fraction of the data's span.
+_HEADROOM = 0.16
+
+
+def _legend_below(fig, ax, ncols: int) -> None:  # noqa: ANN001
+    """The axes' legend under the figure, where it covers no data."""
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncols=ncols,
+               fontsize=_SMALL_PT, frameon=False)
+
+
 def _events(ax, r: JumpResult) -> None:  # noqa: ANN001
-    for t, label in ((r.achieved["liftoff_time"], "lift-off"),
-                     (r.landing["touchdown_time"], "touchdown")):
+    """Lift-off and touchdown: dotted lines, labelled in a band above the data.
+
+    The lift-off label ends at its line and the touchdown label starts at its
+    own, so the two never print over each other however short the flight; a
+    lift-off too close to the axes' left edge for its label puts the touchdown
+    label one line lower instead.
+    """
+    y0, y1 = ax.get_ylim()
+    ax.set_ylim(y0, y1 + _HEADROOM * (y1 - y0))
+    t_off, t_down = r.achieved["liftoff_time"], r.landing["touchdown_time"]
+    x0, x1 = ax.get_xlim()
+    room = (t_off - x0) / (x1 - x0) > 0.12
+    rows = (("lift-off ", "right", 0.99), (" touchdown", "left", 0.99)) if room else (
+        (" lift-off", "left", 0.99), (" touchdown", "left", 0.92))
+    for t, (label, ha, y) in zip((t_off, t_down), rows, strict=True):
         ax.axvline(t, color=style.COLORS["limit"], ls=":", lw=1.0)
-        ax.text(t, 1.0, f" {label}", transform=ax.get_xaxis_transform(), fontsize=7,
-                va="top", color=style.COLORS["limit"])
+        ax.text(t, y, label, transform=ax.get_xaxis_transform(), fontsize=_SMALL_PT,
+                va="top", ha=ha, color=style.COLORS["limit"])
 
 
 def _fig_joint_angles(r: JumpResult) -> FigureArtifact:
@@ -53,10 +78,11 @@ def _fig_joint_angles(r: JumpResult) -> FigureArtifact:
         ax.plot(mo.t, np.degrees(mo.q[:, j]), color=c, ls="--", lw=1.4,
                 label=f"{joint}, planned")
         ax.plot(tr.t, np.degrees(tr.q[:, j]), color=c, lw=1.8, label=f"{joint}, simulated")
-    _events(ax, r)
     ax.set(xlabel="time t (s)", ylabel="joint angle (deg)",
-           title=f"Joint angles, planned take-off vs simulated jump ({r.controller})")
-    ax.legend(loc="best", fontsize=7)
+           title=f"Joint angles, planned take-off vs simulated jump ({r.controller} "
+                 "controller)")
+    _legend_below(fig, ax, 4)
+    _events(ax, r)
     planned = np.full((tr.t.size, 2), np.nan)
     n = min(mo.t.size, tr.t.size)
     planned[:n] = mo.q[:n]
@@ -83,8 +109,8 @@ def _fig_centroid(r: JumpResult) -> FigureArtifact:
     ax.plot(tr.foot[:, 0], tr.foot[:, 1], color=style.COLORS["leg"], lw=1.0,
             label="simulated foot point")
     ax.set(xlabel="x (m)", ylabel="height z (m)", aspect="equal",
-           title="Centroid (hip) path")
-    ax.legend(loc="best", fontsize=7)
+           title=f"Centroid (hip) path, planned vs simulated ({r.controller} controller)")
+    _legend_below(fig, ax, 3)
     rows = max(path.shape[0], tr.t.size)
     data = np.full((rows, 6), np.nan)
     data[:path.shape[0], 0:2] = path
@@ -112,11 +138,12 @@ def _fig_grf(r: JumpResult) -> FigureArtifact:
     if np.isfinite(weight):
         ax.axhline(weight, color=style.COLORS["limit"], lw=0.8, ls="-.",
                    label=f"body weight {weight:.3g} N")
-    _events(ax, r)
     ax.set(xlabel="time t (s)", ylabel="ground reaction on the foot (N)",
-           title=f"Ground reaction (peak {r.landing['peak_force']:.3g} N = "
-                 f"{r.landing['peak_force_bw']:.2f} body weights after touchdown)")
-    ax.legend(loc="best", fontsize=7)
+           title=f"Ground reaction, {r.controller} controller: peak "
+                 f"{r.landing['peak_force']:.3g} N, {r.landing['peak_force_bw']:.2f} body "
+                 "weights")
+    _legend_below(fig, ax, 3)
+    _events(ax, r)
     return FigureArtifact(
         "sim_ground_reaction", "Ground reaction force",
         "Force of the floor on the foot (MuJoCo's contact force, world frame) over the "

@@ -68,7 +68,7 @@ class _Progress:
 
 
 def _plan_parts(leg: Leg) -> tuple[list[FigureArtifact], list[Claim], str | None]:
-    """Figures and claims of the stiffness planner (issue 5)."""
+    """Figures and claims of the stiffness planner."""
     try:
         figs = list(planner.figures(leg))
         cls = list(planner.claims(leg))
