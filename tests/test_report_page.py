@@ -119,6 +119,9 @@ def test_run_sentences_start_with_a_capital(report):
         for sentence in re.split(r"(?<=\.)\s{2}", html_lib.unescape(item)):
             assert sentence[:1].isupper() and sentence.endswith("."), item
     assert "settled never" not in report.read_text("utf-8")
+    for item in items:  # each thing said once
+        parts = [p.strip() for p in re.split(r"[.;]\s", html_lib.unescape(item)) if p.strip()]
+        assert not [p for p in parts if "never settled" in p][1:], item
 
 
 def test_readme_lists_every_shipped_leg(run_pamleg):

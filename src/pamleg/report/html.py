@@ -212,11 +212,12 @@ def _run_words(run) -> str:  # noqa: ANN001 - dynamics.Run
     out = []
     if run.result is not None:
         ld = run.result.landing
-        settle = ("never settled" if ld["settle_time"] is None
-                  else f"settled at {ld['settle_time']:.3f} s")
+        # a trunk that never settles is one of the reasons below: said once, there
+        settle = ("" if ld["settle_time"] is None
+                  else f", the trunk settled at {ld['settle_time']:.3f} s")
         out.append(f"Touchdown at {ld['touchdown_time']:.3f} s, peak {ld['peak_force']:.1f} N, "
-                   f"slip {1e3 * ld['slip']:.1f} mm, trunk contact "
-                   f"{'yes' if ld['trunk_contact'] else 'no'}; the trunk {settle}.")
+                   f"slip {1e3 * ld['slip']:.1f} mm, "
+                   f"{'trunk contact' if ld['trunk_contact'] else 'no trunk contact'}{settle}.")
     out.append(_sentence("; ".join(run.reasons)) if run.reasons else "Stable.")
     return "  ".join(out)
 
