@@ -458,6 +458,40 @@ def test_no_legend_covers_plotted_data(artifacts):
                 assert not hits, (name, [t.get_text() for t in leg.get_texts()][:2], hits)
 
 
+def _draws(line: Line2D) -> bool:
+    """Whether a line shows anything: two adjacent finite points, or a marker at one."""
+    xy = np.asarray(line.get_xydata(), float).reshape(-1, 2)
+    finite = np.all(np.isfinite(xy), axis=1)
+    marker = line.get_marker() not in (None, "None", "none", "", " ")
+    return bool(np.any(finite[1:] & finite[:-1]) or (marker and np.any(finite)))
+
+
+def _style(line: Line2D) -> tuple:
+    return (line.get_linestyle(), line.get_marker())
+
+
+def test_every_legend_entry_is_drawn(artifacts):
+    """Regression: plan_pressures had a legend entry "knee, infeasible" for a line of NaN.
+    Every labelled line or collection (what a legend lists) draws something; an empty
+    line is a legend's stand-in (grey for many colours) for lines of its style drawn."""
+    for name, art in artifacts.items():
+        drawn = {_style(line) for ax in art.figure.axes for line in ax.get_lines()
+                 if _draws(line)}
+        collections = any(len(c.get_paths()) for ax in art.figure.axes for c in ax.collections)
+        for ax in art.figure.axes:
+            for line in ax.get_lines():
+                if line.get_label().startswith("_"):
+                    continue
+                if len(line.get_xydata()):
+                    assert _draws(line), (name, line.get_label())
+                else:  # a stand-in for lines of its style, or for contours and markers
+                    assert _style(line) in drawn or collections, (name, line.get_label())
+            for c in ax.collections:
+                if not c.get_label().startswith("_"):
+                    assert len(c.get_paths()) or len(getattr(c, "get_offsets", list)()), \
+                        (name, c.get_label())
+
+
 def test_the_overlap_checks_see_what_they_should():
     """The geometry helpers above: a crossing segment, a gap, a contained fill."""
     box = Bbox([[1, 1], [2, 2]])
