@@ -83,7 +83,7 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]], num: Sequence[b
 
 
 def _wide(inner: str) -> str:
-    """A block that scrolls sideways when its content is wider than the page."""
+    """A table's box: stacked on a page narrower than STACK_BELOW_PX (see _CSS), so it fits."""
     return f'<div class="wide">{inner}</div>'
 
 
