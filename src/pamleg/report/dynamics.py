@@ -168,7 +168,9 @@ def _run(leg: Leg, sim, a: float | None, b: float | None, th: float | None,  # n
     try:
         r = simulate_jump(leg, a, b, th, controller=controller, sim=sim)
     except (SimulationError, PlanError) as exc:
-        return Run(controller, a, b, th, None, str(exc))
+        # the report is about this leg: its name does not lead the reason
+        why = str(exc).removeprefix(f"{leg.source}: ")
+        return Run(controller, a, b, th, None, why)
     return Run(controller, a, b, th, r)
 
 
@@ -271,7 +273,8 @@ class Dynamics:
             self._how(f"θe = {ths}° at a = {a:.4g} m, "
                       f"b = {b:.4g} m ({CARRY_SCALE:g} × the [study] held ellipse, a scale "
                       "that carries the body)") + f"  Near 90°: within {NEAR_90_DEG:g}°, "
-            "impedance runs.  A small grid; `pamleg landing-study` sweeps θe, a/b and scale.",
+            "impedance runs.  A small grid; the landing study (pamleg landing-study) sweeps "
+            "θe, a/b and scale.",
             with_cause=(sum(near), len(near)), without_cause=(sum(far), len(far)))
 
     def perpendicular_evidence(self) -> JumpEvidence:
