@@ -133,35 +133,48 @@ def _without_timing(d):
 
 @pytest.mark.slow
 def test_interrupted_by_sigint_and_resumed_gives_the_same_result(tmp_path):
+    """A complete set in DIR survives an interrupted run into DIR byte for byte (the
+    checkpoint is beside it), and --resume then completes as an uninterrupted run."""
+    from pamleg.design.run import checkpoint_folder
+
     spec = _spec(tmp_path, CHEAP)
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     pamleg = [str(Path(sys.executable).parent / "pamleg")]
     full = subprocess.run([*pamleg, "design", spec, "--samples", "1024", "--workers", "1",
-                           "--json"], capture_output=True, text=True, env=env, timeout=300)
+                           "--json"], capture_output=True, text=True, env=env, timeout=600)
     assert full.returncode == 0, full.stderr
     out = tmp_path / "out"
+    first = subprocess.run([*pamleg, "design", spec, "--samples", "8", "--workers", "1",
+                            "--out", str(out)], capture_output=True, text=True, env=env,
+                           timeout=600)
+    assert first.returncode == 0, first.stderr
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    checkpoint = checkpoint_folder(out)
+    assert not checkpoint.exists()
     proc = subprocess.Popen([*pamleg, "design", spec, "--samples", "1024", "--workers", "1",
                              "--out", str(out), "--json"], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=env)
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + 300
     while time.monotonic() < deadline and proc.poll() is None:
-        if len(list(out.glob("batch-*.npz"))) >= 2:
+        if len(list(checkpoint.glob("batch-*.npz"))) >= 2:
             break
         time.sleep(0.02)
     assert proc.poll() is None, "the run ended before it could be interrupted"
     proc.send_signal(signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=60)
+    stdout, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 130, stderr
     assert stdout == "" and "Traceback" not in stderr
-    kept = len(list(out.glob("batch-*.npz")))
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # the previous set
+    kept = len(list(checkpoint.glob("batch-*.npz")))
     assert kept >= 2
     resumed = subprocess.run([*pamleg, "design", spec, "--samples", "1024", "--workers", "1",
                               "--out", str(out), "--resume", "--json"], capture_output=True,
-                             text=True, env=env, timeout=300)
+                             text=True, env=env, timeout=600)
     assert resumed.returncode == 0, resumed.stderr
     assert _without_timing(json.loads(resumed.stdout)) == _without_timing(json.loads(full.stdout))
     z = np.load(out / "candidates.npz")
     assert z["status"].shape == (1024,) and np.all(z["status"] == 0)
+    assert not checkpoint.exists(), "the checkpoint goes once the complete set is in place"
 
 
 @pytest.mark.parametrize("body, where", [

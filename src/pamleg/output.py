@@ -44,12 +44,16 @@ import numpy as np
 
 from .artifacts import FigureArtifact
 from .errors import PamlegError
+from .io.userfile import UserFileError, read_user_bytes
 
 __all__ = ["MANIFEST", "OutputError", "add_output_file", "check_output_dir", "csv_bytes",
            "output_files", "render_artifact", "write_output"]
 
 #: The manifest pamleg writes in every output folder: what it wrote, when, with what.
 MANIFEST = ".pamleg-manifest.json"
+
+#: The largest manifest read, bytes (a design run's checkpoint lists every batch).
+MANIFEST_BYTES = 64 << 20
 
 #: Seconds to sleep after each file of the write phase, for the interruption test only
 #: (``tests/test_output_atomic.py``); unset or empty: no pause.
@@ -127,9 +131,10 @@ def _recover(target: Path) -> None:
 
 
 def _read_manifest(folder: Path) -> dict | None:
-    try:
-        data = json.loads((folder / MANIFEST).read_text("utf-8"))
-    except (OSError, ValueError):
+    try:  # a FIFO or a device named as the manifest is refused, never read
+        data = json.loads(read_user_bytes(folder / MANIFEST, what="a manifest",
+                                          limit=MANIFEST_BYTES))
+    except (UserFileError, ValueError, RecursionError):
         return None
     if not isinstance(data, dict) or not isinstance(data.get("files"), dict):
         return None

@@ -1,5 +1,6 @@
 """Running a design search (pamleg.design.run): the same result on any number of workers,
-a killed worker, an interrupted and resumed run, a candidate whose evaluation raises."""
+a killed worker, an interrupted and resumed run, a candidate whose evaluation raises, and
+the checkpoint beside the output folder."""
 
 from __future__ import annotations
 
@@ -13,8 +14,9 @@ import pytest
 import pamleg.design.evaluate as ev
 import pamleg.design.run as run_mod
 from pamleg.design.result import CandidateStatus
-from pamleg.design.run import RunError, run_design
+from pamleg.design.run import RUN_FILE, RunError, RunFolder, checkpoint_folder, run_design
 from pamleg.io.designspec import spec_from_dict
+from pamleg.output import output_files
 
 distributed = pytest.importorskip("distributed")
 
@@ -104,8 +106,9 @@ def test_an_interrupted_run_resumes_to_the_same_result(spec, reference, tmp_path
 
     with pytest.raises(KeyboardInterrupt):
         run_design(spec, N, 5, inline=True, batch_seconds=1e-9, folder=out, progress=interrupt)
-    written = sorted(f.name for f in out.glob("batch-*.npz"))
-    assert written, "finished batches are written as they finish"
+    written = sorted(f.name for f in checkpoint_folder(out).glob("batch-*.npz"))
+    assert written, "finished batches are written as they finish, beside the output folder"
+    assert not out.exists(), "the output folder is written only with the complete set"
     done_before = calls[-1]
     first = []
     resumed = run_design(spec, N, 5, inline=True, batch_seconds=1e-9, folder=out, resume=True,
@@ -115,6 +118,81 @@ def test_an_interrupted_run_resumes_to_the_same_result(spec, reference, tmp_path
     # a resumed run of other settings is refused
     with pytest.raises(RunError, match="another spec"):
         run_design(spec, N, 6, inline=True, folder=out, resume=True)
+
+
+def _interrupted(spec, out, batches=3):
+    """A run into `out` interrupted (Ctrl-C) right after its first `batches` batches."""
+    add = RunFolder.add
+    written = []
+
+    def add_then_interrupt(self, outcome):
+        add(self, outcome)
+        written.append(outcome)
+        if len(written) >= batches:
+            raise KeyboardInterrupt
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(RunFolder, "add", add_then_interrupt)
+        with pytest.raises(KeyboardInterrupt):
+            run_design(spec, N, 5, inline=True, batch_seconds=1e-9, folder=out)
+    return sum(o.stop - o.start for o in written)
+
+
+def test_an_output_folder_of_an_older_layout_resumes(spec, reference, tmp_path):
+    """A run interrupted by a pamleg that checkpointed inside the output folder resumes:
+    its batches are carried into the checkpoint beside it, the folder is left as it was."""
+    out = tmp_path / "run"
+    kept = _interrupted(spec, out)
+    assert 0 < kept < N
+    checkpoint_folder(out).rename(out)  # the older layout: the batches inside the folder
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    done = []
+    resumed = run_design(spec, N, 5, inline=True, batch_seconds=1e-9, folder=out, resume=True,
+                         progress=lambda p: done.append(p.done))
+    _same(resumed, reference)
+    assert done[0] == kept  # nothing written there is computed again
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    carried = set(output_files(checkpoint_folder(out)))
+    assert {n for n in before if n.startswith("batch-")} <= carried
+
+
+@pytest.mark.parametrize(("identity", "fragment"), [
+    ("null", "holds null, so it is not a design run's identity"),
+    ('"x"', 'holds "x", so it is not'),
+    ("[1, 2]", "holds [1, 2], so it is not"),
+    ('{"fingerprint": 3, "written_by": "pamleg design"}', 'has no "fingerprint" string'),
+    ('{"fingerprint": "ab"}', 'has no "written_by": "pamleg design"'),
+    ("{", "not JSON"),
+    ("[" * 30_000, "not JSON"),  # nested beyond the JSON parser's depth
+    (" " * 100_000, "a design run's identity is at most 65536 bytes"),
+])
+def test_an_identity_file_that_is_not_a_run_s_is_refused_in_one_line(spec, tmp_path, identity,
+                                                                   fragment):
+    out = tmp_path / "run"
+    _interrupted(spec, out)
+    path = checkpoint_folder(out) / RUN_FILE
+    path.write_bytes(identity.encode())
+    with pytest.raises(RunError) as info:
+        run_design(spec, N, 5, inline=True, folder=out, resume=True)
+    msg = str(info.value)
+    assert msg.startswith(f"{path}: --resume: ") and fragment in msg and "\n" not in msg, msg
+
+
+def test_a_finished_set_is_kept_until_the_next_complete_set_replaces_it(spec, reference,
+                                                                        tmp_path):
+    out = tmp_path / "run"
+    first = run_design(spec, N, 5, inline=True, batch_seconds=1e-9, folder=out)
+    store = RunFolder(out, run_mod.run_fingerprint(spec, N, 5))
+    store.write_final({**store.final_files(run_mod.all_candidates(first)), "x.txt": b"1"})
+    assert not checkpoint_folder(out).exists(), "the checkpoint goes with the complete set"
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    kept = _interrupted(spec, out)  # a new run (not resumed) into the same folder
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    done = []
+    resumed = run_design(spec, N, 5, inline=True, batch_seconds=1e-9, folder=out, resume=True,
+                         progress=lambda p: done.append(p.done))
+    _same(resumed, reference)
+    assert done[0] == kept  # resumed from the checkpoint, not from the finished set
 
 
 def test_a_candidate_whose_evaluation_raises_is_marked_failed(spec, reference, monkeypatch):

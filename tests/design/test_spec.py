@@ -1,6 +1,8 @@
-"""Design specs (issue 12, first step): reading, the path syntax, Sobol samples, candidates."""
+"""Design specs: reading, the path syntax, Sobol samples, candidates."""
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 import pytest
@@ -95,6 +97,11 @@ BAD = [
     ("not a number", '"muscle.bi.origin.body" = [0, 1]', "is not a number"),
     ("bad bound", '"segments.l1" = ["a", 0.3]', "range bounds must be finite numbers"),
     ("bad path", '"segments" = [0.2, 0.3]', "a path is TABLE.KEY"),
+    # a width beyond the largest float: refused here, not an overflow when sampling
+    ("width overflows", '"segments.l1" = [-1e308, 1.7e308]',
+     '[vary] "segments.l1": the range [-1e+308, 1.7e+308] of segments.l1 is too wide'),
+    ("vector width overflows", '"muscle.bi.origin.at" = [[0.0, -1.7e308], [0.1, 1.7e308]]',
+     "of muscle.bi.origin.at[1] is too wide"),
 ]
 
 
@@ -109,8 +116,10 @@ def test_bad_vary_is_one_line(tmp_path, case, line, fragment):
         text = text.replace('"segments.l1" = [0.22, 0.28]', line)
     path = tmp_path / "spec.toml"
     path.write_text(text)
-    with pytest.raises(SpecError) as info:
-        load_spec(path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # refused in words, never by a numpy warning
+        with pytest.raises(SpecError) as info:
+            load_spec(path)
     msg = str(info.value)
     assert "\n" not in msg and msg.startswith(f"{path}: ") and fragment in msg, msg
 
@@ -136,8 +145,28 @@ def test_bad_constraints_objectives_base(tmp_path, doc_edit, fragment):
 def test_spec_file_errors(tmp_path):
     with pytest.raises(SpecError, match="no such file"):
         load_spec(tmp_path / "missing.toml")
-    with pytest.raises(SpecError, match="not a file"):
+    with pytest.raises(SpecError, match="a directory"):
         load_spec(tmp_path)
     (tmp_path / "bad.toml").write_text("base = \n")
     with pytest.raises(SpecError, match="not valid TOML"):
         load_spec(tmp_path / "bad.toml")
+
+
+@pytest.mark.parametrize(("make", "fragment"), [
+    (lambda p: p.mkdir(), "a directory (a leg file must be a regular file)"),
+    (lambda p: p.write_bytes(b"\xff" + pamleg.reference_leg_text().encode()), "not UTF-8"),
+    (lambda p: p.write_bytes(b"#" * ((1 << 20) + 1)), "a leg file is at most 1048576 bytes"),
+    (lambda p: p.symlink_to(p.name), "cannot read the leg file"),  # a loop
+    (lambda p: p.write_text("x = " + "[" * 5000 + "]" * 5000), "nests arrays"),
+], ids=["directory", "not-utf8", "too-large", "symlink-loop", "deep-nesting"])
+def test_the_base_leg_file_is_read_as_any_leg_file(tmp_path, make, fragment):
+    """The base leg path gets the leg reader's rules: one line naming the spec and ``base``."""
+    make(tmp_path / "odd.toml")
+    (tmp_path / "s.toml").write_text('base = "odd.toml"\n[vary]\n"knee.t2" = [0.03, 0.05]\n'
+                                     '[objectives]\npeak_pressure = "min"\n')
+    with pytest.raises(SpecError) as info:
+        load_spec(tmp_path / "s.toml")
+    msg = str(info.value)
+    assert msg.startswith(f"{tmp_path / 's.toml'}: base: cannot read the leg file 'odd.toml'"
+                          ) or msg.startswith(f"{tmp_path / 's.toml'}: base: the leg file"), msg
+    assert fragment in msg and "\n" not in msg, msg

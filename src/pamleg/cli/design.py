@@ -35,7 +35,7 @@ from ..design.run import Progress, RunFolder, all_candidates, run_design, run_fi
 from ..errors import PamlegError
 from ..io.designspec import load_spec
 from ..model.design import DesignSpec
-from ..output import OutputError, check_output_dir, render_artifact, write_output
+from ..output import OutputError, check_output_dir, render_artifact
 from ..report.design import best_leg_figure, front_figure, parallel_figure
 from ..takeoff import plan_takeoff
 from ._common import CommandTable, emit_json, say, to_jsonable
@@ -202,11 +202,10 @@ def _cmd_design(args: argparse.Namespace) -> int:
     spec = load_spec(args.spec)
     if args.out is not None:
         RunFolder.clean_stale(args.out)
-        if not args.resume:
-            try:
-                check_output_dir(args.out)
-            except OutputError as exc:
-                raise PamlegError(f"--out: {exc}") from None
+        try:  # a resumed run writes the folder too: checked before any work
+            check_output_dir(args.out)
+        except OutputError as exc:
+            raise PamlegError(f"--out: {exc}") from None
     bar = _Bar()
     try:
         result = run_design(spec, args.samples, args.seed, scheduler=args.scheduler,
@@ -249,7 +248,7 @@ def _write(folder: str, spec: DesignSpec, result: DesignResult, out: dict[str, A
     for art in arts:
         files.update(render_artifact(art))
     try:
-        write_output(folder, files, command="design", leg=spec.base)
+        store.write_final(files, leg=spec.base)  # then the checkpoint beside it goes
     except OutputError as exc:
         raise PamlegError(f"--out: {exc}") from None
 

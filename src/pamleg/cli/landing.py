@@ -144,7 +144,9 @@ def _cmd_landing_study(args: argparse.Namespace) -> int:
                         f"--controllers is {n} trials, more than {R.MAX_LANDING_TRIALS}")
     text = None
     if args.leg is not None and not (not Path(args.leg).exists() and args.leg in SHIPPED_LEGS):
-        text = Path(args.leg).read_text(encoding="utf-8")
+        from ..io.userfile import read_user_text  # the leg reader's rules, for its text
+
+        text = read_user_text(args.leg, what="a leg file", limit=R.LEG_FILE_BYTES)
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     study = landing_study(leg, grid, workers=min(workers, n), leg_text=text)
     body = _json(study)  # strict: refused before anything is printed or written

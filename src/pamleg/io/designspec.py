@@ -18,6 +18,7 @@ Every error is one line naming the spec file, the table and the key.
 from __future__ import annotations
 
 import math
+import sys
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
@@ -33,9 +34,11 @@ from ..model.design import (
     Variable,
 )
 from ..model.leg import Leg
+from ..model.ranges import LEG_FILE_BYTES
 from .legfile import _DATA_DIR, SHIPPED_LEGS, leg_from_dict, shipped_leg_text
+from .userfile import UserFileError, read_user_text
 
-__all__ = ["SpecError", "load_spec", "spec_from_dict"]
+__all__ = ["SPEC_FILE_BYTES", "SpecError", "load_spec", "spec_from_dict"]
 
 _TOP = ("base", "vary", "constraints", "objectives", "plan", "landing", "rest_lengths")
 _REST_LENGTHS = ("given", "longest")
@@ -43,7 +46,8 @@ _PLAN_KEYS = ("a", "b", "theta_e_deg", "loaded", "torque_weight")
 _LANDING_KEYS = ("theta_e_deg", "ratios", "scale_factors", "hip_offsets_deg")
 _MAX_TRIALS = 64
 _MAX_VARIABLES = 64
-_MAX_BYTES = 1 << 20
+#: The largest design spec read, bytes.
+SPEC_FILE_BYTES = 1 << 20
 
 
 class SpecError(PamlegError):
@@ -123,6 +127,10 @@ def _variables(source: str, key: str, rng: Any, data: Mapping[str, Any]) -> list
         if not a < b:
             raise _fail(source, where, f"empty range [{a:g}, {b:g}] for {name} (min must be "
                         "below max; to fix a value, set it in the base leg)")
+        if not math.isfinite(float(b) - float(a)):
+            raise _fail(source, where, f"the range [{a:g}, {b:g}] of {name} is too wide: its "
+                        f"width max - min is beyond the largest float ({sys.float_info.max:.4g})"
+                        "; narrow it")
         out.append(Variable(name, key, location, float(a), float(b)))
     return out
 
@@ -300,16 +308,19 @@ def spec_from_dict(doc: Mapping[str, Any], source: str = "<spec>",
         if not path.is_absolute() and base_dir is not None:
             path = Path(base_dir) / path
         try:
-            text = path.read_text("utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
+            text = read_user_text(path, what="a leg file", limit=LEG_FILE_BYTES)
+        except UserFileError as exc:
             raise _fail(source, "base", f"cannot read the leg file {base!r}: "
-                        f"{getattr(exc, 'strerror', None) or exc}") from None
+                        f"{exc.reason.removeprefix('cannot read: ')}") from None
         leg_dir = path.parent
     try:
         data = tomllib.loads(text.removeprefix("\ufeff"))
     except tomllib.TOMLDecodeError as exc:
         raise _fail(source, "base", "the leg file is not valid TOML: "
                     f"{' '.join(str(exc).split())}") from None
+    except RecursionError:
+        raise _fail(source, "base", "the leg file nests arrays or inline tables too deeply "
+                    "for the TOML parser") from None
     for name in ("vary", "constraints", "objectives"):
         if name in doc and not isinstance(doc[name], dict):
             raise _fail(source, f"[{name}]", "must be a table")
@@ -367,18 +378,11 @@ def load_spec(path: str | Path) -> DesignSpec:
     """
     path = Path(path)
     try:
-        if not path.is_file():
-            raise SpecError(f"{path}: {'no such file' if not path.exists() else 'not a file'}")
-        with path.open("rb") as f:
-            text = f.read(_MAX_BYTES + 1)
-    except OSError as exc:
-        raise SpecError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    if len(text) > _MAX_BYTES:
-        raise SpecError(f"{path}: a design spec is at most 1 MiB")
+        text = read_user_text(path, what="a design spec", limit=SPEC_FILE_BYTES)
+    except UserFileError as exc:
+        raise SpecError(str(exc)) from None
     try:
-        doc = tomllib.loads(text.decode("utf-8-sig"))
-    except UnicodeDecodeError:
-        raise SpecError(f"{path}: not UTF-8 text") from None
+        doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"{path}: not valid TOML: {' '.join(str(exc).split())}") from None
     except RecursionError:

@@ -10,8 +10,6 @@ Each error names the file, the line and the column.
 from __future__ import annotations
 
 import math
-import os
-import stat
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +17,7 @@ import numpy as np
 from ..errors import ForceDataError
 from ..model import ForceData, ForceMap
 from ..model import ranges as R
+from .userfile import UserFileError, read_user_text
 
 __all__ = ["FORCE_COLUMNS", "MAX_FORCE_ROWS", "force_map_from_data", "read_force_data"]
 
@@ -32,27 +31,10 @@ _FORCE = R.Range(0.0, 1e7, "N")
 
 
 def _read_text(path: Path) -> str:
-    src = str(path)
     try:
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-    except FileNotFoundError:
-        raise ForceDataError(f"{src}: no such file") from None
-    except OSError as exc:
-        raise ForceDataError(f"{src}: cannot read: {exc.strerror or exc}") from None
-    try:
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            raise ForceDataError(f"{src}: not a regular file")
-        data = os.read(fd, _MAX_BYTES + 1)
-    except OSError as exc:
-        raise ForceDataError(f"{src}: cannot read: {exc.strerror or exc}") from None
-    finally:
-        os.close(fd)
-    if len(data) > _MAX_BYTES:
-        raise ForceDataError(f"{src}: larger than {_MAX_BYTES >> 20} MiB")
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise ForceDataError(f"{src}: not UTF-8 text") from None
+        return read_user_text(path, what="a force map", limit=_MAX_BYTES)
+    except UserFileError as exc:
+        raise ForceDataError(str(exc)) from None
 
 
 def read_force_data(path: str | Path) -> ForceData:

@@ -7,8 +7,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
-import stat
 import tomllib
 from collections.abc import Callable, Mapping
 from functools import cache
@@ -47,6 +45,7 @@ from .muscles import (
     read_springs,
 )
 from .tables import Table
+from .userfile import UserFileError, read_user_text
 
 _rad = math.radians
 
@@ -452,41 +451,12 @@ def load_leg(path: str | Path) -> Leg:
 
 
 def _read_leg_text(path: Path) -> str:
-    """The text of a leg file: a regular file of at most ``LEG_FILE_BYTES``, UTF-8.
-
-    Checked with ``os.stat`` before opening (a FIFO, a device such as
-    ``/dev/zero`` or a directory is refused, never read), opened non-blocking
-    and read with a bounded read, so no leg file can hang or exhaust memory.
-    """
+    """The text of a leg file: :func:`pamleg.io.userfile.read_user_text`, at most
+    ``LEG_FILE_BYTES``; its refusals as a :class:`LegError` naming the file."""
     try:
-        info = os.stat(path)
-    except FileNotFoundError:
-        raise LegError(str(path), None, None, "no such file") from None
-    except OSError as exc:
-        raise LegError(str(path), None, None, f"cannot read: {exc.strerror or exc}") from None
-    if not stat.S_ISREG(info.st_mode):
-        kind = "a directory" if stat.S_ISDIR(info.st_mode) else "not a regular file"
-        raise LegError(str(path), None, None, f"cannot read: {kind} (a leg file must be a "
-                       "regular file)")
-    if info.st_size > R.LEG_FILE_BYTES:
-        raise LegError(str(path), None, None, f"file is {info.st_size} bytes; a leg file is "
-                       f"at most {R.LEG_FILE_BYTES} bytes (1 MiB)")
-    try:
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-        with os.fdopen(fd, "rb") as f:
-            if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):  # replaced since the stat
-                raise LegError(str(path), None, None, "cannot read: not a regular file")
-            data = f.read(R.LEG_FILE_BYTES + 1)
-    except OSError as exc:
-        raise LegError(str(path), None, None, f"cannot read: {exc.strerror or exc}") from None
-    if len(data) > R.LEG_FILE_BYTES:
-        raise LegError(str(path), None, None, f"a leg file is at most {R.LEG_FILE_BYTES} bytes "
-                       "(1 MiB)")
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise LegError(str(path), None, None, f"cannot read: not UTF-8 text ({exc.reason} at "
-                       f"byte {exc.start})") from None
+        return read_user_text(path, what="a leg file", limit=R.LEG_FILE_BYTES)
+    except UserFileError as exc:
+        raise LegError(exc.path, None, None, exc.reason) from None
 
 
 def _parse(text: str, source: str, base_dir: Path | None = None) -> Leg:

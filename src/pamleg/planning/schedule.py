@@ -10,13 +10,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import PlanError
+from ..io.userfile import UserFileError, read_user_text
 from ..leg import StiffnessSchedule
-from ..model.ranges import ANGLE_DEG, SEMI_AXIS
+from ..model.ranges import ANGLE_DEG, MAX_SCHEDULE_POINTS, SEMI_AXIS
 
-__all__ = ["SCHEDULE_COLUMNS", "load_schedule_csv", "schedule_on_samples", "takeoff_ellipse"]
+__all__ = ["SCHEDULE_COLUMNS", "SCHEDULE_FILE_BYTES", "load_schedule_csv", "schedule_on_samples",
+           "takeoff_ellipse"]
 
 #: Columns of a schedule CSV, in any order (:func:`load_schedule_csv`).
 SCHEDULE_COLUMNS = ("t", "a", "b", "theta_e_deg")
+#: The largest schedule CSV read, bytes (room for every row of the largest schedule).
+SCHEDULE_FILE_BYTES = 1 << 20
 
 
 def schedule_on_samples(schedule: StiffnessSchedule, t: ArrayLike, duration: float
@@ -64,6 +68,9 @@ def load_schedule_csv(path: str | Path) -> StiffnessSchedule:
     other.  One row per time, times strictly increasing and not negative,
     semi-axes and angles inside :data:`pamleg.model.ranges.SEMI_AXIS` and
     :data:`pamleg.model.ranges.ANGLE_DEG`, all values finite.  Blank lines are skipped.
+    The file is read as every user file is (:func:`pamleg.io.userfile.read_user_text`):
+    a regular UTF-8 file of at most :data:`SCHEDULE_FILE_BYTES`, with at most
+    :data:`pamleg.model.ranges.MAX_SCHEDULE_POINTS` rows.
 
     Parameters
     ----------
@@ -81,12 +88,13 @@ def load_schedule_csv(path: str | Path) -> StiffnessSchedule:
     path = Path(path)
     src = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise PlanError(f"{src}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise PlanError(f"{src}: cannot read: {exc}") from None
-    rows = [r for r in csv.reader(text.splitlines()) if any(c.strip() for c in r)]
+        text = read_user_text(path, what="a schedule CSV", limit=SCHEDULE_FILE_BYTES)
+    except UserFileError as exc:
+        raise PlanError(str(exc)) from None
+    try:
+        rows = [r for r in csv.reader(text.splitlines()) if any(c.strip() for c in r)]
+    except csv.Error as exc:  # e.g. a NUL character, or a field over the csv module's limit
+        raise PlanError(f"{src}: not a CSV file: {exc}") from None
     if not rows:
         raise PlanError(f"{src}: empty file (need a header {', '.join(SCHEDULE_COLUMNS)})")
     header = [h.strip() for h in rows[0]]
@@ -99,6 +107,9 @@ def load_schedule_csv(path: str | Path) -> StiffnessSchedule:
         raise PlanError(f"{src}: {what} (need exactly {', '.join(SCHEDULE_COLUMNS)})")
     if len(rows) < 2:
         raise PlanError(f"{src}: no data rows")
+    if len(rows) - 1 > MAX_SCHEDULE_POINTS:
+        raise PlanError(f"{src}: {len(rows) - 1} data rows; a schedule has at most "
+                        f"{MAX_SCHEDULE_POINTS}")
     cols: dict[str, list[float]] = {c: [] for c in SCHEDULE_COLUMNS}
     for i, row in enumerate(rows[1:], start=1):
         if len(row) != len(header):
