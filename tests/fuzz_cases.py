@@ -23,9 +23,11 @@ import fnmatch
 import io
 import json
 import math
+import os
 import re
 import resource
 import signal
+import socket
 import time
 import tomllib
 import traceback
@@ -112,7 +114,7 @@ def toml_dumps(data: Mapping[str, Any]) -> str:
 
 # --------------------------------------------------------------------- leg files
 
-#: Extreme magnitudes of issue 9 (floats and TOML integers).
+#: Extreme magnitudes (floats and TOML integers).
 EXTREME_VALUES: tuple[Any, ...] = (
     0.0, -0.0, -1.0, 1e-300, -1e-300, 5e-324, 1e300, -1e300, 1e308, -1e308,
     math.nan, math.inf, -math.inf, 0, -1, 1, 2, 2**63 - 1, -(2**63), 10**30, 10**400,
@@ -570,13 +572,13 @@ COMMANDS: dict[str, Command] = {
     "landing-study": Command(_f_landing_study, nulls=(
         "trials[].landing.*", "trials[].steps", "trials[].realised", "trials[].realised.*",
         "answers.*", "scales[].factor"), outputs=True, weight=0, seconds=60.0),
-    # issue 11: a force-data CSV instead of a leg; no null in its contract
+    # a force-data CSV instead of a leg; no null in its contract
     "fit-pam": Command(_f_fit_pam, leg=False, outputs=True),
-    # issue 12: a design spec instead of a leg; weight 0 (its own test), few small samples;
+    # a design spec instead of a leg; weight 0 (its own test), few small samples;
     # JSON nulls: no front member (best), an objective the base leg cannot reach (base)
     "design": Command(_f_design, leg=False, nulls=("best", "base.objectives.*", "base.reason"),
                       outputs=True, weight=0, seconds=30.0),
-    # issue 13: a server that serves until interrupted, so never run in-process here
+    # a server that serves until interrupted, so never run in-process here
     # (weight 0, no flags drawn); its API runs the JSON functions of the commands above,
     # whose flags are fuzzed through them, and tests/server/test_api.py checks each answer
     # equals the command's --json and each refusal its one line.
@@ -621,6 +623,179 @@ def argvs(draw: st.DrawFn, command: str, leg: LegCase, tmp: Path, *, typical: bo
     if cmd.json and draw(st.integers(0, 3)):
         argv.append("--json")
     return argv
+
+
+# --------------------------------------------------------------------- user files
+
+#: What a file slot may hold instead of a regular file of its kind: the reader refuses
+#: each without opening it for reading (a FIFO would block, /dev/zero never end).
+FILE_KINDS = ("missing", "directory", "fifo", "socket", "dev-zero", "symlink-loop",
+              "too-large", "not-utf8")
+#: Content oddities of a regular file in a slot (the reader reads it; its parser judges).
+CONTENT_KINDS = ("bom", "utf-16", "invalid-utf8", "nul", "binary", "empty", "truncated",
+                 "deep-nesting", "json-null", "json-string", "json-list", "json-wrong-types")
+
+#: A cheap design spec (the paper-layout reference leg, a constant ellipse).
+DESIGN_SPEC = ('base = "reference"\n[vary]\n"knee.t2" = [0.035, 0.05]\n[plan]\na = 0.15\n'
+               'b = 0.09\ntheta_e_deg = 90\n[objectives]\npeak_pressure = "min"\n')
+_DESIGN_FLAGS = ["--samples", "2", "--workers", "1"]
+
+
+def make_odd_file(kind: str, at: Path, limit: int) -> None:
+    """Put a file oddity of `kind` (:data:`FILE_KINDS`) at path `at` (its folder exists).
+
+    `limit` is the reader's limit for the slot, bytes: ``too-large`` is a sparse
+    file one byte over it (refused by its size, never read).
+    """
+    if kind == "missing":
+        return
+    if kind == "directory":
+        at.mkdir()
+    elif kind == "fifo":
+        os.mkfifo(at)
+    elif kind == "socket":
+        with socket.socket(socket.AF_UNIX) as sock:  # the socket file outlives the socket
+            sock.bind(str(at))
+    elif kind == "dev-zero":
+        at.symlink_to("/dev/zero")
+    elif kind == "symlink-loop":
+        at.symlink_to(at.name)
+    elif kind == "too-large":
+        with open(at, "wb") as f:
+            f.truncate(limit + 1)
+    elif kind == "not-utf8":
+        at.write_bytes(b"# caf\xe9 \xff\xfe\n")
+    else:  # pragma: no cover - a typo in a table
+        raise ValueError(kind)
+
+
+def odd_content(kind: str, valid: bytes, at: int) -> bytes:
+    """`valid` file bytes made odd (:data:`CONTENT_KINDS`); `at` is a cut or insert point."""
+    at = at % (len(valid) + 1)
+    return {
+        "bom": b"\xef\xbb\xbf" + valid,
+        "utf-16": valid.decode("utf-8").encode("utf-16"),
+        "invalid-utf8": valid[:at] + b"\xc3\x28" + valid[at:],
+        "nul": valid[:at] + b"\x00" + valid[at:],
+        "binary": bytes(range(256)) * 4,
+        "empty": b"",
+        "truncated": valid[:at],
+        "deep-nesting": b"x = " + b"[" * 5000 + b"]" * 5000 + b"\n" + valid,
+        "json-null": b"null\n",
+        "json-string": b'"x"\n',
+        "json-list": b"[1, 2]\n",
+        "json-wrong-types": b'{"written_by": 3, "fingerprint": ["a"]}\n',
+    }[kind]
+
+
+@dataclass(frozen=True)
+class FileSlot:
+    """A place a user file is named: a flag, an argument or a key inside another file.
+
+    Attributes
+    ----------
+    limit : int
+        The reader's size limit for the kind, bytes.
+    valid : callable
+        ``valid() -> bytes``, a good file of the kind (content oddities start from it).
+    place : callable
+        ``place(tmp) -> Path``: where the file goes (its folder is made, and the
+        rest of the case set up).
+    argv : callable
+        ``argv(tmp, path) -> argv`` of the command that reads it.
+    names : callable
+        ``names(tmp, path) -> str``: what the error line must name.
+    """
+
+    limit: int
+    valid: Callable[[], bytes]
+    place: Callable[[Path], Path]
+    argv: Callable[[Path, Path], list[str]]
+    names: Callable[[Path, Path], str] = lambda tmp, path: str(path)
+
+
+def _in(name: str) -> Callable[[Path], Path]:
+    return lambda tmp: tmp / name
+
+
+def _map_leg(tmp: Path, path: Path) -> list[str]:
+    data = copy.deepcopy(BASE_LEGS["biarticular"])
+    data["pam"].update(law="map", map=str(path))
+    leg = tmp / "leg.toml"
+    leg.write_text(toml_dumps(data), encoding="utf-8")
+    return ["takeoff", "--leg", str(leg)]
+
+
+def _base_spec(tmp: Path, path: Path) -> list[str]:
+    spec = tmp / "spec.toml"
+    spec.write_text(DESIGN_SPEC.replace('base = "reference"', f"base = {json.dumps(str(path))}"),
+                    encoding="utf-8")
+    return ["design", str(spec), *_DESIGN_FLAGS]
+
+
+def _identity(where: str) -> Callable[[Path], Path]:
+    """The identity file of a design run to resume: in its checkpoint beside ``tmp/out``
+    (an interrupted run), or in ``tmp/out`` itself (a finished one)."""
+    def place(tmp: Path) -> Path:
+        from pamleg.design.run import RUN_FILE, checkpoint_folder
+        from pamleg.output import write_output
+
+        folder = checkpoint_folder(tmp / "out") if where == "checkpoint" else tmp / "out"
+        write_output(folder, {RUN_FILE: b"{}\n"}, command="design")
+        (folder / RUN_FILE).unlink()
+        return folder / RUN_FILE
+    return place
+
+
+def _resume(tmp: Path, path: Path) -> list[str]:
+    spec = tmp / "spec.toml"
+    spec.write_text(DESIGN_SPEC, encoding="utf-8")
+    return ["design", str(spec), *_DESIGN_FLAGS, "--out", str(tmp / "out"), "--resume"]
+
+
+def _manifest(tmp: Path) -> Path:
+    (tmp / "out").mkdir()
+    (tmp / "out" / "notes.txt").write_text("mine\n", encoding="utf-8")
+    return tmp / "out" / ".pamleg-manifest.json"
+
+
+def _schedule_bytes() -> bytes:
+    return b"t,a,b,theta_e_deg\n0,0.15,0.09,90\n0.1,0.15,0.09,90\n"
+
+
+def _identity_bytes() -> bytes:
+    return b'{"written_by": "pamleg design", "fingerprint": "0123"}\n'
+
+
+#: Every flag, argument and key that names a user file, and how to reach its reader.
+FILE_SLOTS: dict[str, FileSlot] = {
+    "--leg": FileSlot(1 << 20, lambda: shipped_leg_text("reference").encode(),
+                      _in("leg.toml"), lambda tmp, p: ["takeoff", "--leg", str(p)]),
+    "plan --schedule": FileSlot(1 << 20, _schedule_bytes, _in("schedule.csv"),
+                                lambda tmp, p: ["plan", "--schedule", str(p), "--json"]),
+    "simulate --schedule": FileSlot(1 << 20, _schedule_bytes, _in("schedule.csv"),
+                                    lambda tmp, p: ["simulate", "--schedule", str(p)]),
+    "design SPEC": FileSlot(1 << 20, DESIGN_SPEC.encode, _in("spec.toml"),
+                            lambda tmp, p: ["design", str(p), *_DESIGN_FLAGS]),
+    "design spec's base": FileSlot(1 << 20, lambda: shipped_leg_text("reference").encode(),
+                                   _in("base.toml"), _base_spec),
+    "fit-pam FILE": FileSlot(16 << 20, DMSP10_MAP.read_bytes, _in("force.csv"),
+                             lambda tmp, p: ["fit-pam", str(p), "--law", "chou"]),
+    "fit-pam --validate": FileSlot(16 << 20, DMSP10_MAP.read_bytes, _in("held-out.csv"),
+                                   lambda tmp, p: ["fit-pam", str(DMSP10_MAP), "--law",
+                                                   "chou", "--validate", str(p)]),
+    "a leg's map key": FileSlot(16 << 20, DMSP10_MAP.read_bytes, _in("map.csv"), _map_leg),
+    "design --resume, checkpoint": FileSlot(64 << 10, _identity_bytes,
+                                            _identity("checkpoint"), _resume,
+                                            lambda tmp, p: str(tmp)),
+    "design --resume, finished set": FileSlot(64 << 10, _identity_bytes, _identity("out"),
+                                              _resume, lambda tmp, p: str(tmp / "out")),
+    "--out DIR's manifest": FileSlot(64 << 20, lambda: b'{"files": {}}\n', _manifest,
+                                     lambda tmp, p: ["plan", "--a", "0.15", "--b", "0.09",
+                                                     "--theta-e-deg", "90", "--out",
+                                                     str(tmp / "out")],
+                                     lambda tmp, p: str(tmp / "out")),
+}
 
 
 # --------------------------------------------------------------------- one run
@@ -759,11 +934,11 @@ def _outside_limits(argv: Sequence[str], info: LegInfo) -> str | None:
 
 def problems(command: str, o: Outcome, out_dir: Path | None = None,
              limits: LegInfo | None = None) -> list[str]:
-    """How `o` breaks the contract of issue 9 (empty when it keeps it).
+    """How `o` breaks the contract (empty when it keeps it).
 
     Each problem starts with a short class label, so that a long run can group them.
     `limits`, when given, are the leg's joint limits: a posture outside them
-    must be refused (issue 9, class 2).
+    must be refused.
     """
     cmd = COMMANDS.get(command)
     found: list[str] = []

@@ -1,4 +1,4 @@
-"""Property-based fuzz of every command (issue 9, "What users get").
+"""Property-based fuzz of every command: a right answer or one clear line.
 
 Each run of the real command (``pamleg.cli.main`` in-process, output captured)
 must EITHER exit 0 with stdout one strict JSON object (no NaN/Infinity) of
@@ -9,7 +9,7 @@ line on stderr and nothing on stdout; print no Python warning; finish within
 (``RLIMIT_AS``).  Text output (no ``--json``) must not show ``nan``/``inf``.
 A command that writes ``--out`` must leave no folder when it fails.  A
 posture outside a shipped leg's joint limits must be refused (unless
-``--ignore-limits``), and a UTF-8 BOM accepted or named (issue 9, classes 2, 7).
+``--ignore-limits``), and a UTF-8 BOM accepted or named.
 
 Inputs (see :mod:`fuzz_cases`): the shipped legs with ONE key perturbed
 (extremes, wrong types, scaled, deleted, unknown keys) and typical flags;
@@ -17,14 +17,28 @@ whole-file oddities (BOM, UTF-16, invalid UTF-8, deep nesting, truncated,
 empty, NUL, binary); and fuzzed flag values (typical, tiny, huge, negative,
 nan/inf, non-numbers, postures in and outside the limits) on the shipped legs.
 ``reproduce`` is fuzzed with a light build (one figure builder, figures not
-rasterised).  A small subprocess subset bounds memory (``RLIMIT_AS`` 2 GiB)
-and time for the unbounded-work class (wide limits, huge samples,
-``/dev/zero``, a FIFO, deep nesting).
+rasterised).
+
+Every user file, wherever it is named (:data:`fuzz_cases.FILE_SLOTS`:
+``--leg``, ``plan``/``simulate --schedule``, the design spec and its ``base``,
+``fit-pam``'s FILE and ``--validate``, a leg's ``map`` key, the identity file
+``design --resume`` reads beside or in ``--out DIR``, an ``--out`` folder's
+manifest), is given every file oddity of :data:`fuzz_cases.FILE_KINDS` (a
+missing file, a folder, a FIFO, a socket, ``/dev/zero``, a symbolic-link loop,
+a file over the limit, not UTF-8): each must be one line naming it, exit 2.
+Odd contents of a regular file (:data:`fuzz_cases.CONTENT_KINDS`) are drawn
+over the same slots.
+
+A small subprocess subset bounds memory (``RLIMIT_AS`` 2 GiB) and time for the
+unbounded-work class (wide limits, huge samples, ``/dev/zero``, a FIFO, deep
+nesting, for the leg file and, once each, for a schedule and a design's base).
 
 Size per run (deterministic: ``derandomize=True``, no example database, no
 shrinking so that the time stays bounded when a case fails; the failure
 message carries the full command and leg change instead).  Times measured on
-2 cores with every case run to the end (``PAMLEG_FUZZ_COLLECT``, below):
+2 cores with every case run to the end (``PAMLEG_FUZZ_COLLECT``, below); the
+whole file took 43 s of CPU (2 min 36 s wall on a machine shared by eight
+sessions):
 
 ======================  ========  ======
 test                    examples  time
@@ -35,17 +49,16 @@ file oddities           40        ~2 s
 flags                   200       ~6 s
 reproduce (light)       6         ~7 s
 simulate                24        ~8 s
-subprocess subset       7         ~10 s
+file kinds x slots      88        ~3 s
+odd contents x slots    40        ~5 s
+subprocess subset       9         ~15 s
 ======================  ========  ======
 
-427 cases, about 48 s once every run keeps the contract.  On the code this
-branch starts from, the in-process tests fail at their first bad case (issue
-9's classes; expected until the fixes land) and four subprocess cases run into
-their 10 s timeout: about 50 s.  For a longer run outside CI,
-``PAMLEG_FUZZ_EXAMPLES=N`` multiplies the example counts by N and
-``PAMLEG_FUZZ_COLLECT=cases.jsonl`` records every case with its problems
-instead of failing at the first (FUZZ_FINDINGS.md, not committed, was made so
-with N = 10: 3940 cases in about 5 min).
+A subprocess call may take 120 s (:data:`_SUBPROCESS_SECONDS`): a loaded
+machine takes seconds to start Python and import the command; a hang is still
+caught.  For a longer run outside CI, ``PAMLEG_FUZZ_EXAMPLES=N`` multiplies
+the example counts by N and ``PAMLEG_FUZZ_COLLECT=cases.jsonl`` records every
+case with its problems instead of failing at the first.
 
 New commands join by adding one entry to :data:`fuzz_cases.COMMANDS`.
 """
@@ -58,6 +71,7 @@ import resource
 import subprocess
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -114,7 +128,7 @@ def _check(command: str, leg: fc.LegCase, argv: list[str], tmp: Path) -> None:
     found = fc.problems(command, outcome, tmp / "out", limits)
     if leg.what == "file oddity bom" and outcome.code == 2 and "BOM" not in outcome.stderr \
             and "byte order mark" not in outcome.stderr and _accepted_without_bom(argv, leg, tmp):
-        # issue 9, class 7: accept a UTF-8 BOM or say what it is (a command that refuses
+        # accept a UTF-8 BOM or say what it is (a command that refuses
         # the leg without its BOM too, e.g. stiffness-range on a muscle set, accepts it)
         found.append(f"a UTF-8 BOM is neither accepted nor named: {outcome.stderr.strip()}")
     if _COLLECT:  # a long run outside CI: record every case, fail none
@@ -191,7 +205,7 @@ def test_fuzz_reproduce(data):
 @_settings(24)
 @given(data=st.data())
 def test_fuzz_simulate(data):
-    """``simulate`` (issue 10) on perturbed shipped legs, both controllers.
+    """``simulate`` on perturbed shipped legs, both controllers.
 
     Mostly scaled values and typical flags, so that most runs reach the
     simulation.  Its own test: a weight in the mixed draws would reshuffle
@@ -206,7 +220,7 @@ def test_fuzz_simulate(data):
 @_settings(12)
 @given(data=st.data())
 def test_fuzz_design(data):
-    """``design`` (issue 12): generated specs, mostly valid, and its flags; inline runs only.
+    """``design``: generated specs, mostly valid, and its flags; inline runs only.
 
     Its own test, as simulate's: a weight in the mixed draws would reshuffle their cases.
     """
@@ -215,6 +229,68 @@ def test_fuzz_design(data):
         typical = data.draw(st.booleans(), label="typical")
         argv = data.draw(fc.argvs("design", leg, Path(tmp), typical=typical), label="argv")
         _check("design", leg, argv, Path(tmp))
+
+
+# ------------------------------------------------------------------ every user file
+
+@pytest.mark.parametrize("kind", fc.FILE_KINDS)
+@pytest.mark.parametrize("slot", list(fc.FILE_SLOTS))
+def test_file_oddities_in_every_file_slot(slot, kind):
+    """Every flag, argument and key naming a file: a FIFO, a device, a folder, a socket, a
+    loop, a file too large or not UTF-8 is one line naming it, exit 2 (never a hang)."""
+    if kind in ("fifo", "socket", "dev-zero") and os.name != "posix":  # pragma: no cover
+        pytest.skip("POSIX special files")
+    s = fc.FILE_SLOTS[slot]
+    # a short folder: a socket's path is at most 107 bytes
+    with tempfile.TemporaryDirectory(prefix="pf") as tmp:
+        tmp = Path(tmp)
+        path = s.place(tmp)
+        fc.make_odd_file(kind, path, s.limit)
+        argv = s.argv(tmp, path)
+        outcome = fc.run_main(argv, seconds=fc.TIME_LIMIT)
+        found = fc.problems(argv[0], outcome)
+        named = s.names(tmp, path)
+        if not found and outcome.code != 2:
+            found.append(f"exit {outcome.code}: the {kind} is not refused")
+        elif not found and named not in outcome.stderr:
+            found.append(f"the line does not name {named}")
+        assert not found, fc.report(argv[0], fc.LegCase("-", f"{slot}: {kind}"), outcome, found)
+
+
+_CONTENT_SLOTS = tuple(n for n in fc.FILE_SLOTS
+                       if n not in ("--leg", "simulate --schedule"))  # (test_fuzz_odd_files;
+# simulate reads its schedule with plan's reader, and a good one would run the simulation)
+
+
+@_settings(40)
+@given(data=st.data())
+def test_fuzz_odd_contents_in_every_file_slot(data):
+    """Every file slot holding a regular file with odd bytes: the command keeps the
+    contract, and a UTF-8 byte-order mark changes nothing."""
+    slot = data.draw(st.sampled_from(_CONTENT_SLOTS), label="slot")
+    kind = data.draw(st.sampled_from(fc.CONTENT_KINDS), label="kind")
+    at = data.draw(st.integers(0, 1 << 20), label="at")
+    s = fc.FILE_SLOTS[slot]
+    with tempfile.TemporaryDirectory(prefix="pf") as tmp:
+        tmp = Path(tmp)
+        path = s.place(tmp)
+        path.write_bytes(fc.odd_content(kind, s.valid(), at))
+        argv = s.argv(tmp, path)
+        outcome = fc.run_main(argv, seconds=fc.TIME_LIMIT)
+        found = fc.problems(argv[0], outcome)
+        if kind == "bom" and not found:
+            path.write_bytes(s.valid())
+            plain = fc.run_main(argv, seconds=fc.TIME_LIMIT)
+            if plain.code != outcome.code:
+                found.append(f"a UTF-8 BOM changes the exit status: {plain.code} without it, "
+                             f"{outcome.code} with it: {outcome.stderr.strip()[:160]}")
+        leg = fc.LegCase("-", f"{slot}: {kind} at {at}")
+        if _COLLECT:
+            with open(_COLLECT, "a", encoding="utf-8") as f:
+                f.write(json.dumps({"command": argv[0], "leg": str(leg), "argv": outcome.argv,
+                                    "code": outcome.code, "problems": found}) + "\n")
+            return
+        assert not found, fc.report(argv[0], leg, outcome, found)
 
 
 def test_commands_table_covers_every_subcommand():
@@ -258,7 +334,9 @@ def test_toml_writer_round_trips():
 
 # ----------------------------------------------------------- subprocess, memory-bounded
 
-_SUBPROCESS_SECONDS = 10
+#: Per call: a loaded machine (2 cores, several sessions) needs tens of seconds to start
+#: the command and import its layers; a hang is still caught.
+_SUBPROCESS_SECONDS = 120
 
 
 def _limit_memory() -> None:  # pragma: no cover - runs in the child
@@ -271,40 +349,55 @@ def _leg_with(edit: str, old: str) -> str:
     return text.replace(old, edit, 1)
 
 
-_UNBOUNDED = {
-    "hip limits wider than a turn": ("stiffness-range", lambda: _leg_with(
+def _leg(command: str, text: str) -> Callable[[Path], list[str]]:
+    def argv(tmp: Path) -> list[str]:
+        path = tmp / "leg.toml"
+        path.write_text(text, encoding="utf-8")
+        return [command, "--leg", str(path)]
+    return argv
+
+
+def _fifo(tmp: Path) -> Path:
+    os.mkfifo(tmp / "fifo")
+    return tmp / "fifo"
+
+
+def _spec_on(base: Callable[[Path], Path]) -> Callable[[Path], list[str]]:
+    def argv(tmp: Path) -> list[str]:
+        spec = tmp / "spec.toml"
+        spec.write_text(fc.DESIGN_SPEC.replace('base = "reference"',
+                                               f"base = {json.dumps(str(base(tmp)))}"),
+                        encoding="utf-8")
+        return ["design", str(spec), "--samples", "2", "--workers", "1"]
+    return argv
+
+
+_UNBOUNDED: dict[str, Callable[[Path], list[str]]] = {
+    "hip limits wider than a turn": _leg("stiffness-range", _leg_with(
         "hip_deg = [0.0, 1e12]", "hip_deg = [0.0, 55.0]")),
-    "knee limits +-1e300": ("takeoff", lambda: _leg_with(
+    "knee limits +-1e300": _leg("takeoff", _leg_with(
         "knee_deg = [-1e300, 1e300]", "knee_deg = [-110.0, -25.0]")),
-    "a billion take-off samples": ("takeoff", lambda: _leg_with(
+    "a billion take-off samples": _leg("takeoff", _leg_with(
         "samples = 1000000000", "samples = 201")),
-    "5000-deep inline array": ("takeoff", lambda: "x = " + "[" * 5000 + "]" * 5000 + "\n"),
-    "/dev/zero": ("takeoff", lambda: Path("/dev/zero")),
-    "a FIFO": ("takeoff", lambda: "fifo"),
-    "reproduce on wide limits": ("reproduce", lambda: _leg_with(
-        "hip_deg = [0.0, 1e12]", "hip_deg = [0.0, 55.0]")),
+    "5000-deep inline array": _leg("takeoff", "x = " + "[" * 5000 + "]" * 5000 + "\n"),
+    "/dev/zero": lambda tmp: ["takeoff", "--leg", "/dev/zero"],
+    "a FIFO": lambda tmp: ["takeoff", "--leg", str(_fifo(tmp))],
+    "reproduce on wide limits": lambda tmp: [*_leg("reproduce", _leg_with(
+        "hip_deg = [0.0, 1e12]", "hip_deg = [0.0, 55.0]"))(tmp), "--out", str(tmp / "out")],
+    # the readers of the other files: the same rules as the leg reader's
+    # (each kind in each slot runs in-process in test_file_oddities_in_every_file_slot)
+    "a FIFO as the schedule": lambda tmp: ["simulate", "--schedule", str(_fifo(tmp))],
+    "/dev/zero as the design's base": _spec_on(lambda tmp: Path("/dev/zero")),
 }
 
 
 @pytest.mark.parametrize("case", list(_UNBOUNDED))
 def test_unbounded_work_is_refused(case, tmp_path):
     """Bounded in a child process: exit 2 with one line, under 2 GiB and in time."""
-    if case in ("/dev/zero", "a FIFO") and os.name != "posix":  # pragma: no cover
+    if ("FIFO" in case or "/dev/zero" in case) and os.name != "posix":  # pragma: no cover
         pytest.skip("POSIX special files")
-    command, make = _UNBOUNDED[case]
-    leg = make()
-    if leg == "fifo":
-        path = tmp_path / "leg.toml"
-        os.mkfifo(path)
-    elif isinstance(leg, Path):
-        path = leg
-    else:
-        path = tmp_path / "leg.toml"
-        path.write_text(leg, encoding="utf-8")
     argv = [sys.executable, "-c", "import sys; from pamleg.cli import main; sys.exit(main())",
-            command, "--leg", str(path)]
-    if command == "reproduce":
-        argv += ["--out", str(tmp_path / "out")]
+            *_UNBOUNDED[case](tmp_path)]
     try:
         proc = subprocess.run(argv, capture_output=True, text=True, timeout=_SUBPROCESS_SECONDS,
                               preexec_fn=_limit_memory, check=False)

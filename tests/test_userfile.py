@@ -34,11 +34,9 @@ def test_a_utf8_byte_order_mark_is_dropped(tmp_path):
 
 @pytest.mark.parametrize(("make", "reason"), [
     (lambda p: None, "no such file"),
-    (lambda p: p.mkdir(), "cannot read: a directory (a test file must be a regular file)"),
-    (lambda p: os.mkfifo(p), "cannot read: not a regular file (a test file must be a "
-                             "regular file)"),
-    (lambda p: p.symlink_to("/dev/zero"), "cannot read: not a regular file (a test file must "
-                                          "be a regular file)"),
+    (lambda p: p.mkdir(), "cannot read: a directory, not a regular file"),
+    (lambda p: os.mkfifo(p), "cannot read: a FIFO, not a regular file"),
+    (lambda p: p.symlink_to("/dev/zero"), "cannot read: a device, not a regular file"),
     (lambda p: p.symlink_to(p.name), "cannot read: Too many levels of symbolic links"),
     (lambda p: p.write_bytes(b"x" * 101), "file is 101 bytes; a test file is at most 100 "
                                           "bytes (100 bytes)"),
@@ -58,7 +56,7 @@ def test_a_socket_is_refused(tmp_path):
     p = tmp_path / "s"
     with socket.socket(socket.AF_UNIX) as s:
         s.bind(str(p))
-        with pytest.raises(UserFileError, match="not a regular file"):
+        with pytest.raises(UserFileError, match="a socket, not a regular file"):
             _read(p)
 
 

@@ -153,7 +153,7 @@ def test_spec_file_errors(tmp_path):
 
 
 @pytest.mark.parametrize(("make", "fragment"), [
-    (lambda p: p.mkdir(), "a directory (a leg file must be a regular file)"),
+    (lambda p: p.mkdir(), "a directory, not a regular file"),
     (lambda p: p.write_bytes(b"\xff" + pamleg.reference_leg_text().encode()), "not UTF-8"),
     (lambda p: p.write_bytes(b"#" * ((1 << 20) + 1)), "a leg file is at most 1048576 bytes"),
     (lambda p: p.symlink_to(p.name), "cannot read the leg file"),  # a loop

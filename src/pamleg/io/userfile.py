@@ -52,6 +52,16 @@ def _size(n: int) -> str:
     return f"{n} bytes"
 
 
+def _kind(mode: int) -> str:
+    """What a file that is not a regular file is, in words."""
+    for test, word in ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO"),
+                       (stat.S_ISSOCK, "a socket"), (stat.S_ISCHR, "a device"),
+                       (stat.S_ISBLK, "a device")):
+        if test(mode):
+            return word
+    return "a special file"  # pragma: no cover - no other kind on POSIX
+
+
 def read_user_bytes(path: str | os.PathLike, *, what: str, limit: int) -> bytes:
     """The bytes of a user file: a regular file of at most `limit` bytes, in one bounded read.
 
@@ -71,13 +81,12 @@ def read_user_bytes(path: str | os.PathLike, *, what: str, limit: int) -> bytes:
     Raises
     ------
     UserFileError
-        One line: ``PATH: no such file``, ``PATH: cannot read: a directory (...)``,
-        ``PATH: cannot read: not a regular file (...)``, ``PATH: file is N bytes;
-        ... at most ...``, or ``PATH: cannot read: <the system's reason>``.
+        One line: ``PATH: no such file``, ``PATH: cannot read: a directory, not a
+        regular file`` (a FIFO, a socket, a device), ``PATH: file is N bytes; ...
+        at most ...``, or ``PATH: cannot read: <the system's reason>``.
     """
     if limit < 0:
         raise ValueError(f"limit must not be negative, got {limit}")
-    regular = f"{what} must be a regular file"
     try:
         info = os.stat(path)
     except FileNotFoundError:
@@ -87,8 +96,7 @@ def read_user_bytes(path: str | os.PathLike, *, what: str, limit: int) -> bytes:
     except ValueError:  # a NUL character in the name (possible in a TOML string)
         raise UserFileError(path, "cannot read: the name holds a NUL character") from None
     if not stat.S_ISREG(info.st_mode):
-        kind = "a directory" if stat.S_ISDIR(info.st_mode) else "not a regular file"
-        raise UserFileError(path, f"cannot read: {kind} ({regular})")
+        raise UserFileError(path, f"cannot read: {_kind(info.st_mode)}, not a regular file")
     too_large = f"{what} is at most {limit} bytes ({_size(limit)})"
     if info.st_size > limit:
         raise UserFileError(path, f"file is {info.st_size} bytes; {too_large}")
@@ -99,7 +107,7 @@ def read_user_bytes(path: str | os.PathLike, *, what: str, limit: int) -> bytes:
                      | getattr(os, "O_NOCTTY", 0))
         with os.fdopen(fd, "rb") as f:
             if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):  # replaced since the stat
-                raise UserFileError(path, f"cannot read: not a regular file ({regular})")
+                raise UserFileError(path, "cannot read: not a regular file")
             data = f.read(limit + 1)  # buffered: reads until limit + 1 bytes or the end
     except OSError as exc:
         raise UserFileError(path, f"cannot read: {exc.strerror or exc}") from None
