@@ -1,12 +1,11 @@
-"""Issue 9, the leg-file side: ranges, sizes, muscles that never pull, odd files.
+"""The leg-file side of the input contract: ranges, sizes, muscles that never pull, odd files.
 
-Classes of issue 9 pinned here: 1 (a muscle that can never pull, or never
-during the take-off, gave NaN/All-NaN), 3 (unbounded work from joint limits,
-samples, file size, non-regular files, TOML nesting), 4 (tracebacks on extreme
-but well-typed values) and the BOM item of 7.  Each bad leg is the shipped
-reference leg's text with one value replaced, run through the real command:
-exit status 2, one ``pamleg: error:`` line naming the file and the key,
-nothing on stdout.
+Pinned here: a muscle that can never pull (or never during the take-off) gave
+NaN/All-NaN; unbounded work from joint limits, samples, file size, non-regular
+files and TOML nesting; tracebacks on extreme but well-typed values; the UTF-8
+byte-order mark.  Each bad leg is the shipped reference leg's text with one
+value replaced, run through the real command: exit status 2, one
+``pamleg: error:`` line naming the file and the key, nothing on stdout.
 """
 
 from __future__ import annotations
@@ -51,7 +50,7 @@ def assert_refused(result, path: Path, table: str, key: str, *words: str) -> str
     return line
 
 
-# ------------------------------------------------- class 4: every key has a range
+# ------------------------------------------------------- every key has a range
 
 # (line to replace, replacement, table, key, words the message must hold)
 OUT_OF_RANGE = [
@@ -91,14 +90,14 @@ OUT_OF_RANGE = [
 
 @pytest.mark.parametrize(("pattern", "line", "table", "key", "words"), OUT_OF_RANGE,
                          ids=[f"{c[2]}.{c[3]}={c[1].split('=')[1].strip()}" for c in OUT_OF_RANGE])
-def test_class4_value_outside_its_range_is_refused_with_the_range(
+def test_value_outside_its_range_is_refused_with_the_range(
         run_main, write_leg, pattern, line, table, key, words):
     path = write_leg(edit(pattern, line))
     assert_refused(run_main("takeoff", "--leg", path), path, table, key, words,
                    "docs/leg-file.md")
 
 
-def test_class4_extreme_value_in_a_muscle_leg_is_refused(run_main, write_leg):
+def test_extreme_value_in_a_muscle_leg_is_refused(run_main, write_leg):
     text = edit(r"at = \[0\.0393, ", "at = [1e300, ", pamleg.shipped_leg_text("biarticular"))
     path = write_leg(text)
     line = assert_refused(run_main("takeoff", "--leg", path), path, "muscle[3] bi",
@@ -107,7 +106,7 @@ def test_class4_extreme_value_in_a_muscle_leg_is_refused(run_main, write_leg):
 
 
 @pytest.mark.parametrize("value", ["1e-300", "1e300"])
-def test_class4_study_extremes_in_reproduce_are_one_line(run_main, write_leg, tmp_path, value):
+def test_study_extremes_in_reproduce_are_one_line(run_main, write_leg, tmp_path, value):
     path = write_leg(edit(r"^a = 0\.15 ", f"a = {value} "))
     out = tmp_path / "out"
     assert_refused(run_main("reproduce", "--leg", path, "--out", out), path, "study", "a",
@@ -115,7 +114,7 @@ def test_class4_study_extremes_in_reproduce_are_one_line(run_main, write_leg, tm
     assert not out.exists() or not any(out.iterdir())
 
 
-def test_class4_in_range_extremes_compute_without_numpy_warnings():
+def test_in_range_extremes_compute_without_numpy_warnings():
     """Ends of the documented ranges that the take-off still accepts: no warning, finite."""
     text = edit(r"^duration = 0\.4 ", "duration = 0.001 ")
     text = edit(r"^lambda1 = 3 ", "lambda1 = 20 ", text)
@@ -132,7 +131,7 @@ def test_class4_in_range_extremes_compute_without_numpy_warnings():
             assert np.all(np.isfinite(rng.bounds(joint, "exact")))
 
 
-# ------------------------------------ class 1: a muscle that can never pull is refused
+# ------------------------------------------ a muscle that can never pull is refused
 
 NEVER_TAUT = [
     # rest length far above every length the path takes (0.175-0.226 m):
@@ -148,7 +147,7 @@ NEVER_TAUT = [
 @pytest.mark.parametrize(("edits", "table", "why"), NEVER_TAUT,
                          ids=[c[2].split()[0] for c in NEVER_TAUT])
 @pytest.mark.parametrize("command", ["takeoff", "stiffness-range"])
-def test_class1_muscle_never_taut_over_the_limits_is_refused(
+def test_muscle_never_taut_over_the_limits_is_refused(
         run_main, write_leg, command, edits, table, why):
     text = REFERENCE
     for pattern, line in edits:
@@ -158,7 +157,7 @@ def test_class1_muscle_never_taut_over_the_limits_is_refused(
                    "never taut over the joint limits", why)
 
 
-def test_class1_never_taut_muscle_of_a_muscle_leg_is_refused(write_leg):
+def test_never_taut_muscle_of_a_muscle_leg_is_refused(write_leg):
     text = edit(r"^l0 = 0\.3279 ", "l0 = 0.90 ", pamleg.shipped_leg_text("biarticular"))
     with pytest.raises(LegError, match="never taut over the joint limits") as info:
         load_leg(write_leg(text))
@@ -170,20 +169,20 @@ def test_class1_never_taut_muscle_of_a_muscle_leg_is_refused(write_leg):
 NEVER_OK_IN_TAKEOFF = edit(r"^l0 = 0\.2262 ", "l0 = 0.28 ")
 
 
-def test_class1_never_ok_during_takeoff_loads_but_the_studies_refuse(run_main, write_leg):
+def test_never_ok_during_takeoff_loads_but_the_studies_refuse(run_main, write_leg):
     path = write_leg(NEVER_OK_IN_TAKEOFF)
     assert run_main("takeoff", "--leg", path).returncode == 0  # the leg itself is valid
     assert_refused(run_main("stiffness-range", "--leg", path), path, "knee", "l0",
                    "never ok during the take-off", "over-contracted at 201 of 201")
 
 
-def test_class1_never_ok_during_takeoff_reproduce_is_one_line(run_main, write_leg, tmp_path):
+def test_never_ok_during_takeoff_reproduce_is_one_line(run_main, write_leg, tmp_path):
     path = write_leg(NEVER_OK_IN_TAKEOFF)
     assert_refused(run_main("reproduce", "--leg", path, "--out", tmp_path / "out"), path,
                    "knee", "l0", "never ok during the take-off")
 
 
-def test_class1_posture_bounds_without_all_nan_warning():
+def test_posture_bounds_without_all_nan_warning():
     """Muscle ok at some take-off samples only (low gravity): NaN bounds there, no warning."""
     from pamleg.studies import stiffness_bounds
 
@@ -198,7 +197,7 @@ def test_class1_posture_bounds_without_all_nan_warning():
     assert np.all(hi[~none_ok] >= lo[~none_ok])
 
 
-# --------------------------------------------------------- class 3: bounded sizes
+# ------------------------------------------------------------------ bounded sizes
 
 SIZES = [
     (r"^hip_deg = \[0\.0, 55\.0\]", "hip_deg = [0.0, 1e12]", "limits", "hip_deg",
@@ -213,13 +212,13 @@ SIZES = [
 
 @pytest.mark.parametrize(("pattern", "line", "table", "key", "words"), SIZES,
                          ids=[c[3] for c in SIZES])
-def test_class3_sizes_are_bounded_before_any_work(run_main, write_leg, pattern, line, table,
+def test_sizes_are_bounded_before_any_work(run_main, write_leg, pattern, line, table,
                                                   key, words):
     path = write_leg(edit(pattern, line))
     assert_refused(run_main("takeoff", "--leg", path), path, table, key, words)
 
 
-def test_class3_number_of_muscles_is_bounded(write_leg):
+def test_number_of_muscles_is_bounded(write_leg):
     data = tomllib.loads(pamleg.shipped_leg_text("biarticular"))
     data["muscle"] += [dict(data["muscle"][0], name=f"extra{i}")
                        for i in range(ranges.MAX_MUSCLES)]
@@ -237,18 +236,18 @@ def _one_line(result, path: Path, *words: str) -> None:
         assert word in lines[0], lines[0]
 
 
-def test_class3_deep_toml_nesting_is_one_line(run_main, write_leg):
+def test_deep_toml_nesting_is_one_line(run_main, write_leg):
     path = write_leg("a = " + "[" * 5000 + "]" * 5000 + "\n")
     _one_line(run_main("takeoff", "--leg", path), path, "nested too deeply")
 
 
-def test_class3_leg_file_size_is_bounded(run_main, tmp_path):
+def test_leg_file_size_is_bounded(run_main, tmp_path):
     path = tmp_path / "big.toml"
     path.write_text(REFERENCE + "#" * ranges.LEG_FILE_BYTES, encoding="utf-8")
     _one_line(run_main("takeoff", "--leg", path), path, "at most 1048576 bytes")
 
 
-def test_class3_directory_is_not_a_leg_file(run_main, tmp_path):
+def test_directory_is_not_a_leg_file(run_main, tmp_path):
     _one_line(run_main("takeoff", "--leg", tmp_path), tmp_path, "a directory")
 
 
@@ -260,27 +259,27 @@ def _pamleg(*args: str | Path, timeout: float) -> subprocess.CompletedProcess:
 
 
 @pytest.mark.skipif(not Path("/dev/zero").exists(), reason="needs /dev/zero")
-def test_class3_dev_zero_is_refused(run_pamleg):
+def test_dev_zero_is_refused(run_pamleg):
     _one_line(run_pamleg("takeoff", "--leg", "/dev/zero"), Path("/dev/zero"),
               "not a regular file")
 
 
 @pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs os.mkfifo")
-def test_class3_fifo_is_refused_without_hanging(tmp_path):
+def test_fifo_is_refused_without_hanging(tmp_path):
     fifo = tmp_path / "leg.fifo"
     os.mkfifo(fifo)
     _one_line(_pamleg("takeoff", "--leg", fifo, timeout=20), fifo, "not a regular file")
 
 
 @pytest.mark.parametrize("limits", ["hip_deg = [0.0, 1e12]", "knee_deg = [-1e300, 1e300]"])
-def test_class3_huge_limits_are_refused_quickly(write_leg, limits):
+def test_huge_limits_are_refused_quickly(write_leg, limits):
     key = limits.split()[0]
     path = write_leg(edit(rf"^{key} = .*$", limits))
     _one_line(_pamleg("takeoff", "--leg", path, timeout=20), path, f"[limits] {key}",
               "[-180, 180] deg")
 
 
-def test_class3_full_turn_limits_still_load(write_leg):
+def test_full_turn_limits_still_load(write_leg):
     """The widest accepted limits ([-180, 180]) reach the existing physics checks."""
     path = write_leg(edit(r"^hip_deg = .*$", "hip_deg = [-180.0, 180.0]"))
     with pytest.raises(LegError) as info:  # the hip PAM cannot span a whole turn
@@ -288,10 +287,10 @@ def test_class3_full_turn_limits_still_load(write_leg):
     assert info.value.table == "hip" and info.value.key == "l0"
 
 
-# ------------------------------------------------------------------ class 7: BOM
+# --------------------------------------------------------------------------- BOM
 
 
-def test_class7_utf8_bom_is_accepted(run_main, tmp_path):
+def test_utf8_bom_is_accepted(run_main, tmp_path):
     path = tmp_path / "bom.toml"
     path.write_bytes(b"\xef\xbb\xbf" + REFERENCE.encode("utf-8"))
     assert load_leg(path) == pamleg.reference_leg()
@@ -299,7 +298,7 @@ def test_class7_utf8_bom_is_accepted(run_main, tmp_path):
     assert result.returncode == 0 and result.stderr == ""
 
 
-def test_class7_not_utf8_is_one_line(run_main, tmp_path):
+def test_not_utf8_is_one_line(run_main, tmp_path):
     path = tmp_path / "latin1.toml"
     path.write_bytes(REFERENCE.replace("# pamleg", "# pamleg \xe9", 1).encode("latin-1"))
     _one_line(run_main("takeoff", "--leg", path), path, "not UTF-8")
@@ -327,7 +326,7 @@ def test_every_range_is_in_the_leg_file_doc():
             assert f"`{value}`" in doc, name
 
 
-def test_class3_reproduce_bounds_its_take_off_samples(run_main, write_leg, tmp_path):
+def test_reproduce_bounds_its_take_off_samples(run_main, write_leg, tmp_path):
     """The studies' work grows as grid x samples: refused before it starts, naming the key."""
     n = ranges.MAX_STUDY_SAMPLES + 1
     path = write_leg(edit(r"^samples = 201 ", f"samples = {n} "))

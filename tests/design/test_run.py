@@ -16,7 +16,7 @@ import pamleg.design.run as run_mod
 from pamleg.design.result import CandidateStatus
 from pamleg.design.run import RUN_FILE, RunError, RunFolder, checkpoint_folder, run_design
 from pamleg.io.designspec import spec_from_dict
-from pamleg.output import output_files
+from pamleg.output import OutputError, output_files
 
 distributed = pytest.importorskip("distributed")
 
@@ -154,6 +154,14 @@ def test_an_output_folder_of_an_older_layout_resumes(spec, reference, tmp_path):
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     carried = set(output_files(checkpoint_folder(out)))
     assert {n for n in before if n.startswith("batch-")} <= carried
+    # where the checkpoint cannot go, the resumed run is refused before any work
+    import shutil
+
+    shutil.rmtree(checkpoint_folder(out))
+    checkpoint_folder(out).write_text("in the way\n")
+    with pytest.raises(OutputError, match="is a file, not a folder"):
+        run_design(spec, N, 5, inline=True, folder=out, resume=True,
+                   progress=lambda p: pytest.fail("work began"))
 
 
 @pytest.mark.parametrize(("identity", "fragment"), [

@@ -47,7 +47,7 @@ from numpy.typing import NDArray
 from ..errors import PamlegError
 from ..io.userfile import UserFileError, read_user_bytes
 from ..model.design import DesignSpec
-from ..output import MANIFEST, add_output_file, output_files, write_output
+from ..output import MANIFEST, add_output_file, check_output_dir, output_files, write_output
 from .candidates import sample_parameters
 from .evaluate import METRICS, BatchOutcome, constraints_met, evaluate_batch, failure_reason
 from .pareto import best_index, pareto_front
@@ -286,6 +286,9 @@ class RunFolder:
         RunError
             No design run there; an identity file that cannot be read or is
             not a design run's; a run of another spec, sample count or seed.
+        OutputError
+            Resumed from the output folder, whose checkpoint folder could not
+            be written (checked before any work).
         """
         folder, listed = self._source()
         self._check_identity(folder)
@@ -311,6 +314,7 @@ class RunFolder:
                     extra.unlink(missing_ok=True)
             self._started = True
         else:  # the checkpoint starts with them at the first new batch
+            check_output_dir(self.checkpoint)  # (before any work: it can be written)
             self._carried = out
         return out
 
