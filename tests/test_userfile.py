@@ -39,7 +39,7 @@ def test_a_utf8_byte_order_mark_is_dropped(tmp_path):
     (lambda p: p.symlink_to("/dev/zero"), "cannot read: a device, not a regular file"),
     (lambda p: p.symlink_to(p.name), "cannot read: Too many levels of symbolic links"),
     (lambda p: p.write_bytes(b"x" * 101), "file is 101 bytes; a test file is at most 100 "
-                                          "bytes (100 bytes)"),
+                                          "bytes"),
     (lambda p: p.write_bytes(b"ok \xff"), "cannot read: not UTF-8 text (invalid start byte "
                                           "at byte 3)"),
 ], ids=["missing", "directory", "fifo", "dev-zero", "symlink-loop", "too-large", "not-utf8"])

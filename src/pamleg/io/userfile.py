@@ -97,7 +97,9 @@ def read_user_bytes(path: str | os.PathLike, *, what: str, limit: int) -> bytes:
         raise UserFileError(path, "cannot read: the name holds a NUL character") from None
     if not stat.S_ISREG(info.st_mode):
         raise UserFileError(path, f"cannot read: {_kind(info.st_mode)}, not a regular file")
-    too_large = f"{what} is at most {limit} bytes ({_size(limit)})"
+    words = _size(limit)
+    too_large = f"{what} is at most {limit} bytes" + ("" if words.endswith("bytes")
+                                                      else f" ({words})")
     if info.st_size > limit:
         raise UserFileError(path, f"file is {info.st_size} bytes; {too_large}")
     try:
