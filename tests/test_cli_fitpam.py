@@ -208,3 +208,136 @@ def test_docs_list_the_flag_ranges():
         row = next(line for line in doc.splitlines() if line.startswith(f"| `{name}`"))
         assert r.text() in row and flag in row, row
     assert "## fit-pam" in doc
+
+
+# ------------------------------------------------------- values below the resolution
+
+
+def _grid_csv(path: Path, rows: list[tuple[float, float, float]]) -> Path:
+    path.write_text(HEADER + "\n" + "\n".join(f"{p!r},{l!r},{f!r}" for p, l, f in rows) + "\n",
+                    encoding="utf-8")
+    return path
+
+
+_SLIVERS = {
+    # (rows, line, column) of the first refused value
+    "pressures near 1e-300": ([(0.0, 0.25, 0.0), (0.0, 0.22, 0.0), (1e-300, 0.25, 1.0),
+                               (1e-300, 0.22, 0.5), (2e-300, 0.25, 2.0), (2e-300, 0.22, 1.0)],
+                              4, "pressure_pa"),
+    "subnormal forces": ([(0.0, 0.25, 0.0), (0.0, 0.22, 0.0), (3e5, 0.25, 5e-320),
+                          (3e5, 0.22, 1e-320), (6e5, 0.25, 4e-320), (6e5, 0.22, 2e-320)],
+                         4, "force_n"),
+    "a pressure of half a pascal": ([(0.5, 0.25, 1.0), (0.5, 0.22, 0.5), (6e5, 0.25, 200.0),
+                                     (6e5, 0.22, 100.0)], 2, "pressure_pa"),
+    "a force of a tenth of a millinewton": ([(3e5, 0.25, 1e-4), (3e5, 0.22, 0.0),
+                                             (6e5, 0.25, 200.0), (6e5, 0.22, 100.0)],
+                                            2, "force_n"),
+}
+
+
+@pytest.mark.parametrize("law", ["map", "chou", "sarosi"])
+@pytest.mark.parametrize("case", list(_SLIVERS))
+def test_values_below_the_resolution_are_one_line_without_warnings(run_pamleg_strict, tmp_path,
+                                                                   case, law):
+    rows, line, col = _SLIVERS[case]
+    path = _grid_csv(tmp_path / "data.csv", rows)
+    r = run_pamleg_strict("fit-pam", path, "--law", law)
+    _one_line(r, str(path), f"line {line}, {col}", "below the resolution")
+
+
+@pytest.fixture
+def run_pamleg_strict(run_pamleg, monkeypatch):
+    """The installed command with every Python warning an error (a warning fails the run)."""
+    monkeypatch.setenv("PYTHONWARNINGS", "error")
+    return run_pamleg
+
+
+_DEGENERATE = {
+    # near-duplicate grid lines: the map refuses them (the fits may use them)
+    "pressures 1 ulp apart": ([(3e5, 0.25, 100.0), (3e5, 0.22, 50.0),
+                               (300000.00000000006, 0.25, 101.0),
+                               (300000.00000000006, 0.22, 51.0)], "differ by less than"),
+    "lengths 1 ulp apart": ([(3e5, 0.25, 100.0), (3e5, 0.22, 50.0), (6e5, 0.25, 200.0),
+                             (6e5, 0.22000000000000003, 100.0), (6e5, 0.22, 100.0),
+                             (3e5, 0.22000000000000003, 50.0)], "differ by less than"),
+    "one pressure, rows repeated": ([(3e5, 0.25, 100.0), (3e5, 0.22, 50.0)] * 2,
+                                    "a single pressure"),
+    "one row": ([(3e5, 0.25, 100.0)], "a single pressure"),
+    "forces of 1e300": ([(3e5, 0.25, 1e300), (3e5, 0.22, 1e300), (6e5, 0.25, 1e300),
+                         (6e5, 0.22, 1e300)], "must be within"),
+}
+
+
+@pytest.mark.parametrize("case", list(_DEGENERATE))
+def test_degenerate_maps_are_one_line(run_pamleg_strict, tmp_path, case):
+    rows, needle = _DEGENERATE[case]
+    path = _grid_csv(tmp_path / "data.csv", rows)
+    _one_line(run_pamleg_strict("fit-pam", path, "--law", "map"), str(path), needle)
+
+
+def test_negative_zero_is_zero_and_extreme_valid_values_fit(run_pamleg_strict, tmp_path):
+    """-0 reads as 0; values at the resolution and at the range's top fit without a warning."""
+    negzero = _grid_csv(tmp_path / "negzero.csv", [
+        (-0.0, 0.25, -0.0), (-0.0, 0.22, 0.0), (3e5, 0.25, 100.0), (3e5, 0.22, 50.0),
+        (6e5, 0.25, 200.0), (6e5, 0.22, 100.0)])
+    data = read_force_data(negzero)
+    assert not np.signbit(data.pressure).any() and not np.signbit(data.force).any()
+    extreme = _grid_csv(tmp_path / "extreme.csv", [
+        (0.0, 0.25, 0.0), (0.0, 0.2, 0.0), (1.0, 0.25, 1e-3), (1.0, 0.2, 0.0),
+        (1e8, 0.25, 1e7), (1e8, 0.2, 1e-3)])
+    all_equal = _grid_csv(tmp_path / "equal.csv", [
+        (3e5, 0.25, 100.0), (3e5, 0.22, 100.0), (6e5, 0.25, 100.0), (6e5, 0.22, 100.0)])
+    for path in (negzero, extreme, all_equal):
+        for law in ("map", "chou", "tondu"):
+            r = run_pamleg_strict("fit-pam", path, "--law", law, "--json")
+            assert r.returncode == 0 and r.stderr == "", (path.name, law, r.stderr)
+            out = _strict(r.stdout)
+            assert all(math.isfinite(v) for v in out["params"].values())
+            assert math.isfinite(out["rms"]) and math.isfinite(out["max_error_pct"])
+
+
+def test_docs_state_the_resolutions():
+    from pamleg.io.forcemap import FORCE_RESOLUTION, LENGTH_RESOLUTION, PRESSURE_RESOLUTION
+
+    doc = (Path(__file__).resolve().parents[1] / "docs/force-laws.md").read_text(encoding="utf-8")
+    text = " ".join(doc.split())
+    assert f"0 or at least {PRESSURE_RESOLUTION:g} Pa" in text
+    assert f"0 or at least {FORCE_RESOLUTION:g} N" in text
+    assert f"{LENGTH_RESOLUTION:g} m" in text
+
+
+# ---------------------------------------------------------------- the printed table
+
+
+@pytest.mark.parametrize("law", ["sarosi", "map"])
+def test_printed_table_pastes_into_a_leg_and_keeps_its_p_max(run_pamleg, tmp_path, law):
+    """The [pam] table fit-pam prints replaces a leg's [pam] (keeping its p_max line): the leg
+    loads, plan and stiffness run, and p_max is the leg's, not the data's top pressure."""
+    import pamleg
+
+    r = run_pamleg("fit-pam", DMSP10_MAP.resolve(), "--law", law)
+    assert r.returncode == 0, r.stderr
+    table = r.stdout[r.stdout.index("[pam]"):]
+    assert "p_max" not in tomllib.loads(table)["pam"]
+    top = max(float(row.split(",")[0]) for row in _rows())
+    assert f"{top:g}" in table  # the data's range, as a comment
+    leg_text = (DMSP10_MAP.parent / "dmsp10_leg.toml").read_text(encoding="utf-8")
+    lines = leg_text.splitlines()
+    start = lines.index("[pam]")
+    end = next(i for i in range(start + 1, len(lines)) if lines[i].startswith("["))
+    p_max_line = next(ln for ln in lines[start:end] if ln.startswith("p_max"))
+    leg_p_max = tomllib.loads(p_max_line)["p_max"]
+    assert leg_p_max < top
+    pasted = lines[:start] + table.splitlines() + [p_max_line, ""] + lines[end:]
+    leg = tmp_path / "leg.toml"
+    leg.write_text("\n".join(pasted) + "\n", encoding="utf-8")
+    loaded = pamleg.load_leg(leg)
+    assert all(m.law == law and m.p_max == leg_p_max for m in loaded.muscles)
+    for argv in (["plan", "--leg", leg, "--a", "0.15", "--b", "0.09", "--theta-e-deg", "90",
+                  "--json"],
+                 ["stiffness", "--leg", leg, "--knee-deg", "-60", "--hip-deg", "30",
+                  "--p-knee-mpa", "0.3", "--p-hip-mpa", "0.3", "--json"]):
+        r = run_pamleg(*argv)
+        # plan warns of the samples it cannot realise (this leg is not tuned to the map)
+        assert r.returncode == 0 and "error" not in r.stderr, (argv[0], r.stderr)
+        json.loads(r.stdout)

@@ -84,5 +84,5 @@ def _cmd_fit_pam(args: argparse.Namespace) -> int:
         say(f"held out ({heldout.source}, {len(heldout)} rows): rms {val.rms:.4g} N, max error "
             f"{val.max_error_pct:.4g} % of its largest force ({float(heldout.force.max()):g} N)")
     print()
-    print(fit.pam_table(fit.p_max), end="")
+    print(fit.pam_table(), end="")
     return 0

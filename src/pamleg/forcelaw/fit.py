@@ -261,14 +261,21 @@ class FitResult:
         """
         return _errors(data, self.predict(data))
 
-    def pam_table(self, p_max: float, *, d0: float = DEFAULT_D0,
+    def pam_table(self, p_max: float | None = None, *, d0: float = DEFAULT_D0,
                   alpha0_deg: float = DEFAULT_ALPHA0_DEG) -> str:
         """The ``[pam]`` table of a leg file with this law, ready to paste.
 
         Parameters
         ----------
-        p_max : float, Pa
-            The leg's highest pressure (for ``map`` at most the highest measured).
+        p_max : float, Pa, optional
+            The leg's highest pressure (for ``map`` at most the highest
+            measured), written as ``p_max`` with ``max_contraction`` the law's
+            free contraction there.  None (``pamleg fit-pam``): no ``p_max``
+            key, since the highest measured pressure is the data's range and
+            not the leg's limit; a comment says to keep the leg's own, and
+            ``max_contraction`` is the free contraction at the highest
+            measured pressure (at a lower ``p_max`` the law stops pulling
+            sooner by itself).
         d0 : float, m
             Written for a law that does not fit it (sarosi, map; the leg file
             requires the key).
@@ -281,6 +288,7 @@ class FitResult:
             TOML, with comments giving units and the fit error.
         """
         m = self.muscle(p_max)
+        at = "p_max" if p_max is not None else f"{self.p_max:g} Pa, the highest measured"
         lines = ["[pam]", f"{f'law = {json.dumps(self.law)}':<24} # {LAWS[self.law].title}",
                  f"# fitted by pamleg fit-pam to {self.source} (rest length "
                  f"{self.rest_length:g} m):",
@@ -305,9 +313,15 @@ class FitResult:
             lines += [f"map = {json.dumps(self.source)}  # the CSV, a path relative to the leg "
                       "file",
                       _kv("map_rest_length", self.rest_length, "m, the measured muscle's l0")]
-        lines += [_kv("p_max", p_max, "Pa"),
-                  _kv("max_contraction", m.max_contraction,
-                      f"the law's free contraction at p_max ({100 * m.max_contraction:.3g} %)")]
+        if p_max is not None:
+            lines.append(_kv("p_max", p_max, "Pa"))
+        else:
+            lines.append(f"# p_max is the leg's own limit (Pa): keep its line; the data covers "
+                         f"0 .. {self.p_max:g} Pa")
+            if self.law == "map":
+                lines.append(f"# (the map law allows a p_max up to {self.p_max:g} Pa)")
+        lines.append(_kv("max_contraction", m.max_contraction,
+                         f"the law's free contraction at {at} ({100 * m.max_contraction:.3g} %)"))
         return "\n".join(lines) + "\n"
 
 

@@ -4,7 +4,10 @@ The format (docs/force-laws.md): a header naming the three columns in any
 order, one row per measurement, ``#`` starts a comment (whole line or the
 rest of one), blank lines are skipped.  Every value finite; pressures and
 forces not negative; lengths inside :data:`pamleg.model.ranges.LENGTH`.
-Each error names the file, the line and the column.
+Pressures and forces are read at a resolution (:data:`PRESSURE_RESOLUTION`,
+:data:`FORCE_RESOLUTION`): each is 0 or at least that, never a sliver in
+between, so no division by a measured value can overflow.  Each error names
+the file, the line and the column.
 """
 
 from __future__ import annotations
@@ -20,7 +23,8 @@ from ..errors import ForceDataError
 from ..model import ForceData, ForceMap
 from ..model import ranges as R
 
-__all__ = ["FORCE_COLUMNS", "MAX_FORCE_ROWS", "force_map_from_data", "read_force_data"]
+__all__ = ["FORCE_COLUMNS", "FORCE_RESOLUTION", "LENGTH_RESOLUTION", "MAX_FORCE_ROWS",
+           "PRESSURE_RESOLUTION", "force_map_from_data", "read_force_data"]
 
 #: The columns of a force-map CSV, in SI units.
 FORCE_COLUMNS = ("pressure_pa", "length_m", "force_n")
@@ -29,6 +33,19 @@ MAX_FORCE_ROWS = 100_000
 _MAX_BYTES = 16 << 20
 _PRESSURE = R.Range(0.0, 1e8, "Pa")
 _FORCE = R.Range(0.0, 1e7, "N")
+#: A measured pressure is 0 or at least this, Pa: 1e-5 bar, a hundred times finer
+#: than a pressure gauge for a muscle resolves (about 1 mbar) and a thousandth of
+#: the lowest ``p_max`` a leg may give.
+PRESSURE_RESOLUTION = 1.0
+#: A measured force is 0 or at least this, N: a load cell for a muscle's tens to
+#: thousands of newtons resolves about 0.01-0.1 N.
+FORCE_RESOLUTION = 1e-3
+#: Two lengths of a map's grid differ by at least this, m (a calliper's 0.01 mm is
+#: ten times coarser); pressures of a grid by :data:`PRESSURE_RESOLUTION`.
+LENGTH_RESOLUTION = 1e-6
+
+
+_RESOLUTION = {"pressure_pa": (PRESSURE_RESOLUTION, "Pa"), "force_n": (FORCE_RESOLUTION, "N")}
 
 
 def _read_text(path: Path) -> str:
@@ -112,6 +129,12 @@ def read_force_data(path: str | Path) -> ForceData:
             if col != "length_m" and v < 0.0:
                 what = "pressure" if col == "pressure_pa" else "force (a muscle cannot push)"
                 raise ForceDataError(f"{src}: line {lineno}, {col}: negative {what}: {v:g}")
+            v += 0.0  # -0 is 0
+            if col != "length_m" and 0.0 < v < _RESOLUTION[col][0]:
+                step, unit = _RESOLUTION[col]
+                raise ForceDataError(f"{src}: line {lineno}, {col}: {v:g} {unit} is below the "
+                                     f"resolution of {step:g} {unit} (give 0 or at least "
+                                     f"{step:g} {unit})")
             rng = {"pressure_pa": _PRESSURE, "length_m": R.LENGTH, "force_n": _FORCE}[col]
             if not rng.contains(v):
                 raise ForceDataError(f"{src}: line {lineno}, {col}: must be within "
@@ -148,13 +171,24 @@ def force_map_from_data(data: ForceData, rest_length: float | None = None,
     ------
     ForceDataError
         If the rows are not a full grid, have fewer than two lengths or two
-        pressures, repeat a point, or give tension at zero pressure.
+        pressures, two pressures closer than :data:`PRESSURE_RESOLUTION` or
+        two lengths closer than :data:`LENGTH_RESOLUTION`, repeat a point, or
+        give tension at zero pressure.
     """
     src = data.source
     P, L = data.pressures, data.lengths
     if len(P) < 2 or len(L) < 2:
         raise ForceDataError(f"{src}: a force map needs at least two pressures and two lengths, "
                              f"got {len(P)} and {len(L)}")
+    for values, step, what in ((P, PRESSURE_RESOLUTION, "pressures"),
+                               (L, LENGTH_RESOLUTION, "lengths")):
+        close = np.flatnonzero(np.diff(values) < step)
+        if close.size:
+            a, b = float(values[close[0]]), float(values[close[0] + 1])
+            unit = "Pa" if what == "pressures" else "m"
+            raise ForceDataError(f"{src}: {what} {a:.17g} and {b:.17g} {unit} differ by less "
+                                 f"than the map's resolution of {step:g} {unit} (give one "
+                                 "value for one grid line)")
     if len(data) != len(P) * len(L):
         raise ForceDataError(f"{src}: not a full grid: {len(data)} rows for {len(P)} pressures x "
                              f"{len(L)} lengths (the map law needs every pressure measured at "
