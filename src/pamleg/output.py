@@ -5,10 +5,12 @@ Shared by ``pamleg reproduce``, ``pamleg plan --out`` and ``pamleg realisable
 
 * :func:`check_output_dir` runs before any work.  It refuses an empty name, a
   file, the current folder (or one holding it), a folder that cannot be
-  written, and a non-empty folder holding anything pamleg did not write (no
-  manifest, or files the manifest does not list) -- the swap would delete
-  those.  It also cleans what a killed run left beside the folder.  It creates
-  nothing.
+  written (it creates a small probe folder and file where the staging folder
+  will go, and removes them: permission bits do not bind root, and a full
+  disk shows only on writing), and a non-empty folder holding anything pamleg
+  did not write (no manifest, or files the manifest does not list) -- the
+  swap would delete those.  It also cleans what a killed run left beside the
+  folder.  It leaves nothing behind.
 * :func:`write_output` writes the complete set of files, and a manifest
   (:data:`MANIFEST`) listing them, into a hidden staging folder beside the
   output folder (same parent, so same filesystem), fsyncs it, and swaps it in
@@ -152,6 +154,35 @@ def _check_contents(shown: object, target: Path) -> None:
                            "move it away or name another folder")
 
 
+#: Bytes the folder check writes (and removes) where the run will create its staging
+#: folder: a full disk or a filesystem that takes no files fails here, before any work.
+_PROBE_BYTES = 4096
+
+
+def _probe(shown: object, target: Path, where: Path) -> None:
+    """Create a folder holding one small file in `where`, then remove both.
+
+    ``os.access`` says yes to root everywhere (``/proc``, ``/sys``); only
+    creating what the write phase creates shows that it can.  The probe is
+    named like a staging folder, so a run killed here leaves nothing that the
+    next run does not clean up.
+    """
+    try:
+        probe = Path(tempfile.mkdtemp(prefix=_sibling(target, _STAGING), dir=where))
+    except OSError as exc:
+        raise _fail(shown, f"{exc.strerror or type(exc).__name__} (creating a folder in "
+                           f"{str(where)!r})") from None
+    try:
+        with open(probe / "probe", "xb") as fh:
+            fh.write(b"\0" * _PROBE_BYTES)
+            fh.flush()
+    except OSError as exc:
+        raise _fail(shown, f"{exc.strerror or type(exc).__name__} (writing a file in "
+                           f"{str(where)!r})") from None
+    finally:
+        shutil.rmtree(probe, ignore_errors=True)
+
+
 def _check(shown: object, target: Path) -> None:
     if target.parent == target:
         raise _fail(shown, "cannot replace the root folder")
@@ -166,6 +197,7 @@ def _check(shown: object, target: Path) -> None:
         raise _fail(shown, os.strerror(errno.ENOTDIR))
     if not os.access(ancestor, os.W_OK | os.X_OK):
         raise _fail(shown, f"{os.strerror(errno.EACCES)} (in {str(ancestor)!r})")
+    _probe(shown, target, ancestor)
     if ancestor == target.parent:
         _recover(target)
     if not os.path.lexists(target):
@@ -178,10 +210,11 @@ def _check(shown: object, target: Path) -> None:
 
 
 def check_output_dir(path: str | os.PathLike) -> Path:
-    """Check, before any work, that a run can write its output folder; create nothing.
+    """Check, before any work, that a run can write its output folder; leave nothing behind.
 
     Refused: an empty name; a file; the root or current folder (or one holding
-    it); a folder that cannot be written; a non-empty folder holding files that
+    it); a folder that cannot be written (a probe folder and file are created
+    where the staging folder will go, and removed); a non-empty folder holding files that
     pamleg did not write (see :data:`MANIFEST`).  What a killed run left beside
     the folder (hidden ``.NAME.pamleg-*`` siblings of dead processes) is cleaned
     up here, and a set the rename fallback had moved aside is put back.

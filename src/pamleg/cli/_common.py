@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 import fnmatch
+import functools
+import io
 import json
 import math
 import sys
@@ -69,11 +71,37 @@ class CommandTable:
         """
 
         def deco(func: Callable[[argparse.Namespace], int]) -> Callable:
-            self.commands[name] = _Command(func, help, configure, json_flag, leg_flag,
-                                           json_object)
+            self.commands[name] = _Command(_stdout_after_output(func), help, configure,
+                                           json_flag, leg_flag, json_object)
             return func
 
         return deco
+
+
+def _stdout_after_output(func: Callable[[argparse.Namespace], int]
+                         ) -> Callable[[argparse.Namespace], int]:
+    """`func`, with what it prints held back until it returns when ``--out`` is given.
+
+    A command with ``--out DIR`` prints its result only once the folder is
+    written: if writing fails (a full disk) or the run is interrupted, the
+    error is the only output and stdout stays empty.  Without ``--out`` the
+    output streams as it is printed.
+    """
+
+    @functools.wraps(func)
+    def run(args: argparse.Namespace) -> int:
+        if getattr(args, "out", None) is None:
+            return func(args)
+        real, held = sys.stdout, io.StringIO()
+        sys.stdout = held
+        try:
+            code = func(args)
+        finally:
+            sys.stdout = real
+        real.write(held.getvalue())
+        return code
+
+    return run
 
 
 class _Command:
