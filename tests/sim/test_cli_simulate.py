@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import decimal
 import io
 import json
 import tomllib
@@ -11,6 +12,7 @@ import pytest
 
 import pamleg
 from pamleg.sim import jump
+from pamleg.sim.engine import sim_settings, step_time
 
 CONTRACT = {
     "controller": None,
@@ -88,6 +90,9 @@ def test_out_writes_the_whole_set(run_main, short_leg, tmp_path):
                 "F_hip (N)", "grf_z (N)"):
         assert col in header
     assert len(rows) > 100 and all(len(row) == len(header) for row in rows)
+    dt = sim_settings(pamleg.load_leg(short_leg)).timestep
+    t = [float(row[header.index("t (s)")]) for row in rows[1:]]
+    assert t == [step_time(i, dt) for i in range(len(t))]
 
 
 def test_half_an_ellipse_is_one_line_and_writes_nothing(run_main, short_leg, tmp_path):
@@ -128,3 +133,36 @@ def test_subprocess_run_prints_one_json_object(run_pamleg, short_leg):
     assert r.returncode == 0, r.stderr
     assert r.stdout.count("\n") == 1 and _strict(r.stdout)["controller"] == "impedance"
     assert "WARNING" not in r.stderr
+
+
+def _decimals(x: float) -> int:
+    """Decimals of the shortest representation of `x`."""
+    exponent = decimal.Decimal(repr(x)).as_tuple().exponent
+    return max(-exponent, 0)
+
+
+@pytest.mark.parametrize(("steps", "dt", "expected"), [
+    (98, 0.002, 0.196), (0, 0.002, 0.0), (3, 1e-6, 3e-6), (7, 0.0015, 0.0105),
+    (123456, 0.0001, 12.3456), (10, 0.01, 0.1)])
+def test_step_time_is_the_steps_times_the_step_as_a_short_decimal(steps, dt, expected):
+    assert step_time(steps, dt) == expected
+    assert _decimals(step_time(steps, dt)) <= _decimals(dt)
+
+
+def test_json_times_are_whole_steps_as_short_decimals(run_main, short_leg):
+    """Every time in the JSON (lift-off, touchdown, settling, limit hits) is k * dt, printed
+    with no more decimals than the step has (never 0.19600000000000015)."""
+    dt = sim_settings(pamleg.load_leg(short_leg)).timestep
+    r = run_main("simulate", "--leg", short_leg, "--json")
+    assert r.returncode == 0, r.stderr
+    d = _strict(r.stdout)
+    ld = d["landing"]
+    times = [d["achieved"]["liftoff_time"], ld["touchdown_time"], ld["settle_time"],
+             *(h["t"] for h in ld["limit_hits"])]
+    times = [t for t in times if t is not None]
+    assert len(times) >= 2
+    for t in times:
+        k = round(t / dt)
+        assert t == step_time(k, dt) and _decimals(t) <= _decimals(dt), t
+        # the printed text is that short decimal too
+        assert repr(t) in r.stdout

@@ -44,6 +44,7 @@ naming the time and the cause.
 from __future__ import annotations
 
 import contextlib
+import decimal
 import math
 import threading
 from collections.abc import Iterator, Sequence
@@ -63,7 +64,7 @@ from ..stiffness import muscle_states
 from .mjcf import SimModel, set_posture
 
 __all__ = ["MAX_PENETRATION", "GroundContact", "MuscleForces", "SimulationError", "Simulator",
-           "quiet_mujoco", "sim_settings"]
+           "quiet_mujoco", "sim_settings", "step_time"]
 
 #: A body deeper than this in the floor (m) means the simulation has diverged.
 #: A resting foot sinks by about ``g timeconst^2`` (0.4 mm at the default
@@ -81,6 +82,30 @@ _WARNINGS = (
     (mujoco.mjtWarning.mjWARN_BADQVEL, "the velocities became NaN or huge"),
     (mujoco.mjtWarning.mjWARN_BADQPOS, "the positions became NaN or huge"),
 )
+
+
+def step_time(steps: int, dt: float) -> float:
+    """The time after `steps` steps of `dt`: ``steps * dt`` rounded to `dt`'s decimals.
+
+    MuJoCo adds the step to its clock each step, so after 98 steps of 0.002 s
+    its clock reads 0.19600000000000015; this gives 0.196.  The decimals are
+    those of `dt`'s shortest representation (3 for 0.002, 6 for 1e-06), so
+    every time is a short decimal equal to a whole number of steps.
+
+    Parameters
+    ----------
+    steps : int
+        Steps since the start.
+    dt : float, s
+        The time step.
+
+    Returns
+    -------
+    float, s
+    """
+    exponent = decimal.Decimal(repr(float(dt))).as_tuple().exponent
+    digits = -exponent if isinstance(exponent, int) and exponent < 0 else 0
+    return round(int(steps) * float(dt), digits)
 
 
 class SimulationError(PamlegError):
@@ -393,6 +418,7 @@ class Simulator:
             self._hi = np.ascontiguousarray(self.forces.hi)
         self._buf = np.zeros(6)
         self._warn0 = self._warnings()
+        self.steps = 0
 
     # ------------------------------------------------------------------ state
 
@@ -413,11 +439,12 @@ class Simulator:
         self.pressure[:] = 0.0 if pressure is None else np.asarray(pressure, float)
         self.tension[:] = 0.0
         self._warn0 = self._warnings()
+        self.steps = 0
 
     @property
     def time(self) -> float:
-        """Simulated time, s."""
-        return float(self.data.time)
+        """Simulated time since :meth:`reset`, s: the steps times the step (:func:`step_time`)."""
+        return step_time(self.steps, self.dt)
 
     def joint_angles(self) -> NDArray:
         """The joint angles now.
@@ -468,7 +495,7 @@ class Simulator:
         else:
             tk, th = joint_torque
             if not (abs(tk) < _MAX_VALUE and abs(th) < _MAX_VALUE):  # NaN fails too
-                raise self._diverged(t0, f"the joint torque became NaN or huge ({tk:.3g}, "
+                raise self._diverged(self.time, f"the joint torque became NaN or huge ({tk:.3g}, "
                                          f"{th:.3g} N m)")
             ctrl[self._motor[0]] = tk
             ctrl[self._motor[1]] = th
@@ -488,7 +515,8 @@ class Simulator:
             ctrl[self._act_idx] = -self.tension
         mujoco.mj_step2(m, d)
         if d.time < t0 + 0.5 * self.dt:  # MuJoCo reset the state: it diverged
-            raise self._diverged(t0)
+            raise self._diverged(self.time)
+        self.steps += 1
 
     def _warnings(self) -> tuple[int, ...]:
         return tuple(int(self.data.warning[w].number) for w, _ in _WARNINGS)

@@ -279,7 +279,7 @@ class _Recorder:
     def record(self, phase: int, torque: tuple[float, float] | None) -> bool:
         s, d, k = self.s, self.s.data, self.k
         c = s.contact()
-        self.t[k] = d.time
+        self.t[k] = s.time
         self.qpos[k] = d.qpos
         self.qvel[k] = d.qvel
         self.foot[k] = self._foot_xpos
