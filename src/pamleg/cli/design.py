@@ -182,13 +182,17 @@ def _text(out: dict[str, Any]) -> None:
         return
     best, base = out["best"], out["base"]
     say(f"best (candidate {best['index']}; the front member nearest the ideal point):")
-    width = max(len(k) for k in list(best["params"]) + list(best["objectives"]))
-    for k, v in best["params"].items():
-        say(f"  {k:<{width}}  {v:.6g}   (base {base['params'][k]:.6g})")
+    rows = [(k, f"{v:.6g}", f"(base {base['params'][k]:.6g})")
+            for k, v in best["params"].items()]
     for k, v in best["objectives"].items():
         b = base["objectives"].get(k)
-        say(f"  {k:<{width}}  {v:.4g}   (base {'-' if b is None else f'{b:.4g}'}, "
-            f"{out['objectives'][k]})")
+        rows.append((k, f"{v:.4g}",
+                     f"(base {'-' if b is None else f'{b:.4g}'}, {out['objectives'][k]})"))
+    # a table: each column starts at the same offset on every row (not wrapped)
+    width = max(len(k) for k, _, _ in rows)
+    vwidth = max(len(v) for _, v, _ in rows)
+    for k, v, b in rows:
+        print(f"  {k:<{width}}  {v:<{vwidth}}   {b}")
 
 
 @command("design", "search leg geometries of a design spec (Sobol samples, pamleg's physics, "
