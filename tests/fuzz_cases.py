@@ -502,7 +502,7 @@ PLAN_NULLS = (
     "loaded_vs_unloaded.unloaded_p_knee[]", "loaded_vs_unloaded.unloaded_p_hip[]",
     "loaded_vs_unloaded.dp_knee[]", "loaded_vs_unloaded.dp_hip[]",
     "loaded_vs_unloaded.summary.dp_*",
-    # StiffnessPlan.realised: "NaN semi-axes where it is not positive definite";
+    # StiffnessPlan.realised: "a semi-axis is NaN (unbounded) where its principal stiffness";
     # axis_error: "NaN where either ellipse is a circle or none is realised".
     "realised.a[]", "realised.b[]", "realised.theta_e[]", "axis_error[]",
     "summary.axis_error_*", "best_vs_plain.plain_axis_error[]",

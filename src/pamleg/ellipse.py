@@ -39,8 +39,26 @@ __all__ = [
     "joint_to_ellipse",
     "joint_stiffness_from_foot",
     "mod_pi",
+    "realised_ellipse",
     "stiffness_error",
 ]
+
+#: A principal stiffness at or below this fraction of the stiffer one is rounding of
+#: a zero, and its semi-axis is unbounded (NaN; ``null`` in JSON): a semi-axis more
+#: than 1e6 times the other.  The eigensolve of a 2x2 stiffness resolves about
+#: 1e-16 of its larger eigenvalue, and the ellipses a command accepts are at most
+#: 1e5:1 (semi-axes within 1e-4..10 m, a principal-stiffness ratio of 1e-10), so both
+#: lie a factor of 100 or more from the bound.
+UNBOUNDED_RELATIVE = 1e-12
+
+#: A realised principal stiffness at or below this fraction of the requested
+#: ellipse's compliant one, ``1/a^2``, is unbounded too: a realised semi-axis beyond
+#: 1e4 times the requested a (1.5 km for a = 0.15 m).  A realised stiffness that
+#: is zero in exact arithmetic (a joint planned at zero stiffness, no load) comes
+#: out as rounding of the request's scale (about 1e-15 of it); the realised
+#: semi-axes of the shipped legs' plans reach at most 54 times the requested a
+#: (tests/test_plan_regression.py checks both margins).
+REALISED_UNBOUNDED_RELATIVE = 1e-8
 
 
 def mod_pi(angle: ArrayLike) -> NDArray:
@@ -99,7 +117,8 @@ class Ellipse:
     ----------
     K_F : ndarray, N/m, shape ``(..., 2, 2)``
     a, b : ndarray, m
-        Semi-axes, ``a >= b``; NaN where ``K_F`` is not positive definite.
+        Semi-axes, ``a >= b``; NaN (unbounded) where ``K_F`` is not positive
+        definite by the margin of :func:`ellipse_from_stiffness`.
     theta_e : ndarray, rad
         In ``[0, pi)``; the a-axis is at ``-theta_e`` from the foot X axis.
     principal_stiffness : ndarray, N/m, shape ``(..., 2)``
@@ -124,17 +143,28 @@ class Ellipse:
 
     @property
     def positive_definite(self) -> NDArray[np.bool_]:
-        """True where ``K_F`` is positive definite (an ellipse exists)."""
-        return self.principal_stiffness[..., 1] > 0.0
+        """True where an ellipse exists: ``K_F`` positive definite, both semi-axes bounded.
+
+        By the margin of :func:`ellipse_from_stiffness` (and
+        :func:`realised_ellipse`): a principal stiffness of rounding size is none.
+        """
+        return np.isfinite(self.a) & np.isfinite(self.b)
 
 
-def ellipse_from_stiffness(K_F: ArrayLike) -> Ellipse:
+def ellipse_from_stiffness(K_F: ArrayLike, floor: ArrayLike = 0.0) -> Ellipse:
     """Ellipse parameters of a symmetric foot stiffness, the inverse of Eq. (20).
+
+    A principal stiffness at or below ``UNBOUNDED_RELATIVE`` (1e-12) of the
+    stiffer one, or at or below `floor`, has no semi-axis: it is NaN (unbounded;
+    ``null`` in JSON), and so is the ellipse's.
 
     Parameters
     ----------
     K_F : array_like, N/m, shape ``(..., 2, 2)``
         Symmetric foot stiffness (its symmetric part is used).
+    floor : array_like, N/m, shape broadcastable to ``(...)``, optional
+        A principal stiffness at or below it is unbounded too (see
+        :func:`realised_ellipse`); 0 by default.
 
     Returns
     -------
@@ -144,9 +174,14 @@ def ellipse_from_stiffness(K_F: ArrayLike) -> Ellipse:
     K = np.array(K_F, dtype=float)  # a copy: symmetrised in place
     K[..., 0, 1] = K[..., 1, 0] = 0.5 * (K[..., 0, 1] + K[..., 1, 0])
     w, v = eigh2(K)  # ascending: w[..., 0] = 1/a^2 (compliant axis); = np.linalg.eigh
+    # the bound below which a principal stiffness is no semi-axis (NaN floor: none)
+    least = np.fmax(UNBOUNDED_RELATIVE * np.abs(w[..., 1]), np.asarray(floor, float))
+    least = np.fmax(least, 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        a = np.where(w[..., 0] > 0, 1.0 / np.sqrt(np.where(w[..., 0] > 0, w[..., 0], 1.0)), np.nan)
-        b = np.where(w[..., 1] > 0, 1.0 / np.sqrt(np.where(w[..., 1] > 0, w[..., 1], 1.0)), np.nan)
+        a = np.where(w[..., 0] > least, 1.0 / np.sqrt(np.where(w[..., 0] > least, w[..., 0], 1.0)),
+                     np.nan)
+        b = np.where(w[..., 1] > least, 1.0 / np.sqrt(np.where(w[..., 1] > least, w[..., 1], 1.0)),
+                     np.nan)
     va = v[..., :, 0]  # a-axis direction = (cos th, -sin th)   (ERRATA 5)
     theta_e = mod_pi(np.arctan2(-va[..., 1], va[..., 0]))
     circle = np.abs(w[..., 1] - w[..., 0]) <= 1e-12 * np.abs(w[..., 1])  # equal eigenvalues
@@ -155,6 +190,31 @@ def ellipse_from_stiffness(K_F: ArrayLike) -> Ellipse:
     dirs *= np.where(dirs[..., :, :1] < 0, -1.0, 1.0)
     return Ellipse(K_F=K, a=a, b=b, theta_e=theta_e,
                    principal_stiffness=w[..., ::-1].copy(), principal_directions=dirs)
+
+
+def realised_ellipse(K_F: ArrayLike, requested: Ellipse) -> Ellipse:
+    """The ellipse a plan realises, with unbounded semi-axes decided against the request.
+
+    A realised principal stiffness at or below ``REALISED_UNBOUNDED_RELATIVE``
+    (1e-8) of the requested ellipse's compliant one, ``1/a^2``, is unbounded: its
+    semi-axis (beyond 1e4 times the requested a) is NaN, ``null`` in JSON, and
+    the sample has no ellipse (``positive_definite`` is False, no axis error).
+    So is one at or below 1e-12 of the realised stiffer one
+    (:func:`ellipse_from_stiffness`).
+
+    Parameters
+    ----------
+    K_F : array_like, N/m, shape ``(..., 2, 2)``
+        The realised foot stiffness.
+    requested : Ellipse
+        The requested ellipse, of the same sample shape.
+
+    Returns
+    -------
+    Ellipse
+    """
+    compliant = np.asarray(requested.principal_stiffness, float)[..., 1]
+    return ellipse_from_stiffness(K_F, floor=REALISED_UNBOUNDED_RELATIVE * compliant)
 
 
 def stiffness_error(K_F: ArrayLike, K_ref: ArrayLike) -> NDArray:

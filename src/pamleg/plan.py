@@ -70,9 +70,9 @@ from .ellipse import (
     Ellipse,
     axis_error,
     ellipse_from_axes,
-    ellipse_from_stiffness,
     foot_stiffness_from_joint,
     joint_stiffness_from_foot,
+    realised_ellipse,
     stiffness_error,
 )
 from .errors import PlanError
@@ -530,7 +530,8 @@ def _plan_block(leg: Leg, knee: NDArray, hip: NDArray, a: NDArray, b: NDArray,
     D = np.zeros(J.shape)
     D[..., 0, 0], D[..., 1, 1] = k_knee, k_hip
     # Eq. (16) under load: D = J^T K_F,real J + G  ->  K_F,real = J^-T (D - G) J^-1
-    realised = ellipse_from_stiffness(foot_stiffness_from_joint(J, D if G is None else D - G))
+    realised = realised_ellipse(foot_stiffness_from_joint(J, D if G is None else D - G),
+                                requested)  # semi-axes beyond 1e4 a unbounded
     error = stiffness_error(realised.K_F, K_F)  # relative Frobenius
     angle = axis_error(realised, requested)  # between the a-axes, NaN for a circle
 
@@ -585,8 +586,10 @@ class StiffnessPlan:
         :class:`Reason` codes.
     realised : Ellipse
         Ellipse of the foot stiffness the planned diagonal gives,
-        ``J^-T (D - G) J^-1`` (NaN semi-axes where it is not positive
-        definite); see :attr:`K_F_realised`.
+        ``J^-T (D - G) J^-1``; a semi-axis is NaN (unbounded) where its
+        principal stiffness is at or below 1e-8 of the requested ``1/a^2``
+        (beyond 1e4 times the requested a) or 1e-12 of the stiffer one,
+        :func:`pamleg.ellipse.realised_ellipse`; see :attr:`K_F_realised`.
     error : ndarray, ``S``
         ``|K_F_realised - K_F|_F / |K_F|_F``.
     axis_error : ndarray, rad, ``S``
@@ -835,9 +838,12 @@ class StiffnessPlan:
     #: Key paths (``fnmatch`` patterns) of :meth:`to_dict` that may hold null: a
     #: pressure where none is finite (slack muscle), what follows from it (the
     #: torque it produces, the realised ellipse, the axis error), the realised
-    #: ellipse where the foot stiffness is not positive definite, and the same in
-    #: the comparisons.  Any other non-finite number is an error on output.
+    #: ellipse where a semi-axis is unbounded (:func:`pamleg.ellipse.realised_ellipse`:
+    #: beyond 1e4 times the requested a; no ellipse, no axis error), the axis
+    #: error's mean and maximum where no sample has one, and the same in the
+    #: comparisons.  Any other non-finite number is an error on output.
     JSON_NULLABLE = ("p_knee", "p_hip", "pressures.*", "realised.*", "axis_error",
+                     "summary.axis_error_mean", "summary.axis_error_max",
                      "torque.*.produced", "torque.*.gap", "torque.*.preload.*",
                      "best_vs_plain.*", "loaded_vs_unloaded.*")
 

@@ -38,7 +38,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._linalg2 import inv2
-from ..ellipse import Ellipse, axis_error, ellipse_from_stiffness, foot_stiffness_from_joint
+from ..ellipse import (
+    Ellipse,
+    axis_error,
+    ellipse_from_stiffness,
+    foot_stiffness_from_joint,
+    realised_ellipse,
+)
 from ..forcelaw import all_pressure_affine
 from ..geometry.paths import MusclePaths, muscle_paths
 from ..muscle import state_names
@@ -151,7 +157,8 @@ class PressurePlan:
     K_F_target : ndarray, N/m, ``(n, 2, 2)``
         The requested foot stiffness (without load term).
     realised : Ellipse
-        Ellipse of the realised foot stiffness ``J^-T (K_q_realised - G) J^-1``.
+        Ellipse of the realised foot stiffness ``J^-T (K_q_realised - G) J^-1``;
+        NaN (unbounded) semi-axes by :func:`pamleg.ellipse.realised_ellipse`.
     error : ndarray, ``(n,)``
         Relative Frobenius foot-stiffness error.
     axis_error : ndarray, rad, ``(n,)``
@@ -301,8 +308,9 @@ class PressurePlan:
 
     #: Key paths (``fnmatch`` patterns) of :meth:`to_dict` that may hold null:
     #: ``unconstrained`` where the request has no unique unbounded solution, the
-    #: realised ellipse and its axis error where the realised foot stiffness is
-    #: not positive definite (or is a circle).
+    #: realised ellipse and its axis error where a realised semi-axis is unbounded
+    #: (:func:`pamleg.ellipse.realised_ellipse`: the foot stiffness is not positive
+    #: definite by its margin) or the ellipse is a circle.
     JSON_NULLABLE = ("unconstrained.*", "realised.*", "axis_error")
 
     def to_dict(self) -> dict[str, Any]:
@@ -681,12 +689,13 @@ _SAME_ELLIPSE = 1e-12
 def _realised_ellipse(K_F: NDArray, requested: Ellipse, same: NDArray) -> Ellipse:
     """The ellipse of `K_F`; samples flagged `same` take `requested`'s (it is the same one)."""
     if not np.any(same):
-        return ellipse_from_stiffness(K_F)
+        return realised_ellipse(K_F, requested)
     out = {k: np.array(getattr(requested, k), copy=True) for k in _ELLIPSE_FIELDS}
     out["K_F"] = K_F.copy()
     idx = np.flatnonzero(~same)
     if idx.size:
-        e = ellipse_from_stiffness(K_F[idx])
+        e = realised_ellipse(K_F[idx], Ellipse(**{k: np.asarray(getattr(requested, k))[idx]
+                                                  for k in _ELLIPSE_FIELDS}))
         for k in _ELLIPSE_FIELDS:
             if k != "K_F":
                 out[k][idx] = getattr(e, k)
