@@ -131,6 +131,12 @@ def write_leg(tmp_path: Path) -> Callable[..., Path]:
     return write
 
 
+#: Subprocess timeouts, s: hang detectors, at least 5 times what a command takes on a
+#: loaded 2-core machine (a command starts in 5-8 s there, ``reproduce`` takes ~60 s).
+COMMAND_TIMEOUT = 300
+REPRODUCE_TIMEOUT = 600
+
+
 def _pamleg_command() -> list[str]:
     script = Path(sys.executable).with_name("pamleg")
     if script.exists():
@@ -140,12 +146,17 @@ def _pamleg_command() -> list[str]:
 
 @pytest.fixture(scope="session")
 def run_pamleg() -> Callable[..., subprocess.CompletedProcess]:
-    """Run the installed ``pamleg`` command as a subprocess."""
+    """Run the installed ``pamleg`` command as a subprocess.
+
+    The timeout is a hang detector, not a speed test: :data:`COMMAND_TIMEOUT`
+    (a whole ``reproduce``, about 60 s on a loaded 2-core machine, gets 600 s).
+    """
     cmd = _pamleg_command()
 
     def run(*args: str | Path) -> subprocess.CompletedProcess:
+        timeout = REPRODUCE_TIMEOUT if args and str(args[0]) == "reproduce" else COMMAND_TIMEOUT
         return subprocess.run(cmd + [str(a) for a in args], capture_output=True, text=True,
-                              timeout=60, check=False)
+                              timeout=timeout, check=False)
 
     return run
 

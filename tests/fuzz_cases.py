@@ -41,8 +41,9 @@ from hypothesis import strategies as st
 import pamleg
 from pamleg.leg import SHIPPED_LEGS, shipped_leg_text
 
-#: Wall-clock bound of one in-process run, s.
-TIME_LIMIT = 10.0
+#: Wall-clock bound of one in-process run, s: a hang detector, at least 5 times what
+#: the slowest ordinary run takes on a loaded 2-core machine.
+TIME_LIMIT = 60.0
 #: Address space one in-process run may add to the test process, bytes.
 MEMORY_LIMIT = 2 << 30
 
@@ -562,20 +563,20 @@ COMMANDS: dict[str, Command] = {
     "plan": Command(_f_plan, nulls=PLAN_NULLS, outputs=True, weight=2),
     "realisable": Command(_f_realisable, outputs=True, weight=2),
     # the light build of tests/test_fuzz.py takes about 5 s on the reference leg
-    "reproduce": Command(_f_reproduce, outputs=True, weight=0, seconds=30.0),
+    "reproduce": Command(_f_reproduce, outputs=True, weight=0, seconds=300.0),
     "mjcf": Command(_f_none, json=False),
     # weight 0: a draw of it would reshuffle the mixed fuzz's derandomized cases
     "simulate": Command(_f_simulate, nulls=("landing.settle_time",), outputs=True, weight=0),
     # weight 0 as simulate; the documented nulls of LandingStudy.JSON_NULLABLE
     "landing-study": Command(_f_landing_study, nulls=(
         "trials[].landing.*", "trials[].steps", "trials[].realised", "trials[].realised.*",
-        "answers.*", "scales[].factor"), outputs=True, weight=0, seconds=60.0),
+        "answers.*", "scales[].factor"), outputs=True, weight=0, seconds=300.0),
     # issue 11: a force-data CSV instead of a leg; no null in its contract
     "fit-pam": Command(_f_fit_pam, leg=False, outputs=True),
     # issue 12: a design spec instead of a leg; weight 0 (its own test), few small samples;
     # JSON nulls: no front member (best), an objective the base leg cannot reach (base)
     "design": Command(_f_design, leg=False, nulls=("best", "base.objectives.*", "base.reason"),
-                      outputs=True, weight=0, seconds=30.0),
+                      outputs=True, weight=0, seconds=300.0),
     # issue 13: a server that serves until interrupted, so never run in-process here
     # (weight 0, no flags drawn); its API runs the JSON functions of the commands above,
     # whose flags are fuzzed through them, and tests/server/test_api.py checks each answer

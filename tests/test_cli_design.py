@@ -137,7 +137,7 @@ def test_interrupted_by_sigint_and_resumed_gives_the_same_result(tmp_path):
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     pamleg = [str(Path(sys.executable).parent / "pamleg")]
     full = subprocess.run([*pamleg, "design", spec, "--samples", "1024", "--workers", "1",
-                           "--json"], capture_output=True, text=True, env=env, timeout=300)
+                           "--json"], capture_output=True, text=True, env=env, timeout=600)
     assert full.returncode == 0, full.stderr
     out = tmp_path / "out"
     proc = subprocess.Popen([*pamleg, "design", spec, "--samples", "1024", "--workers", "1",
@@ -150,14 +150,14 @@ def test_interrupted_by_sigint_and_resumed_gives_the_same_result(tmp_path):
         time.sleep(0.02)
     assert proc.poll() is None, "the run ended before it could be interrupted"
     proc.send_signal(signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=60)
+    stdout, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 130, stderr
     assert stdout == "" and "Traceback" not in stderr
     kept = len(list(out.glob("batch-*.npz")))
     assert kept >= 2
     resumed = subprocess.run([*pamleg, "design", spec, "--samples", "1024", "--workers", "1",
                               "--out", str(out), "--resume", "--json"], capture_output=True,
-                             text=True, env=env, timeout=300)
+                             text=True, env=env, timeout=600)
     assert resumed.returncode == 0, resumed.stderr
     assert _without_timing(json.loads(resumed.stdout)) == _without_timing(json.loads(full.stdout))
     z = np.load(out / "candidates.npz")

@@ -399,14 +399,14 @@ def test_sigterm_during_reproduce_leaves_one_complete_set(tmp_path, seed):
     proc = subprocess.Popen([sys.executable, "-c", _LIGHT_RUN, "reproduce", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 300
         while not any(".pamleg-staging-" in n for n in _siblings(out)):
             assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
             time.sleep(0.005)
         delay = random.Random(seed).uniform(0, 3 * PAUSE)  # inside the write phase
         time.sleep(delay)
         proc.send_signal(signal.SIGTERM)
-        stdout, stderr = proc.communicate(timeout=60)
+        stdout, stderr = proc.communicate(timeout=300)
     finally:
         proc.kill()
     assert (proc.returncode, stderr, stdout) == (143, "pamleg: interrupted\n", ""), \

@@ -369,7 +369,7 @@ def test_svg_bytes_do_not_depend_on_the_hash_seed(tmp_path):
                                            env=env)))
     outs = []
     for out, proc in runs:
-        assert proc.wait(timeout=300) == 0
+        assert proc.wait(timeout=600) == 0
         outs.append({p.name: p.read_bytes() for p in sorted(out.glob("*.svg"))})
     assert outs[0].keys() == outs[1].keys() and len(outs[0]) > 10
     assert [n for n in outs[0] if outs[0][n] != outs[1][n]] == []

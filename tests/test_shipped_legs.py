@@ -87,7 +87,7 @@ def test_antagonistic_leg_has_opposite_moment_arms_at_each_joint() -> None:
 @pytest.mark.parametrize("name", list(CALIBRATED))
 def test_calibration_check_passes(name: str) -> None:
     proc = subprocess.run([sys.executable, str(EXAMPLES / CALIBRATED[name]), "--check"],
-                          capture_output=True, text=True, timeout=120, check=False)
+                          capture_output=True, text=True, timeout=300, check=False)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "realisable exactly" in proc.stdout
     assert "MISS" not in proc.stdout

@@ -288,7 +288,7 @@ def test_changing_a_lever_changes_the_range(reference_leg_dict):
 
 def test_calibration_script_checks_the_shipped_leg():
     r = subprocess.run([sys.executable, str(REPO / "examples/calibrate_reference_leg.py"),
-                        "--check"], capture_output=True, text=True, timeout=120)
+                        "--check"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "MISS" not in r.stdout
 

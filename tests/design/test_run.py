@@ -90,7 +90,7 @@ def test_a_worker_killed_mid_run_loses_and_repeats_no_candidate(spec, reference,
                      progress=kill_one)
     _same(got, reference)  # every candidate exactly once (a repeat raises in the collector)
     assert seen[-1] == N
-    client.wait_for_workers(2, timeout=30)
+    client.wait_for_workers(2, timeout=300)
 
 
 def test_an_interrupted_run_resumes_to_the_same_result(spec, reference, tmp_path):

@@ -245,7 +245,7 @@ def test_law_params_are_what_a_muscle_holds():
 
 def test_dmsp10_leg_holds_what_the_script_prints():
     proc = subprocess.run([sys.executable, str(ROOT / "examples/fit_dmsp10.py")],
-                          capture_output=True, text=True, timeout=120, check=False)
+                          capture_output=True, text=True, timeout=300, check=False)
     assert proc.returncode == 0, proc.stderr
     printed = tomllib.loads(proc.stdout)["pam"]
     shipped = tomllib.loads(pamleg.shipped_leg_text("dmsp10"))["pam"]

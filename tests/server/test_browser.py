@@ -30,7 +30,7 @@ def browser(tmp_path_factory) -> Iterator[object]:
         pytest.fail("Debian's chromium is not installed: `make test` installs it "
                     "(apt-get install chromium)")
     with sync_api.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS)
+        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS, timeout=120000)
         yield b
         b.close()
 
@@ -39,6 +39,7 @@ def _open(browser, live, width: int = 1280, height: int = 800):
     # bypass_csp: Playwright evaluates its waits as strings, which the page's CSP forbids
     page = browser.new_page(viewport={"width": width, "height": height}, bypass_csp=True)
     errors: list[str] = []
+    page.set_default_timeout(120000)  # ms: a hang detector on a loaded machine
     page.on("pageerror", lambda e: errors.append(str(e)))
     page.goto(live.url)
     _settle(page, 0)
@@ -51,7 +52,7 @@ def _updates(page) -> int:
 
 def _settle(page, before: int) -> None:
     page.wait_for_function(f"Number(document.body.dataset.updates) > {before} && "
-                           "document.body.dataset.busy === '0'", timeout=15000)
+                           "document.body.dataset.busy === '0'", timeout=120000)
 
 
 def _change(page, selector: str, value: str) -> None:

@@ -24,7 +24,7 @@ def _start(*args: str) -> subprocess.Popen:
 def _stop(proc: subprocess.Popen) -> tuple[int, str]:
     proc.send_signal(signal.SIGINT)
     try:
-        _, err = proc.communicate(timeout=20)
+        _, err = proc.communicate(timeout=120)
     except subprocess.TimeoutExpired:  # pragma: no cover - a hung server
         proc.kill()
         _, err = proc.communicate()
@@ -37,9 +37,9 @@ def test_no_browser_prints_the_url_and_serves_it():
         line = proc.stdout.readline()
         assert line.startswith("pamleg explore: serving biarticular on http://127.0.0.1:")
         url = line.split(" on ", 1)[1].split()[0]
-        with urllib.request.urlopen(url + "api/legs", timeout=20) as r:
+        with urllib.request.urlopen(url + "api/legs", timeout=120) as r:
             assert json.load(r)["default"] == "biarticular"
-        with urllib.request.urlopen(url, timeout=20) as r:
+        with urllib.request.urlopen(url, timeout=120) as r:
             assert b"pamleg explore" in r.read()
     finally:
         code, err = _stop(proc)
