@@ -15,11 +15,17 @@ $(STAMP): pyproject.toml Makefile
 reproduce: $(STAMP)
 	$(BIN)/pamleg reproduce
 
-# The browser tests (tests/server/) drive Debian's chromium; installed when missing.
+# The browser tests (tests/server/) drive Debian's chromium; installed when missing
+# (apt-get: needs root and the Debian package registry).  apt's errors stay visible.
 chromium:
-	@command -v chromium >/dev/null 2>&1 || { apt-get update -qq && \
-	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
-	  chromium >/dev/null; }
+	@command -v chromium >/dev/null 2>&1 || { \
+	  echo "installing chromium for the browser tests (apt-get) ..." && \
+	  apt-get update -q && \
+	  DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends chromium && \
+	  command -v chromium >/dev/null 2>&1 && echo "chromium installed: $$(command -v chromium)"; \
+	} || { echo "make: could not install chromium for the browser tests (apt-get needs" \
+	  "root and the Debian package registry); install it (apt-get install chromium)" \
+	  "and run make test again" >&2; exit 1; }
 
 test: $(STAMP) chromium
 	$(BIN)/ruff check src tests benchmarks examples
