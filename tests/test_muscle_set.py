@@ -27,6 +27,12 @@ from pamleg.stiffness.muscleset import spring_stiffness
 DATA = Path(__file__).parent / "data"
 BI_LEG = DATA / "legs" / "biarticular_draft.toml"
 REGRESSION = DATA / "regression"
+#: Relative tolerance against the stored outputs: they are closed forms (Chou's law,
+#: the joint geometry, take-off samples) of well-conditioned inputs, which rounding
+#: in another numpy / numba build moves by about 1e-15 relative (observed up to
+#: 2e-15, the argmax posture of stiffness-range); 1e-9 is far above that and far
+#: below what a change of the model does (1e-7 of a length moves them by ~1e-7).
+STORED_RTOL = 1e-9
 
 
 def _legs() -> dict[str, pamleg.Leg]:
@@ -129,7 +135,7 @@ def test_legacy_layout_is_the_per_joint_physics(which):
 
 
 def _assert_same(actual, expected, path="$"):
-    """Same JSON structure; numbers equal to 1e-12 relative (exact zeros exact)."""
+    """Same JSON structure; numbers equal to :data:`STORED_RTOL` relative (exact zeros exact)."""
     if isinstance(expected, dict):
         assert isinstance(actual, dict) and set(actual) >= set(expected), path
         for key, value in expected.items():
@@ -142,8 +148,8 @@ def _assert_same(actual, expected, path="$"):
         assert actual == expected, path
     else:
         assert isinstance(actual, int | float) and not isinstance(actual, bool), path
-        assert math.isclose(actual, expected, rel_tol=1e-12, abs_tol=0.0), (path, actual,
-                                                                             expected)
+        assert math.isclose(actual, expected, rel_tol=STORED_RTOL, abs_tol=0.0), (
+            path, actual, expected)
 
 
 def _stored(name: str):
@@ -160,12 +166,13 @@ def test_regression_stiffness_cli(run_main):
     _assert_same({k: out[k] for k in stored}, stored)
     # the full-stiffness keys agree with the paper's per-joint view
     for i, name in enumerate(("knee", "hip")):
-        assert math.isclose(out["K_q"][i][i], stored[name]["stiffness"], rel_tol=1e-12)
-        assert math.isclose(out["torque"][i], stored[name]["torque"], rel_tol=1e-12)
+        assert math.isclose(out["K_q"][i][i], stored[name]["stiffness"], rel_tol=STORED_RTOL)
+        assert math.isclose(out["torque"][i], stored[name]["torque"], rel_tol=STORED_RTOL)
         m = out["muscles"][name]
         for key in ("pressure", "length", "contraction", "force", "state"):
             _assert_same(m[key], stored[name][key], f"muscles.{name}.{key}")
-        assert math.isclose(m["moment_arm"][i], stored[name]["moment_arm"], rel_tol=1e-12)
+        assert math.isclose(m["moment_arm"][i], stored[name]["moment_arm"],
+                            rel_tol=STORED_RTOL)
         assert m["moment_arm"][1 - i] == 0.0
     assert out["K_q"][0][1] == 0.0 and out["K_q"][1][0] == 0.0
 
