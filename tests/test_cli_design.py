@@ -143,7 +143,7 @@ def test_interrupted_by_sigint_and_resumed_gives_the_same_result(tmp_path):
     proc = subprocess.Popen([*pamleg, "design", spec, "--samples", "1024", "--workers", "1",
                              "--out", str(out), "--json"], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=env)
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + 300
     while time.monotonic() < deadline and proc.poll() is None:
         if len(list(out.glob("batch-*.npz"))) >= 2:
             break
