@@ -146,17 +146,22 @@ def test_kernel_equals_numpy_path(leg, name, knee, hip):
 
 
 @needs_numba
-def test_public_function_takes_the_kernel_for_large_batches(leg):
+def test_public_function_takes_the_kernel_for_large_batches(leg, monkeypatch):
     knee, hip = _postures(np.random.default_rng(4), (_kernels.MIN_BATCH,))
+    calls = []  # the compiled kernel's runs (whether its bits equal NumPy's is no sign)
+    kernel = _kernels._ellipse_to_joint_kernel
+    monkeypatch.setattr(_kernels, "_ellipse_to_joint_kernel",
+                        lambda *args: calls.append(len(args[-1])) or kernel(*args))
     got = pamleg.ellipse_to_joint(leg, *ELLIPSE, knee, hip)
-    # Bit-for-bit the kernel's result; the NumPy path rounds differently.
+    assert calls == [4 * _kernels.MIN_BATCH], "the kernel must serve a large batch"
+    # Bit-for-bit the kernel's result.
     np.testing.assert_array_equal(
         got, _kernels.ellipse_to_joint(leg.segments, foot_stiffness(*ELLIPSE), knee, hip))
     want = _ellipse_to_joint_numpy(leg, *ELLIPSE, knee, hip)
-    assert not np.array_equal(got, want), "same bits as NumPy: was the kernel used?"
     assert _per_posture_error(got, want) <= RTOL
     # Below the batch threshold, the NumPy path itself.
     small = pamleg.ellipse_to_joint(leg, *ELLIPSE, knee[:100], hip[:100])
+    assert len(calls) == 2
     assert _per_posture_error(small, want[:100]) <= 1e-15
 
 
