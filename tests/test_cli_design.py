@@ -269,7 +269,8 @@ def test_on_an_existing_cluster_by_its_scheduler_address(tmp_path, capsys):
     assert code == 0, err
     local = json.loads(text)
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                                  dashboard_address=None, silence_logs=logging.ERROR) as c:
+                                  dashboard_address=None, silence_logs=logging.ERROR,
+                                  scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}) as c:
         with distributed.Client(c) as client:
             def count(dask_scheduler):
                 return dask_scheduler.transition_counter

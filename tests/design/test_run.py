@@ -52,7 +52,8 @@ def _same(a, b):
 @pytest.fixture(scope="module")
 def cluster():
     c = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                 dashboard_address=None, silence_logs=logging.ERROR)
+                                 dashboard_address=None, silence_logs=logging.ERROR,
+                                 scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
     client = distributed.Client(c)
     yield c, client
     client.close()
@@ -154,7 +155,8 @@ def test_a_task_that_fails_on_the_cluster_is_split_to_find_its_candidate(spec, r
 
     monkeypatch.setattr(run_mod, "_task", task)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                  dashboard_address=None, silence_logs=logging.ERROR) as c, \
+                                  dashboard_address=None, silence_logs=logging.ERROR,
+                                  scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}) as c, \
             distributed.Client(c) as client:
         got = run_design(spec, N, 5, client=client, inline=False, batch_seconds=0.3)
     assert got.status[9] == CandidateStatus.FAILED

@@ -280,9 +280,12 @@ def _dask_client(scheduler: str | None, workers: int) -> Iterator[Any]:
         finally:
             client.close()
         return
+    # no dashboard; the scheduler's HTTP server (which it starts regardless) on a free
+    # loopback port: by default it takes 8787 and warns on stderr when that is in use
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                            dashboard_address=None, silence_logs=logging.ERROR,
-                           worker_dashboard_address=None)
+                           worker_dashboard_address=None,
+                           scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
     client = Client(cluster)
     try:
         yield client
