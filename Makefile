@@ -27,9 +27,11 @@ chromium:
 	  "root and the Debian package registry); install it (apt-get install chromium)" \
 	  "and run make test again" >&2; exit 1; }
 
+# Two processes, each test file whole on one (module fixtures run once; no test binds a
+# fixed port: servers and Dask clusters take free ones).
 test: $(STAMP) chromium
 	$(BIN)/ruff check src tests benchmarks examples
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n 2 --dist loadfile
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks examples
