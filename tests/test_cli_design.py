@@ -293,7 +293,8 @@ def test_on_an_existing_cluster_by_its_scheduler_address(tmp_path, capsys):
     local = json.loads(text)
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                                   protocol="tcp", host="127.0.0.1", dashboard_address=None,
-                                  silence_logs=logging.ERROR) as c:
+                                  silence_logs=logging.ERROR,
+                                  scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}) as c:
         assert c.scheduler_address.startswith("tcp://127.0.0.1:")
         with distributed.Client(c) as client:
             def count(dask_scheduler):

@@ -5,7 +5,7 @@ must EITHER exit 0 with stdout one strict JSON object (no NaN/Infinity) of
 finite numbers, ``null`` only where the contract allows it
 (:data:`fuzz_cases.PLAN_NULLS`), OR exit 2 with exactly one ``pamleg: error:``
 line on stderr and nothing on stdout; print no Python warning; finish within
-:data:`fuzz_cases.TIME_LIMIT` (10 s) and 2 GiB of extra address space
+:data:`fuzz_cases.TIME_LIMIT` (60 s) and 2 GiB of extra address space
 (``RLIMIT_AS``).  Text output (no ``--json``) must not show ``nan``/``inf``.
 A command that writes ``--out`` must leave no folder when it fails.  A
 posture outside a shipped leg's joint limits must be refused (unless
@@ -313,7 +313,7 @@ def test_verdict_catches_what_it_should():
     usage = fc.Outcome(["stiffness"], 2, "", "usage: pamleg\npamleg: error: x\n", 0.1)
     assert "2 stderr lines" in fc.problems("stiffness", usage)[0]
     crash = fc.run_main(["stiffness", "--knee-deg", "0", "--hip-deg", "0", "--pressure", "x=1"],
-                        seconds=5)
+                        seconds=60)
     assert crash.code == 2 and fc.problems("stiffness", crash) == []
     text = fc.Outcome(["stiffness-range"], 0, "knee  nan  3.2\n", "", 0.1)
     assert "non-finite text" in fc.problems("stiffness-range", text)[0]

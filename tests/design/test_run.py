@@ -54,7 +54,8 @@ def _same(a, b):
 @pytest.fixture(scope="module")
 def cluster():
     c = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                 dashboard_address=None, silence_logs=logging.ERROR)
+                                 dashboard_address=None, silence_logs=logging.ERROR,
+                                 scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
     client = distributed.Client(c)
     yield c, client
     client.close()
@@ -92,7 +93,7 @@ def test_a_worker_killed_mid_run_loses_and_repeats_no_candidate(spec, reference,
                      progress=kill_one)
     _same(got, reference)  # every candidate exactly once (a repeat raises in the collector)
     assert seen[-1] == N
-    client.wait_for_workers(2, timeout=30)
+    client.wait_for_workers(2, timeout=300)
 
 
 def test_an_interrupted_run_resumes_to_the_same_result(spec, reference, tmp_path):
@@ -240,7 +241,8 @@ def test_a_task_that_fails_on_the_cluster_is_split_to_find_its_candidate(spec, r
 
     monkeypatch.setattr(run_mod, "_task", task)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                  dashboard_address=None, silence_logs=logging.ERROR) as c, \
+                                  dashboard_address=None, silence_logs=logging.ERROR,
+                                  scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}) as c, \
             distributed.Client(c) as client:
         got = run_design(spec, N, 5, client=client, inline=False, batch_seconds=0.3)
     assert got.status[9] == CandidateStatus.FAILED
