@@ -1,4 +1,4 @@
-"""Design search speed (issue 12): static objectives per core, 1 -> 2 workers, the landing's cost.
+"""Design search speed: static objectives per core, 1 -> 2 workers, the landing's cost.
 
 1. **Static objectives, one core.**  :func:`pamleg.design.evaluate.evaluate_batch`
    (the batched path: candidates validated and planned vectorised across the

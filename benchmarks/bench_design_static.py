@@ -1,4 +1,4 @@
-"""Static objectives of a design search (issue 12): candidates per second on one core.
+"""Static objectives of a design search: candidates per second on one core.
 
 :func:`pamleg.design.static.static_metrics` over 10^4 candidates x 201
 take-off samples, for the shipped 3-muscle (``biarticular``) and 5-muscle
@@ -11,8 +11,8 @@ repeated to 10^4 with their attachment points moved again by up to 1 mm.
 
 Also printed: the per-leg planner (:func:`plan_takeoff_pressures`, with and
 without torque) per candidate and the ratio, and the NumPy twin (every sample
-of a batch in one :func:`pamleg.planning.bvls.bounded_lstsq` call).  Target
-(issue 12): >= 10^4 candidates/s per core.  Prints numbers; never fails on
+of a batch in one :func:`pamleg.planning.bvls.bounded_lstsq` call).  Target:
+>= 10^4 candidates/s per core.  Prints numbers; never fails on
 time; exits 1 only if the kernel and the per-leg planner disagree.
 """
 

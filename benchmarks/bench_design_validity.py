@@ -1,4 +1,4 @@
-"""Candidate validity at speed (issue 12): the reader's path checks and the fast batch, one core.
+"""Candidate validity at speed: the reader's path checks and the fast batch, one core.
 
 1. ``leg_from_dict`` of the shipped ``biarticular`` and ``antagonistic`` legs
    (the muscle-path checks compiled, :mod:`pamleg.geometry._extremes`):

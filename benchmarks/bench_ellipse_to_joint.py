@@ -1,4 +1,4 @@
-"""Benchmark: ``pamleg.ellipse_to_joint`` over many postures, one core (issue 2, item 12).
+"""Benchmark: ``pamleg.ellipse_to_joint`` over many postures, one core.
 
 One foot ellipse (a = 0.15 m, b = 0.09 m, theta_e = pi/2), the reference
 leg, 10^7 random postures (knee in [-120, -35] deg, hip in [0, 55] deg).

@@ -1,4 +1,4 @@
-"""``pamleg explore``'s API: response times over HTTP on loopback, against the issue's targets.
+"""``pamleg explore``'s API: response times over HTTP on loopback, against their targets.
 
 Starts the server in this process on a free port, warms every endpoint, then
 times ``repeat`` requests of each (wall clock from request to the whole JSON
@@ -15,7 +15,7 @@ answer differs from the command line's ``--json`` (checked once per endpoint).
 With Playwright and Debian's chromium installed, it also times the page
 itself: from a slider moved to every view redrawn (the page's own
 ``data-update-ms``), for the take-off time (posture queries only) and for
-θe (a new plan, then the posture queries); the issue's target is 100 ms.
+θe (a new plan, then the posture queries); the target is 100 ms.
 
 Usage: ``python benchmarks/bench_explore.py [--repeat N]``
 """

@@ -1,4 +1,4 @@
-"""Pressure planning with laws not affine in pressure (issue 11): 10^6 samples, 3 muscles.
+"""Pressure planning with laws not affine in pressure: 10^6 samples, 3 muscles.
 
 :func:`pamleg.planning.solve_pressures` on the bi-articular leg (three
 muscles) with every muscle on Chou's law (the compiled square solve, the
@@ -12,7 +12,7 @@ solve in the same run, the fraction realised exactly and the largest
 stiffness error; exits 1 if a sample is not exact or the compiled and NumPy
 paths disagree on a subset.  Never fails on time.
 
-Target (issue 11): 10^6 samples, 3 muscles, a non-affine law in <= 2 s on one core.
+Target: 10^6 samples, 3 muscles, a non-affine law in <= 2 s on one core.
 """
 
 from __future__ import annotations
@@ -105,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"at {np.mean(same):.2%}, both exact at "
                   f"{np.mean(fast.exact & ref.exact):.2%}")
             status |= int(not np.all(fast.exact & ref.exact))
-    print("target (issue 11): <= 2 s for 1e6 samples, 3 muscles, a non-affine law")
+    print("target: <= 2 s for 1e6 samples, 3 muscles, a non-affine law")
     return status
 
 

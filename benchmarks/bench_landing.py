@@ -1,6 +1,6 @@
 """The landing study's cost: a 500-trial study against 4x the bare ``mj_step`` of its steps.
 
-Target (issue 10, item 7): a 500-trial landing study (``pamleg.sim.landing.landing_study``
+Target: a 500-trial landing study (``pamleg.sim.landing.landing_study``
 on the reference leg, both controllers) within 4x the cost of a bare
 ``mujoco.mj_step`` of the same model for the same number of simulated steps
 (one core), using both cores.  Prints the numbers beside the target; never

@@ -1,4 +1,4 @@
-"""Muscle sets (issue 8): full K_q of any muscle set, and pressure planning, one core.
+"""Muscle sets: full K_q of any muscle set, and pressure planning, one core.
 
 1. ``leg_stiffness`` on 10^7 postures x 3 muscles (the compiled kernel),
    beside ``ellipse_to_joint`` on the same 10^7 postures in the same run:

@@ -1,4 +1,4 @@
-"""Stiffness planning (issue 5) over 10^6 samples, one core.
+"""Stiffness planning over 10^6 samples, one core.
 
 Calls the core, :func:`pamleg.plan.plan_stiffness`, directly with 10^6
 postures spread over the reference leg's take-off range and an ellipse that
@@ -6,7 +6,7 @@ varies per sample (as a schedule does), so nothing is precomputed: full
 ``K_q``, closed-form pressures, muscle states via ``evaluate_joint``, the
 realised foot stiffness and its ellipse, both errors and the torque check.
 
-Target (issue 5): under 0.5 s for the plain diagonal.  Prints numbers; never
+Target: under 0.5 s for the plain diagonal.  Prints numbers; never
 fails on time.
 """
 

@@ -1,6 +1,6 @@
 """``pamleg reproduce`` on the reference leg as a cold process: wall time in seconds.
 
-Target (issue 10, with the Dynamics section; issue 4 asked 15 s before it): under
+Target (with the Dynamics section; 15 s before it was added): under
 60 s on a 2-core machine after set-up.  Each run is a
 fresh interpreter (imports, Matplotlib, every computation, every figure, the
 report), writing into a new temporary folder.  Prints numbers; never fails on

@@ -1,6 +1,6 @@
 """The simulation's cost: the exact step against a bare ``mj_step``, and one whole jump.
 
-Targets (issue 10, item 7): the exact mode's step (``mj_step1`` -> the force
+Targets: the exact mode's step (``mj_step1`` -> the force
 law at the tendon lengths -> ``mj_step2``) at most 3x a bare ``mujoco.mj_step``
 of the same model, measured in one run; one take-off + flight + landing
 (about 1.5 s simulated) under 0.2 s wall.  Prints numbers beside the targets;

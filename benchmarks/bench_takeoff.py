@@ -1,6 +1,6 @@
 """Plan + inverse kinematics of the take-off (Eq. 1) over 10^6 samples, one core.
 
-Target (issue 3): under 0.2 s.  Prints numbers; never fails on time.
+Target: under 0.2 s.  Prints numbers; never fails on time.
 """
 
 from __future__ import annotations

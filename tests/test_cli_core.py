@@ -244,7 +244,7 @@ BAD_FLAGS = [
 
 @pytest.mark.parametrize("argv", [pytest.param(a, id=i) for i, a in BAD_FLAGS])
 def test_bad_flags_exit_2_through_main(run_main, argv):
-    # issue 9 class 7: bad flags are reported one way, one line, as every other error
+    # bad flags are reported one way, one line, as every other error
     r = run_main(*argv)
     assert r.returncode == 2
     assert r.stdout == ""

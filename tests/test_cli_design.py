@@ -15,7 +15,7 @@ import pytest
 
 from pamleg.cli import main
 
-#: The issue's smallest spec (a contract), as in tests/design/test_spec.py.
+#: The smallest spec a design needs (a contract), as in tests/design/test_spec.py.
 SMALLEST = '''base = "biarticular"
 [vary]
 "segments.l1" = [0.22, 0.28]

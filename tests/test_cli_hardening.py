@@ -1,6 +1,6 @@
-"""Issue 9 on the command line: flag ranges (class 1), postures inside the joint
-limits (class 2), help, version, states, rounding and width of text output
-(class 7), and no non-finite number in JSON (class 1's rule)."""
+"""Bad input on the command line: flag ranges, postures inside the joint limits,
+help, version, states, rounding and width of text output, and no non-finite
+number in JSON."""
 
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ def _one_error_line(r, *needles):
 
 
 @pytest.mark.parametrize(("argv", "needles"), [
-    # the runs of issue 9 class 1, each now refused with its range
+    # flags out of their range, each refused with its range
     (("ellipse-to-joint", "--a", "1e-160", "--b", "0.09", "--theta-e-deg", "90", *POSTURE),
      ("--a", SEMI_AXIS.text(), "1e-160")),
     (("ellipse-to-joint", "--a", "1e300", "--b", "1e300", "--theta-e-deg", "90", *POSTURE),
@@ -55,7 +55,7 @@ def test_out_of_range_flags_are_refused_with_the_range(run_main, argv, needles):
     ("stiffness",), ("ellipse-to-joint", "--a", "0.15", "--b", "0.09", "--theta-e-deg", "90"),
     ("joint-to-ellipse", "--k-knee", "10", "--k-hip", "20"), ("realisable",)])
 def test_posture_outside_the_limits_is_an_error_unless_ignored(run_main, command):
-    # class 2: the reference knee range is [-110, -25] deg
+    # a posture outside the joint limits: the reference knee range is [-110, -25] deg
     r = run_main(*command, "--knee-deg", "-10", "--hip-deg", "30")
     _one_error_line(r, "--knee-deg -10", "knee limits [-110, -25] deg", "--ignore-limits")
     r = run_main(*command, "--knee-deg", "-60", "--hip-deg", "95")

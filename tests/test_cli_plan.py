@@ -106,7 +106,7 @@ def test_best_and_loaded_extras(run_main, ref):
 def test_a_pressure_without_a_finite_value_is_null(run_main, reference_leg_dict, write_leg):
     # Contraction above 1/3 all through the take-off: the knee PAM is slack there; it
     # still pulls near the bent knee limit (about 31.5 % < max_contraction), which a
-    # leg file needs (issue 9, class 1).
+    # leg file needs.
     reference_leg_dict["knee"]["l0"] *= 1.46
     reference_leg_dict["pam"]["max_contraction"] = 0.32
     leg_file = write_leg(reference_leg_dict, "slack_knee.toml")
@@ -162,7 +162,7 @@ BAD = [
     (("--a", "0.15", "--b", "inf", "--theta-e-deg", "90"), "argument --b: must be finite"),
     (("--a", "0.15", "--b", "0.09", "--theta-e-deg", "inf"),
      "argument --theta-e-deg: must be finite"),
-    (("--a", "1e-160", "--b", "0.09", "--theta-e-deg", "90"),  # issue 9 class 1
+    (("--a", "1e-160", "--b", "0.09", "--theta-e-deg", "90"),  # below the range
      "argument --a: must be within [0.0001, 10] m, got 1e-160"),
     (("--a", "abc", "--b", "0.09", "--theta-e-deg", "90"), "--a: not a number"),
     (("--a", "0.15", "--theta-e-deg", "90"), "together"),

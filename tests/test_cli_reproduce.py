@@ -125,4 +125,4 @@ def test_leg_without_landing_table_exits_2(tmp_path, run_main, reference_leg_dic
     res = run_main("reproduce", "--leg", write_leg(reference_leg_dict), "--out", tmp_path / "o")
     assert res.returncode == 2
     assert "[landing]: table is missing" in res.stderr
-    assert not (tmp_path / "o").exists()  # no empty folder either (issue 9, class 5)
+    assert not (tmp_path / "o").exists()  # no empty folder either

@@ -1,10 +1,10 @@
-"""docs/errata.md is the one errata list, and everything cites it (issue 9, class 6).
+"""docs/errata.md is the one errata list, and everything cites it.
 
-Before issue 9 every ``ERRATA n`` pointed to a document outside the
+Once every ``ERRATA n`` pointed to a document outside the
 repository while ``docs/errata.md`` had its own, colliding numbering 1-14.
 These tests pin: one numbering 1..N, a packaged copy identical to the doc,
 every citation resolvable, no mention of the outside document, and a report
-whose appendix "Errata cited" lists exactly the items it cites.
+whose appendix "Errata cited" lists exactly the entries it cites.
 """
 
 from __future__ import annotations
@@ -133,7 +133,7 @@ def test_cited_numbers(text, numbers):
 
 
 def test_parse_refuses_a_duplicate_number():
-    with pytest.raises(ValueError, match="item 2 appears twice"):
+    with pytest.raises(ValueError, match="entry 2 appears twice"):
         parse_errata("# List\n\n## 1. One\na\n\n## 2. Two\nb\n\n## 2. Again\nc\n")
 
 

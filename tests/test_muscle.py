@@ -149,7 +149,7 @@ def test_docstring_lists_every_non_ok_state_once():
 
 
 def _active(eps: float, p: float, max_contraction: float) -> set[MuscleState]:
-    """Which conditions hold, written from the definitions (issue item 3, ERRATA 4)."""
+    """Which conditions hold, written from the definitions (ERRATA 4)."""
     active = set()
     if p < 0.0:
         active.add(MuscleState.NEGATIVE_PRESSURE)
@@ -221,7 +221,7 @@ def test_slack_alone_when_max_contraction_is_past_free_contraction():
 
 
 def test_stretch_tolerance_is_a_small_fraction():
-    # The issue asks for a *small* tolerance beyond the rest length.
+    # The tolerance beyond the rest length is *small*.
     assert 0.0 < STRETCH_TOLERANCE <= 0.05
 
 

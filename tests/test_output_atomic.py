@@ -1,4 +1,4 @@
-"""Issue 9, class 5 (output folders) and class 4 (interruption, full disk): a run's output
+"""Output folders, interruption and a full disk: a run's output
 folder holds the previous complete set or the new complete set, never a mix, never a
 temporary file; a folder holding files pamleg did not write is refused.
 
@@ -102,7 +102,7 @@ def test_new_folder_gets_the_set_and_a_manifest(tmp_path):
 
 
 def test_files_a_run_does_not_write_are_not_left_behind(previous):
-    """Class 5: a leg without [body] left the previous run's plan_torque_gap.* beside
+    """A leg without [body] left the previous run's plan_torque_gap.* beside
     the new report as if current."""
     write_output(previous, NEW, command="test")
     _assert_one_complete_set(previous, NEW)
@@ -150,7 +150,7 @@ def test_exchange_swaps_two_folders(tmp_path):
 
 @pytest.mark.parametrize("k", [0, 1, 2, 3])  # the 4th write is the manifest
 def test_full_disk_at_the_kth_file_keeps_the_previous_set(previous, monkeypatch, k):
-    """Class 4: a full disk (ENOSPC) printed a traceback and left 25 of 42 files."""
+    """A full disk (ENOSPC) printed a traceback and left 25 of 42 files."""
     _fail_at(monkeypatch, k, OSError(errno.ENOSPC, os.strerror(errno.ENOSPC)))
     with pytest.raises(OutputError) as info:
         write_output(previous, {**NEW, "more.csv": b"x"}, command="test")
@@ -160,7 +160,7 @@ def test_full_disk_at_the_kth_file_keeps_the_previous_set(previous, monkeypatch,
 
 
 def test_a_failed_run_leaves_no_folder(tmp_path, monkeypatch):
-    """Class 5: a failed run left an empty folder (and now: no empty parents either)."""
+    """A failed run left an empty folder (and now: no empty parents either)."""
     _fail_at(monkeypatch, 1, OSError(errno.ENOSPC, os.strerror(errno.ENOSPC)))
     with pytest.raises(OutputError):
         write_output(tmp_path / "deep" / "out", NEW, command="test")
@@ -328,7 +328,7 @@ def test_cli_full_disk_is_one_line_and_keeps_the_previous_set(previous, light, m
 
 
 def test_cli_ctrl_c_is_one_line_exit_130(previous, light, monkeypatch, run_main):
-    """Class 4: Ctrl-C during reproduce printed a 57-line KeyboardInterrupt traceback."""
+    """Ctrl-C during reproduce printed a 57-line KeyboardInterrupt traceback."""
     _fail_at(monkeypatch, 3, KeyboardInterrupt())
     res = run_main("reproduce", "--out", previous)
     assert (res.returncode, res.stderr) == (130, "pamleg: interrupted\n")

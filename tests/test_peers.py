@@ -164,7 +164,7 @@ class _OpenSimPAM:
         m.addJoint(joint)
         act = osim.McKibbenActuator()
         act.setName("pam")
-        # Chou's law in OpenSim's parameters (issue item 11e):
+        # Chou's law in OpenSim's parameters:
         # thread length B = L0 / cos(alpha0), turns N = L0 tan(alpha0) / (pi d0).
         act.setThreadLength(l0 / math.cos(alpha0))
         act.setNumberOfTurns(l0 * math.tan(alpha0) / (math.pi * d0))

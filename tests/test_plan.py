@@ -1,4 +1,4 @@
-"""Stiffness planning (issue 5): pressures, feasibility, best diagonal, loaded foot, torque.
+"""Stiffness planning: pressures, feasibility, best diagonal, loaded foot, torque.
 
 Numeric tests use the fixture leg of ``conftest.py`` (plus the reference
 take-off and a body where a take-off is needed), never the reference leg's
@@ -541,7 +541,7 @@ def test_schedule_csv_is_interpolated_onto_the_takeoff(tleg, takeoff_leg_dict, t
     ("t,a,b,theta_e_deg\n0,0.1,x,90\n", r"row 1, column b: not a number"),
     ("t,a,b,theta_e_deg\n0,0.1,0.1,90\n0.1,0,0.1,90\n",
      r"row 2, column a: must be within \[0.0001, 10\] m"),
-    ("t,a,b,theta_e_deg\n0,0.1,0.1,90\n0.1,0.1,0.1,1e300\n",  # issue 9 class 1
+    ("t,a,b,theta_e_deg\n0,0.1,0.1,90\n0.1,0.1,0.1,1e300\n",  # out of range
      r"row 2, column theta_e_deg: must be within \[-360, 360\] deg"),
     ("t,a,b,theta_e_deg\n0,0.1,0.1,nan\n", r"row 1, column theta_e_deg: must be finite"),
     ("t,a,b,theta_e_deg\n-0.1,0.1,0.1,90\n", r"row 1, column t: .*before the take-off"),

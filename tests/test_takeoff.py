@@ -1,4 +1,4 @@
-"""Take-off (issue 3): Eq. (1), inverse kinematics, motion space, stiffness range."""
+"""Take-off: Eq. (1), inverse kinematics, motion space, stiffness range."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The bi-articular leg's calibration as a design spec finds a leg at least as good (issue 12)."""
+"""The bi-articular leg's calibration as a design spec finds a leg at least as good."""
 
 from __future__ import annotations
 

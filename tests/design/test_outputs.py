@@ -1,4 +1,4 @@
-"""What ``pamleg design --out`` writes: candidate tables, leg files, figures (issue 12)."""
+"""What ``pamleg design --out`` writes: candidate tables, leg files, figures."""
 
 from __future__ import annotations
 
@@ -43,7 +43,7 @@ DOCS = Path(__file__).resolve().parents[2] / "docs" / "design.md"
 
 
 def _docs_spec_doc() -> dict:
-    """The spec example of docs/design.md (the issue's smallest spec), parsed."""
+    """The spec example of docs/design.md (the smallest spec a design needs), parsed."""
     block = re.search(r"```toml\n(.*?)```", DOCS.read_text("utf-8"), re.S)
     assert block, "docs/design.md has no ```toml example"
     return tomllib.loads(block[1])

@@ -11,7 +11,7 @@ import pamleg
 from pamleg.design import apply_sample, candidate_leg, sample_parameters
 from pamleg.io.designspec import SpecError, load_spec, spec_from_dict
 
-#: The issue's smallest spec (a contract).
+#: The smallest spec a design needs (a contract).
 SMALLEST = '''base = "biarticular"
 [vary]
 "segments.l1" = [0.22, 0.28]

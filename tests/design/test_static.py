@@ -1,4 +1,4 @@
-"""Static objectives of a candidate batch (issue 12): static_metrics against the per-leg planner.
+"""Static objectives of a candidate batch: static_metrics against the per-leg planner.
 
 The peer is :func:`pamleg.planning.plan_takeoff_pressures` on each candidate
 leg (built by the leg reader from a perturbed shipped leg document); the
@@ -291,7 +291,7 @@ def test_the_ported_bvls_picks_the_same_minimiser():
 # on a pair, its minimisers form a segment and the multipliers of the pair are equal
 # but for rounding, so the end that bvls.py returns (and with it the peak pressure)
 # is decided by the last bits of A.  The kernel must build A to the bit as the
-# planner does (issue 12: the kernel's own sines and paths, equal to 1e-15, gave
+# planner does (a kernel with its own sines and paths, equal to 1e-15, gave
 # 600 kPa where the planner gives 451 kPa).
 
 #: A design spec whose candidate 2 (48 Sobol points, seed 11) met such a tie.
@@ -324,7 +324,7 @@ def tie_leg():
 @pytest.mark.parametrize("twin", [False, True])
 def test_a_tie_between_parallel_columns_breaks_as_in_the_planner(tie_leg, twin):
     leg, tk, K_F, plan = tie_leg
-    # the planner's figures, as issue 12 reported them (sample 0 is coupling-sign)
+    # the planner's figures on this candidate (sample 0 is coupling-sign)
     assert plan.pressures.max() == pytest.approx(451442.76984682, rel=1e-9)
     assert plan.reason_labels[0] == "coupling-sign"
     run = _numpy_metrics if twin else static_metrics

@@ -1,1 +1,1 @@
-"""Tests of ``pamleg explore`` (issue 13): the API, the command, the page in Chromium."""
+"""Tests of ``pamleg explore``: the API, the command, the page in Chromium."""

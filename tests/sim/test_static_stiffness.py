@@ -1,4 +1,4 @@
-"""Static foot stiffness in MuJoCo against pamleg's loaded-foot stiffness (issue 10, item 6).
+"""Static foot stiffness in MuJoCo against pamleg's loaded-foot stiffness.
 
 In MuJoCo, with the trunk fixed and gravity off, the leg holds a posture with
 constant pressures: each muscle's tension is the leg's force law at MuJoCo's
@@ -40,7 +40,7 @@ from pamleg.stiffness import evaluate_muscles
 PUSH = 0.2
 #: Push directions over half a turn (the opposite ones are the -PUSH halves).
 DIRECTIONS = 8
-TOLERANCE = 0.02  # issue 10 item 6
+TOLERANCE = 0.02  # relative error of the foot stiffness, spectral norm
 
 
 def _tensions(leg: pamleg.Leg, length: np.ndarray, pressure: np.ndarray) -> np.ndarray:

@@ -117,9 +117,9 @@ def __getattr__(name: str) -> Any:
 MODULES: tuple[ModuleType, ...]
 
 
-_ERRATA_NOTE = ("ERRATA n (in these help texts, the leg files and the report) means item n "
+_ERRATA_NOTE = ("ERRATA n (in these help texts, the leg files and the report) means entry n "
                 "of pamleg's errata list, docs/errata.md (installed as pamleg/data/errata.md); "
-                "the report of `pamleg reproduce` quotes every item it cites.")
+                "the report of `pamleg reproduce` quotes every entry it cites.")
 
 
 _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)(e[+-]?\d+)?$", re.IGNORECASE)

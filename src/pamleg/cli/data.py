@@ -29,7 +29,7 @@ DATA_FILES = MappingProxyType({
         "pressure_pa,length_m,force_n: fit-pam's input, the dmsp10 leg's map)"),
     "errata": (
         "errata.md",
-        "the corrections and conventions pamleg adopts (ERRATA n is its item n)"),
+        "the corrections and conventions pamleg adopts (ERRATA n is its entry n)"),
 })
 
 

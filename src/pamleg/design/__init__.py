@@ -3,7 +3,7 @@
 The spec is :class:`pamleg.model.design.DesignSpec` (read by
 :func:`pamleg.io.designspec.load_spec`).  Evaluating candidates (the static
 objectives vectorised across candidates, the landing objective in MuJoCo)
-and running batches on Dask build on this (issue 12).
+and running batches on Dask build on this.
 """
 
 from .candidates import apply_sample, candidate_leg, sample_parameters

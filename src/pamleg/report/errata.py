@@ -3,9 +3,9 @@
 ``docs/errata.md`` is the one list of every correction and convention pamleg
 applies to the paper; the package ships a byte-identical copy,
 ``pamleg/data/errata.md``, which is what this module reads (a test keeps the
-two equal).  Each item is a level-2 heading ``## n. Title`` followed by its
+two equal).  Each entry is a level-2 heading ``## n. Title`` followed by its
 text in plain Markdown (paragraphs, ``-`` lists, ```code```, ``**bold**``).
-Everywhere in pamleg ``ERRATA n`` (also ``ERRATA n and m``) cites item n.
+Everywhere in pamleg ``ERRATA n`` (also ``ERRATA n and m``) cites entry n.
 
 The appendix is computed from the finished page: every number the page cites,
 closed under the items' own citations, so that the report stands on its own.
@@ -75,7 +75,7 @@ def parse_errata(text: str) -> dict[int, Erratum]:
     for i, m in enumerate(heads):
         n = int(m.group(1))
         if n in out:
-            raise ValueError(f"errata item {n} appears twice")
+            raise ValueError(f"errata entry {n} appears twice")
         end = heads[i + 1].start() if i + 1 < len(heads) else len(text)
         out[n] = Erratum(n, m.group(2), text[m.end():end].strip())
     return out
@@ -190,10 +190,10 @@ def errata_appendix(numbers: Iterable[int], items: Mapping[int, Erratum] | None 
     wanted = _closure(numbers, items)
     if not wanted:
         return ""
-    parts = ['<h2 id="errata">Errata cited</h2><p>“ERRATA n” above cites item n of pamleg’s '
+    parts = ['<h2 id="errata">Errata cited</h2><p>“ERRATA n” above cites entry n of pamleg’s '
              "errata list (<code>docs/errata.md</code>; installed as "
              "<code>pamleg/data/errata.md</code>), the corrections and conventions pamleg "
-             "applies to the paper.  The items cited in this report, and those they cite:</p>"]
+             "applies to the paper.  The entries cited in this report, and those they cite:</p>"]
     for n in wanted:
         e = items[n]
         parts.append(f'<section id="errata-{n}"><h3>ERRATA {n}. {_inline(e.title)}</h3>'

@@ -40,7 +40,7 @@ from ..model.ranges import POSTURE_DEG
 
 __all__ = ["API_COMMANDS", "EXCLUDED_FLAGS", "HELPERS", "Api", "ApiError", "Endpoint"]
 
-#: Commands served as ``/api/<command>`` (the issue's contract: at least these).
+#: Commands served as ``/api/<command>`` (a contract: at least these).
 API_COMMANDS = ("stiffness", "ellipse-to-joint", "joint-to-ellipse", "plan", "realisable")
 #: Long flags that are not query keys: files (``--schedule``, ``--out``), the exit status
 #: (``--strict``), the output form (``--json``, ``--help``); ``leg`` is handled by name.
