@@ -72,6 +72,14 @@ def test_stiffness_loads_numpy_and_no_heavy_library(tmp_path):
     assert loaded.isdisjoint(HEAVY), sorted(loaded & set(HEAVY))
 
 
+
+def test_the_design_command_module_leaves_the_report_layer_and_the_cluster_for_later(tmp_path):
+    # the figures of --out (Matplotlib, MuJoCo through the report's dynamics) and the
+    # cluster (Dask) are imported by the functions that use them
+    loaded = _loaded(tmp_path, "import pamleg.cli.design")
+    late = {"matplotlib", "mujoco", "dask", "distributed", "pyarrow"}
+    assert loaded.isdisjoint(late), sorted(loaded & late)
+
 def test_the_public_names_still_load_on_first_use(tmp_path):
     code = """
         import pamleg

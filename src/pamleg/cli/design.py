@@ -36,7 +36,6 @@ from ..errors import PamlegError
 from ..io.designspec import load_spec
 from ..model.design import DesignSpec
 from ..output import OutputError, check_output_dir, render_artifact
-from ..report.design import best_leg_figure, front_figure, parallel_figure
 from ..takeoff import plan_takeoff
 from ._common import CommandTable, emit_json, say, to_jsonable
 
@@ -244,6 +243,9 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 def _write(folder: str, spec: DesignSpec, result: DesignResult, out: dict[str, Any]) -> None:
     """The final set of ``--out``: JSON, tables, the front's leg files, figures, checkpoint."""
+    # the report layer (Matplotlib, and MuJoCo through its dynamics) only for --out
+    from ..report.design import best_leg_figure, front_figure, parallel_figure
+
     store = RunFolder(folder, run_fingerprint(spec, result.samples, result.seed))
     files = dict(store.final_files(all_candidates(result)))
     files["design.json"] = (json.dumps(to_jsonable(out, JSON_NULLABLE), indent=1,
