@@ -26,6 +26,21 @@ import pamleg
 #: The measured DMSP-10-250 force map shipped in the package (Martens & Boblan 2017).
 DMSP10_MAP = Path(pamleg.__file__).parent / "data" / "festo-dmsp-10-250-force-map.csv"
 
+#: A design spec that runs in a second: two attachment coordinates of the reference leg,
+#: the held ellipse, two static objectives.
+SMALL_DESIGN_SPEC = '''base = "reference"
+[vary]
+"knee.t2" = [0.035, 0.05]
+"hip.t4" = [0.06, 0.075]
+[plan]
+a = 0.15
+b = 0.09
+theta_e_deg = 90
+[objectives]
+peak_pressure = "min"
+error_mean = "min"
+'''
+
 #: A physically sensible dog-sized leg.  Both rest lengths are chosen so that
 #: every muscle state is ``ok`` over the whole joint range: the knee PAM spans
 #: 0.167-0.220 m (contraction -0.2 % to 24 %, inside max_contraction = 25 %),

@@ -4,21 +4,11 @@ from __future__ import annotations
 
 import pytest
 
+from conftest import SMALL_DESIGN_SPEC
 from pamleg.cli import main
 from pamleg.cli.design import _text
 
-SPEC = '''base = "reference"
-[vary]
-"knee.t2" = [0.035, 0.05]
-"hip.t4" = [0.06, 0.075]
-[plan]
-a = 0.15
-b = 0.09
-theta_e_deg = 90
-[objectives]
-peak_pressure = "min"
-error_mean = "min"
-'''
+SPEC = SMALL_DESIGN_SPEC
 
 
 def _table(text: str) -> list[str]:

@@ -11,24 +11,13 @@ from pathlib import Path
 
 import pytest
 
-from conftest import DMSP10_MAP
+from conftest import DMSP10_MAP, SMALL_DESIGN_SPEC
 from pamleg import output
 
 #: A folder whose parent takes no new folder, whatever the permission bits say (root included).
 UNWRITABLE = "/proc/pamleg-out"
 
-SPEC = '''base = "reference"
-[vary]
-"knee.t2" = [0.035, 0.05]
-"hip.t4" = [0.06, 0.075]
-[plan]
-a = 0.15
-b = 0.09
-theta_e_deg = 90
-[objectives]
-peak_pressure = "min"
-error_mean = "min"
-'''
+SPEC = SMALL_DESIGN_SPEC
 
 ELLIPSE = ["--a", "0.15", "--b", "0.09", "--theta-e-deg", "90"]
 
