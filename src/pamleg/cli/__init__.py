@@ -11,43 +11,32 @@ The subcommands come from an explicit table, :data:`COMMANDS`: each name, the
 command module that defines it and its one-line help.  Only the chosen
 command's module is imported (with the physics, SciPy or MuJoCo it needs), so
 ``pamleg --help`` and ``pamleg --version`` start at once and ``pamleg
-stiffness`` loads no simulation or design code.  Shared helpers live in
-:mod:`pamleg.cli._common`.
+stiffness`` loads no simulation or design code.  What the server of ``pamleg
+explore`` shares with the command line (the table's type, the parsers, one-line
+errors, JSON) lives in :mod:`pamleg.app`, the command modules' own helpers in
+:mod:`pamleg.cli._common`.  ``pamleg explore`` hands the server
+:data:`COMMAND_SET`: the server does not import the command line.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
-import re
 import signal
 import sys
 import threading
 import time
 from collections.abc import Iterable, Sequence
 from types import FrameType, ModuleType
-from typing import Any, NamedTuple, NoReturn
+from typing import Any
 
 from .. import __version__
+from ..app.commands import Command, CommandEntry, CommandSet
+from ..app.lines import ArgParser, one_line
 from ..errors import PamlegError
 
-__all__ = ["COMMANDS", "MODULES", "CommandEntry", "CommandLineError", "Terminated",
-           "build_parser", "command_parser", "find_command", "main", "to_jsonable"]
-
-
-class CommandEntry(NamedTuple):
-    """A row of :data:`COMMANDS`.
-
-    Attributes
-    ----------
-    module : str
-        The command module that registers the subcommand (imported when it runs).
-    help : str
-        The one-line help ``pamleg --help`` lists.
-    """
-
-    module: str
-    help: str
+__all__ = ["COMMANDS", "COMMAND_SET", "MODULES", "Terminated", "build_parser",
+           "command_parser", "find_command", "main", "to_jsonable"]
 
 
 #: Every subcommand, in the order ``pamleg --help`` lists them.
@@ -121,63 +110,12 @@ _ERRATA_NOTE = ("ERRATA n (in these help texts, the leg files and the report) me
                 "of pamleg's errata list, docs/errata.md (installed as pamleg/data/errata.md); "
                 "the report of `pamleg reproduce` quotes every entry it cites.")
 
-
-_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)(e[+-]?\d+)?$", re.IGNORECASE)
-
-
-def one_line(text: str) -> str:
-    """`text` as one printable line: line breaks and other control characters escaped.
-
-    User input (a file name, a muscle name) may hold characters that a
-    terminal or ``str.splitlines`` would break a line at.
-
-    Parameters
-    ----------
-    text : str
-
-    Returns
-    -------
-    str
-    """
-    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii")
-                   for c in text)
+#: :data:`COMMANDS` as the command table both front ends take (``pamleg explore`` hands
+#: it to the server).
+COMMAND_SET = CommandSet(COMMANDS, epilog=_ERRATA_NOTE)
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse with pamleg's one-line errors: ``pamleg: error: COMMAND: what``, exit 2.
-
-    A value such as ``-1.9e114`` or ``-.5e-3`` is a negative number, not an option.
-    """
-
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
-        self._negative_number_matcher = _NEGATIVE_NUMBER
-
-    def error(self, message: str) -> NoReturn:
-        where = self.prog.removeprefix("pamleg").strip()
-        self.exit(2, f"pamleg: error: {where + ': ' if where else ''}{one_line(message)}\n")
-
-
-class CommandLineError(PamlegError):
-    """A flag the parser refused: ``line`` is what ``pamleg`` prints on stderr (one line).
-
-    Raised instead of exiting by the parsers of :func:`command_parser` with
-    ``raising=True`` (the API of ``pamleg explore`` answers with it).
-    """
-
-    def __init__(self, line: str):
-        super().__init__(line)
-        self.line = line
-
-
-class _RaisingParser(_Parser):
-    """:class:`_Parser` that raises :class:`CommandLineError` instead of exiting."""
-
-    def exit(self, status: int = 0, message: str | None = None) -> NoReturn:
-        raise CommandLineError((message or "").rstrip("\n"))
-
-
-def find_command(name: str) -> Any:
+def find_command(name: str) -> Command:
     """The registered subcommand `name`: its flags, function and JSON function.
 
     Imports its command module (:data:`COMMANDS`) if it is not yet imported.
@@ -189,33 +127,15 @@ def find_command(name: str) -> Any:
 
     Returns
     -------
-    object
-        With ``func``, ``configure``, ``json_flag``, ``leg_flag`` and ``json_object``
-        (:meth:`pamleg.cli._common.CommandTable.command`).
+    pamleg.app.commands.Command
+        With ``func``, ``configure``, ``json_flag``, ``leg_flag`` and ``json_object``.
 
     Raises
     ------
     KeyError
         No such subcommand.
     """
-    entry = COMMANDS.get(name)
-    if entry is None:
-        raise KeyError(f"no pamleg command {name!r}")
-    return importlib.import_module(entry.module).COMMANDS.commands[name]
-
-
-def _add_flags(p: argparse.ArgumentParser, name: str) -> None:
-    cmd = find_command(name)
-    if cmd.leg_flag:
-        p.add_argument("--leg", metavar="FILE|NAME",
-                       help="leg file, or a shipped leg's name (pamleg leg --list; "
-                            "default: reference)")
-    if cmd.json_flag:
-        p.add_argument("--json", action="store_true", help="print one JSON object")
-    if cmd.configure is not None:
-        cmd.configure(p)
-    p.epilog = " ".join(filter(None, (p.epilog, _ERRATA_NOTE)))
-    p.set_defaults(func=cmd.func)
+    return COMMAND_SET.find(name)
 
 
 def command_parser(name: str, *, raising: bool = False) -> argparse.ArgumentParser:
@@ -226,8 +146,8 @@ def command_parser(name: str, *, raising: bool = False) -> argparse.ArgumentPars
     name : str
         A subcommand of :data:`COMMANDS`.
     raising : bool
-        Raise :class:`CommandLineError` with the line ``pamleg`` would print
-        instead of printing it and exiting.
+        Raise :class:`pamleg.app.lines.CommandLineError` with the line ``pamleg``
+        would print instead of printing it and exiting.
 
     Returns
     -------
@@ -239,12 +159,7 @@ def command_parser(name: str, *, raising: bool = False) -> argparse.ArgumentPars
     KeyError
         No such subcommand.
     """
-    if name not in COMMANDS:
-        raise KeyError(f"no pamleg command {name!r}")
-    p = (_RaisingParser if raising else _Parser)(prog=f"pamleg {name}",
-                                                 description=COMMANDS[name].help)
-    _add_flags(p, name)
-    return p
+    return COMMAND_SET.parser(name, raising=raising)
 
 
 def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentParser:
@@ -262,7 +177,7 @@ def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentPars
     argparse.ArgumentParser
     """
     with_flags = set(COMMANDS if commands is None else commands)
-    parser = _Parser(
+    parser = ArgParser(
         prog="pamleg", description="Joint and foot stiffness of PAM-driven robot legs.",
         epilog="Units: SI in leg files and JSON (m, rad, Pa, N m/rad); flags say theirs "
                "(deg, MPa).  " + _ERRATA_NOTE)
@@ -271,7 +186,7 @@ def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentPars
     for name, entry in COMMANDS.items():
         p = sub.add_parser(name, help=entry.help, description=entry.help)
         if name in with_flags:
-            _add_flags(p, name)
+            COMMAND_SET.add_flags(p, name)
     return parser
 
 

@@ -1,197 +1,37 @@
-"""Shared helpers of the command modules: JSON output, number parsing, tables, the registry.
+"""Shared helpers of the command modules: text output, flags, JSON printing.
 
-Every command module registers its subcommands with :func:`command` into a
-:class:`CommandTable` of its own; :mod:`pamleg.cli` lists the modules
-explicitly, so no command is found by import-time discovery.
+Every command module registers its subcommands into a
+:class:`~pamleg.app.commands.CommandTable` of its own; :mod:`pamleg.cli` lists
+the modules explicitly, so no command is found by import-time discovery.
+What the server of ``pamleg explore`` shares with the command line (the
+table, the JSON conversion, the argument helpers) lives in :mod:`pamleg.app`;
+the names below from there are the command modules' one place to import them.
 """
 
 from __future__ import annotations
 
 import argparse
-import fnmatch
-import functools
-import io
 import json
 import math
 import sys
 import textwrap
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..errors import LegError, PamlegError
-from ..leg import SHIPPED_LEGS, Leg, load_leg, reference_leg, shipped_leg
-from ..model.ranges import ANGLE_DEG, POSTURE_DEG, SEMI_AXIS, Range
+from ..app.args import leg_from_args, posture_from_args, ranged
+from ..app.commands import CommandTable
+from ..app.jsonout import NonFiniteResult, json_object, to_jsonable
+from ..errors import PamlegError
+from ..model.ranges import ANGLE_DEG, POSTURE_DEG, SEMI_AXIS
 from ..output import OutputError, check_output_dir
 
 __all__ = ["CommandTable", "NonFiniteResult", "ellipse_args", "ellipse_given", "emit_json",
            "json_object", "leg_from_args", "matrix_text", "num", "out_from_args",
            "posture_args", "print_json",
            "posture_from_args", "ranged", "say", "text_table", "to_jsonable"]
-
-
-@dataclass
-class CommandTable:
-    """Subcommands of one command module, in registration order.
-
-    Attributes
-    ----------
-    commands : dict
-        Name -> :class:`_Command`.
-    """
-
-    commands: dict[str, Any] = field(default_factory=dict)
-
-    def command(self, name: str,
-                configure: Callable[[argparse.ArgumentParser], None] | None = None,
-                *, json_flag: bool = True, leg_flag: bool = True,
-                json_object: Callable[..., dict[str, Any]] | None = None) -> Callable:
-        """Register ``func(args) -> int`` as subcommand `name`.
-
-        Its one-line help is in the command table, :data:`pamleg.cli.COMMANDS`,
-        which ``pamleg --help`` lists without importing the command's module.
-
-        Parameters
-        ----------
-        name : str
-        configure : callable, optional
-            ``configure(parser)`` adds the subcommand's own arguments.
-        json_flag, leg_flag : bool
-            Add ``--json`` / ``--leg`` (default both).
-        json_object : callable, optional
-            ``json_object(args, leg=None) -> dict``: the object ``--json`` prints,
-            already JSON-ready (:func:`json_object`); the one function both the
-            command and ``pamleg explore``'s API call (:mod:`pamleg.server.api`).
-
-        Returns
-        -------
-        callable
-            The decorator.
-        """
-
-        def deco(func: Callable[[argparse.Namespace], int]) -> Callable:
-            self.commands[name] = _Command(_stdout_after_output(func), configure, json_flag,
-                                           leg_flag, json_object)
-            return func
-
-        return deco
-
-
-def _stdout_after_output(func: Callable[[argparse.Namespace], int]
-                         ) -> Callable[[argparse.Namespace], int]:
-    """`func`, with what it prints held back until it returns when ``--out`` is given.
-
-    A command with ``--out DIR`` prints its result only once the folder is
-    written: if writing fails (a full disk) or the run is interrupted, the
-    error is the only output and stdout stays empty.  Without ``--out`` the
-    output streams as it is printed.
-    """
-
-    @functools.wraps(func)
-    def run(args: argparse.Namespace) -> int:
-        if getattr(args, "out", None) is None:
-            return func(args)
-        real, held = sys.stdout, io.StringIO()
-        sys.stdout = held
-        try:
-            code = func(args)
-        finally:
-            sys.stdout = real
-        real.write(held.getvalue())
-        return code
-
-    return run
-
-
-class _Command:
-    def __init__(self, func, configure, json_flag, leg_flag, json_object):  # noqa: ANN001
-        self.func, self.configure = func, configure
-        self.json_flag, self.leg_flag, self.json_object = json_flag, leg_flag, json_object
-
-
-class NonFiniteResult(PamlegError):
-    """A result holds NaN or infinity where its JSON contract has no null."""
-
-
-def to_jsonable(value: Any, nullable: Sequence[str] | None = None) -> Any:
-    """Convert NumPy values and containers to JSON-ready Python; NaN/inf -> None.
-
-    Parameters
-    ----------
-    value : Any
-        A NumPy array or scalar, or a dict, list or tuple holding them.
-    nullable : sequence of str, optional
-        If given, the only key paths where a non-finite number may become
-        null: ``fnmatch`` patterns over dotted keys without list indices
-        (``'realised.*'``, ``'unconstrained.*'``, ``'p_knee'``).  A non-finite
-        number anywhere else raises :class:`NonFiniteResult` naming its path.
-        By default every non-finite number becomes null.
-
-    Returns
-    -------
-    Any
-        The same structure built from dict, list, int, float, str and None.
-
-    Raises
-    ------
-    NonFiniteResult
-        With `nullable` given, a non-finite number outside it.
-    """
-    return _jsonable(value, None if nullable is None else tuple(nullable), "")
-
-
-def _jsonable(value: Any, nullable: tuple[str, ...] | None, _path: str) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v, nullable, f"{_path}.{k}" if _path else str(k))
-                for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v, nullable, _path) for v in value]
-    if isinstance(value, np.ndarray):
-        if nullable is not None and value.dtype.kind in "fc" and not np.all(np.isfinite(value)):
-            _check_nullable(_path, nullable)
-            nullable = None  # checked for the whole array
-        return _jsonable(value.tolist(), nullable, _path)
-    if isinstance(value, np.generic):
-        return _jsonable(value.item(), nullable, _path)
-    if isinstance(value, float) and not math.isfinite(value):
-        if nullable is not None:
-            _check_nullable(_path, nullable)
-        return None
-    return value
-
-
-def _check_nullable(path: str, nullable: Sequence[str]) -> None:
-    if not any(fnmatch.fnmatchcase(path, pattern) for pattern in nullable):
-        raise NonFiniteResult(f"the result's {path or 'value'} is not finite (NaN or "
-                              "infinity): the input is outside what pamleg can compute "
-                              "(please report it if every input was in range)")
-
-
-def json_object(obj: Any, nullable: Sequence[str] = ()) -> Any:
-    """`obj` made JSON-ready as ``--json`` prints it: only `nullable` paths may hold null.
-
-    Parameters
-    ----------
-    obj : Any
-        Anything :func:`to_jsonable` takes.
-    nullable : sequence of str
-        Key-path patterns whose non-finite numbers become null (the result's
-        documented nulls); any other non-finite number is an error.
-
-    Returns
-    -------
-    Any
-        What :func:`to_jsonable` returns.
-
-    Raises
-    ------
-    NonFiniteResult
-        A non-finite number outside `nullable`.
-    """
-    return to_jsonable(obj, tuple(nullable))
 
 
 def print_json(obj: Any) -> None:
@@ -224,33 +64,6 @@ def emit_json(obj: Any, nullable: Sequence[str] = ()) -> None:
     print_json(json_object(obj, nullable))
 
 
-def ranged(r: Range) -> Callable[[str], float]:
-    """argparse type: a finite number inside the range `r` (:mod:`pamleg.model.ranges`).
-
-    Parameters
-    ----------
-    r : Range
-
-    Returns
-    -------
-    callable
-        ``str -> float``, raising :class:`argparse.ArgumentTypeError` with the range.
-    """
-
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-        try:
-            return r.check(value)
-        except ValueError as exc:
-            raise argparse.ArgumentTypeError(str(exc)) from None
-
-    parse.__name__ = "number"  # argparse names the type in its messages
-    return parse
-
-
 def out_from_args(args: argparse.Namespace) -> Path | None:
     """The checked folder of ``--out DIR``, or None without the flag.
 
@@ -277,35 +90,6 @@ def out_from_args(args: argparse.Namespace) -> Path | None:
         return check_output_dir(args.out)
     except OutputError as exc:
         raise PamlegError(f"--out: {exc}") from None
-
-
-def leg_from_args(args: argparse.Namespace) -> Leg:
-    """The leg of ``--leg FILE|NAME``, or the reference leg.
-
-    A path that exists is read as a leg file; otherwise a name in
-    :data:`pamleg.leg.SHIPPED_LEGS` is the shipped leg of that name.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-
-    Returns
-    -------
-    Leg
-
-    Raises
-    ------
-    LegError
-        If the file is invalid, or neither a file nor a shipped leg's name.
-    """
-    if args.leg is None:
-        return reference_leg()
-    if not Path(args.leg).exists() and args.leg in SHIPPED_LEGS:
-        return shipped_leg(args.leg)
-    if not Path(args.leg).exists():
-        raise LegError(args.leg, None, None, "no such file (nor a shipped leg: "
-                       + ", ".join(SHIPPED_LEGS) + ")")
-    return load_leg(args.leg)
 
 
 #: Text output fits this many characters per line.
@@ -487,34 +271,3 @@ def ellipse_given(args: argparse.Namespace) -> bool:
     if all(given) and args.schedule is not None:
         raise PamlegError("give either --a/--b/--theta-e-deg or --schedule, not both")
     return all(given)
-
-
-def posture_from_args(args: argparse.Namespace, leg: Leg) -> tuple[float, float]:
-    """``(knee, hip)`` in rad from the posture flags, inside the leg's joint limits.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        With ``knee_deg``, ``hip_deg`` and ``ignore_limits`` (:func:`posture_args`).
-    leg : Leg
-
-    Returns
-    -------
-    tuple of float, rad
-
-    Raises
-    ------
-    PamlegError
-        A joint outside ``[limits]`` without ``--ignore-limits``, naming the
-        joint, the value and the range.
-    """
-    knee, hip = math.radians(args.knee_deg), math.radians(args.hip_deg)
-    if not args.ignore_limits:
-        for name, deg, (lo, hi) in (("knee", args.knee_deg, leg.limits.knee),
-                                    ("hip", args.hip_deg, leg.limits.hip)):
-            lo_d, hi_d = math.degrees(lo), math.degrees(hi)
-            if not lo_d - 1e-9 <= deg <= hi_d + 1e-9:
-                raise PamlegError(f"{leg.source}: --{name}-deg {deg:g} is outside the leg's "
-                                  f"{name} limits [{lo_d:g}, {hi_d:g}] deg ([limits] "
-                                  f"{name}_deg; pass --ignore-limits to evaluate it anyway)")
-    return knee, hip

@@ -29,8 +29,10 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ..cli import MODULES, CommandLineError, command_parser, one_line
-from ..cli._common import json_object, leg_from_args, posture_from_args, ranged
+from ..app.args import leg_from_args, posture_from_args, ranged
+from ..app.jsonout import json_object
+from ..app.lines import CommandLineError, one_line
+from ..cli import MODULES, command_parser
 from ..ellipse import ellipse_from_stiffness, foot_stiffness_from_joint
 from ..errors import PamlegError
 from ..geometry.paths import attachment_points, path_arrays
