@@ -14,6 +14,7 @@ from urllib.parse import urlencode
 
 import pytest
 
+from pamleg.cli import COMMAND_SET
 from pamleg.server import Api, ExploreServer, make_server
 
 
@@ -59,10 +60,10 @@ def _live(api: Api) -> Iterator[Live]:
 @pytest.fixture(scope="session")
 def live() -> Iterator[Live]:
     """The server of ``pamleg explore`` without ``--leg`` (the reference leg)."""
-    yield from _live(Api())
+    yield from _live(Api(COMMAND_SET))
 
 
 @pytest.fixture(scope="session")
 def live_factory() -> Callable[[str | None], Iterator[Live]]:
-    """``_live(Api(leg))`` as a generator, for a server with a start-up leg file."""
-    return lambda leg: _live(Api(leg))
+    """``_live(Api(COMMAND_SET, leg))`` as a generator, for a server with a start-up leg file."""
+    return lambda leg: _live(Api(COMMAND_SET, leg))

@@ -15,6 +15,7 @@ from collections.abc import Iterator
 
 import pytest
 
+from pamleg.cli import COMMAND_SET
 from pamleg.server import Api, ExploreServer, make_server
 from pamleg.server.app import MAX_CONNECTIONS, REQUEST_TIMEOUT
 
@@ -25,7 +26,8 @@ LIMIT = 2.0
 @pytest.fixture
 def quick() -> Iterator[ExploreServer]:
     """A server whose connections have LIMIT s to deliver a request; 4 at once."""
-    server = make_server(Api(), "127.0.0.1", 0, request_timeout=LIMIT, max_connections=4)
+    server = make_server(Api(COMMAND_SET), "127.0.0.1", 0, request_timeout=LIMIT,
+                         max_connections=4)
     thread = threading.Thread(target=server.serve_forever, kwargs={"poll_interval": 0.05},
                               daemon=True)
     thread.start()
@@ -92,7 +94,7 @@ def _threads_back_to(baseline: int, seconds: float) -> bool:
 
 def test_the_default_time_limit_is_a_few_seconds():
     assert 5 <= REQUEST_TIMEOUT <= 10 and 8 <= MAX_CONNECTIONS <= 256
-    server = make_server(Api(), "127.0.0.1", 0)
+    server = make_server(Api(COMMAND_SET), "127.0.0.1", 0)
     try:
         assert server.request_timeout == REQUEST_TIMEOUT
         assert server.max_connections == MAX_CONNECTIONS

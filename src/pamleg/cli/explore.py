@@ -17,6 +17,7 @@ import errno
 import sys
 
 from ..errors import PamlegError
+from . import COMMAND_SET
 from ._common import CommandTable
 
 __all__ = ["COMMANDS", "DEFAULT_PORT"]
@@ -64,12 +65,12 @@ def _cfg(p: argparse.ArgumentParser) -> None:
 
 @command("explore", _cfg, json_flag=False)
 def _cmd_explore(args: argparse.Namespace) -> int:
-    # The server layer sits above the command modules (its API calls their JSON
-    # functions); imported here, when the command runs, as the other commands import
-    # their layers.
+    # The server is handed the command table (it imports pamleg.app, never the command
+    # line); imported here, when the command runs, as the other commands import their
+    # layers.
     from ..server import LOOPBACK, Api, make_server
 
-    api = Api(args.leg)
+    api = Api(COMMAND_SET, args.leg)
     try:
         server = make_server(api, args.host, args.port, verbose=args.verbose)
     except OSError as exc:

@@ -1,9 +1,11 @@
 """The JSON API of ``pamleg explore``: ``/api/<command>`` answers what ``--json`` prints.
 
-Each endpoint of :data:`API_COMMANDS` parses its query with the command's
-own parser (:func:`pamleg.cli.command_parser`: the same types, ranges and
-messages) and calls the command's own JSON function (its
-``json_object``: :func:`pamleg.cli.core.stiffness_json`, ...), so that
+The API is given the command table (:class:`pamleg.app.commands.CommandSet`:
+``pamleg explore`` hands it :data:`pamleg.cli.COMMAND_SET`; the server does not
+import the command line).  Each endpoint of :data:`API_COMMANDS` parses its
+query with the command's own parser (:meth:`~pamleg.app.commands.CommandSet.parser`:
+the same types, ranges and messages) and calls the command's own JSON function
+(its ``json_object``: :func:`pamleg.cli.core.stiffness_json`, ...), so that
 ``json.loads`` of the answer equals ``json.loads`` of ``pamleg <command> ...
 --json``.  Query keys are the command's long flags with ``-`` -> ``_``; a
 flag without a value (``--ignore-limits``) takes ``1``/``true``/empty or
@@ -30,9 +32,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..app.args import leg_from_args, posture_from_args, ranged
+from ..app.commands import CommandSet
 from ..app.jsonout import json_object
 from ..app.lines import CommandLineError, one_line
-from ..cli import MODULES, command_parser
 from ..ellipse import ellipse_from_stiffness, foot_stiffness_from_joint
 from ..errors import PamlegError
 from ..geometry.paths import attachment_points, path_arrays
@@ -128,8 +130,8 @@ class Endpoint:
         return argv
 
 
-def _endpoint(name: str) -> Endpoint:
-    parser = command_parser(name)
+def _endpoint(commands: CommandSet, name: str) -> Endpoint:
+    parser = commands.parser(name)
     keys: dict[str, tuple[str, str]] = {}
     for action in parser._actions:  # noqa: SLF001 - argparse keeps its actions here
         longs = [s for s in action.option_strings if s.startswith("--")]
@@ -141,10 +143,9 @@ def _endpoint(name: str) -> Endpoint:
         kind = ("flag" if action.nargs == 0 else "optional" if action.nargs == "?"
                 else "append" if isinstance(action, argparse._AppendAction) else "value")
         keys[key] = (longs[0], kind)
-    for module in MODULES:
-        cmd = module.COMMANDS.commands.get(name)
-        if cmd is not None and cmd.json_object is not None:
-            return Endpoint(name, keys, cmd.json_object)
+    cmd = commands.find(name)
+    if cmd.json_object is not None:
+        return Endpoint(name, keys, cmd.json_object)
     raise KeyError(f"pamleg {name} has no JSON function")
 
 
@@ -153,6 +154,9 @@ class Api:
 
     Parameters
     ----------
+    commands : CommandSet
+        The command table (:data:`pamleg.cli.COMMAND_SET`): every command of
+        :data:`API_COMMANDS` with its parser and JSON function.
     leg : str, optional
         The start-up leg (``pamleg explore --leg``): a file or a shipped name,
         read once here; it is the leg of a request without ``leg``.  Default:
@@ -164,13 +168,14 @@ class Api:
         The start-up leg cannot be read (one line).
     """
 
-    def __init__(self, leg: str | None = None):
+    def __init__(self, commands: CommandSet, leg: str | None = None):
+        self.commands = commands
         self._start_arg = leg
         self.default_leg = leg_from_args(argparse.Namespace(leg=leg))
         self.default_label = "reference" if leg is None else leg
         self._legs: dict[str, Leg] = {}
         self._lock = threading.Lock()
-        self.endpoints = {name: _endpoint(name) for name in API_COMMANDS}
+        self.endpoints = {name: _endpoint(commands, name) for name in API_COMMANDS}
 
     # ------------------------------------------------------------------ legs
     def leg(self, query: Sequence[tuple[str, str]], where: str) -> Leg:
@@ -260,7 +265,7 @@ class Api:
                 ep = self.endpoints[endpoint]
                 leg = self.leg(query, endpoint)
                 argv = ep.argv(query)
-                args = command_parser(endpoint, raising=True).parse_args(argv)
+                args = self.commands.parser(endpoint, raising=True).parse_args(argv)
                 return ep.json_object(args, leg)
             if endpoint == "legs":
                 self._only(endpoint, query, ())
@@ -306,7 +311,7 @@ class Api:
     def _foot_ellipse(self, leg: Leg, query: Sequence[tuple[str, str]]) -> dict[str, Any]:
         ep = self.endpoints["stiffness"]
         # the keys, values and messages of `stiffness`
-        args = command_parser("stiffness", raising=True).parse_args(ep.argv(query))
+        args = self.commands.parser("stiffness", raising=True).parse_args(ep.argv(query))
         K_q = ep.json_object(args, leg)["K_q"]                           # same as /api/stiffness
         knee, hip = posture_from_args(args, leg)
         require_regular(leg.segments, knee)
