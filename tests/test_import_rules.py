@@ -1,0 +1,161 @@
+"""The package's imports run one way: no cycle among pamleg's modules, and the server
+never imports the command line.
+
+The graph is read from the source, not from a run: every ``import`` and ``from ...
+import`` of a module (at module level or inside a function), every
+``importlib.import_module("pamleg...")`` call, and every string that names a pamleg
+module (the command table of :mod:`pamleg.cli` names the modules it imports by
+name).  A module importing its own package (``pamleg.cli.core`` -> ``pamleg.cli``)
+is not an edge: Python runs the package first either way.
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1] / "src" / "pamleg"
+_MODULE_NAME = re.compile(r"pamleg(\.\w+)+")
+
+
+def _modules(root: Path = ROOT) -> dict[str, Path]:
+    """Dotted module name -> file, for every module of the package under `root`."""
+    mods = {}
+    for f in sorted(root.rglob("*.py")):
+        parts = ("pamleg", *f.relative_to(root).with_suffix("").parts)
+        mods[".".join(parts).removesuffix(".__init__")] = f
+    return mods
+
+
+def _targets(tree: ast.AST, package: str) -> list[str]:
+    """The dotted names the module of `tree` (in `package`) imports, anywhere in it."""
+    out: list[str] = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parts = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join(parts + ([base] if base else []))
+            out += [base] + [f"{base}.{a.name}" for a in node.names]
+        elif isinstance(node, ast.Import):
+            out += [a.name for a in node.names]
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str) \
+                and _MODULE_NAME.fullmatch(node.value):
+            out.append(node.value)  # import_module("pamleg.x") or a table naming it
+    return out
+
+
+def import_graph(root: Path = ROOT) -> dict[str, set[str]]:
+    """Module -> the pamleg modules it imports (not its own packages, not ``pamleg``).
+
+    Parameters
+    ----------
+    root : Path
+        The package's folder.
+
+    Returns
+    -------
+    dict of str to set of str
+    """
+    mods = _modules(root)
+    edges: dict[str, set[str]] = {m: set() for m in mods}
+    for m, f in mods.items():
+        package = m if f.name == "__init__.py" else m.rpartition(".")[0]
+        for t in _targets(ast.parse(f.read_text(encoding="utf-8"), str(f)), package):
+            while t and t not in mods:
+                t = t.rpartition(".")[0]
+            if t and t != m and t != "pamleg" and not m.startswith(t + "."):
+                edges[m].add(t)
+    return edges
+
+
+def cycles(edges: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected sets of more than one module (Tarjan), each sorted.
+
+    Parameters
+    ----------
+    edges : dict of str to set of str
+
+    Returns
+    -------
+    list of list of str
+    """
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(edges[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                found.append(sorted(comp))
+
+    for m in sorted(edges):
+        if m not in index:
+            visit(m)
+    return found
+
+
+def _in(module: str, package: str) -> bool:
+    return module == package or module.startswith(package + ".")
+
+
+@pytest.fixture(scope="module")
+def graph() -> dict[str, set[str]]:
+    return import_graph()
+
+
+def test_the_reader_finds_every_kind_of_import(tmp_path):
+    pkg = tmp_path / "pamleg"
+    (pkg / "a").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "a" / "__init__.py").write_text("from . import x\n")
+    (pkg / "a" / "x.py").write_text("def f():\n    from ..b import y\n")
+    (pkg / "b.py").write_text("import importlib\nimportlib.import_module('pamleg.c')\n")
+    (pkg / "c.py").write_text("TABLE = {'x': 'pamleg.a.x'}\n")
+    edges = import_graph(pkg)
+    assert edges == {"pamleg": set(), "pamleg.a": {"pamleg.a.x"}, "pamleg.a.x": {"pamleg.b"},
+                     "pamleg.b": {"pamleg.c"}, "pamleg.c": {"pamleg.a.x"}}
+    assert cycles(edges) == [["pamleg.a.x", "pamleg.b", "pamleg.c"]]
+
+
+def test_no_import_cycle_among_pamleg_modules(graph):
+    assert cycles(graph) == []
+
+
+def test_the_server_never_imports_the_command_line(graph):
+    leaks = {m: sorted(t for t in ts if _in(t, "pamleg.cli"))
+             for m, ts in graph.items() if _in(m, "pamleg.server")}
+    assert {m: ts for m, ts in leaks.items() if ts} == {}
+
+
+def test_the_shared_command_layer_imports_neither_front_end(graph):
+    leaks = {m: sorted(t for t in ts if _in(t, "pamleg.cli") or _in(t, "pamleg.server"))
+             for m, ts in graph.items() if _in(m, "pamleg.app")}
+    assert {m: ts for m, ts in leaks.items() if ts} == {}
+
+
+def test_only_the_explore_command_imports_the_server(graph):
+    importers = {m for m, ts in graph.items()
+                 if not _in(m, "pamleg.server") and any(_in(t, "pamleg.server") for t in ts)}
+    assert importers == {"pamleg.cli.explore"}
