@@ -33,6 +33,7 @@ import threading
 import time
 from urllib.parse import urlencode
 
+from pamleg.cli import COMMAND_SET
 from pamleg.cli import main as cli_main
 from pamleg.server import Api, make_server
 
@@ -71,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--repeat", type=int, default=50, help="requests per endpoint (default 50)")
     args = p.parse_args(argv)
-    server = make_server(Api(), "127.0.0.1", 0)
+    server = make_server(Api(COMMAND_SET), "127.0.0.1", 0)
     port = server.server_address[1]
     threading.Thread(target=server.serve_forever, daemon=True).start()
     bad = 0
