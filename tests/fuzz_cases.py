@@ -750,7 +750,7 @@ def _identity(where: str) -> Callable[[Path], Path]:
     """The identity file of a design run to resume: in its checkpoint beside ``tmp/out``
     (an interrupted run), or in ``tmp/out`` itself (a finished one)."""
     def place(tmp: Path) -> Path:
-        from pamleg.design.run import RUN_FILE, checkpoint_folder
+        from pamleg.design.checkpoint import RUN_FILE, checkpoint_folder
         from pamleg.output import write_output
 
         folder = checkpoint_folder(tmp / "out") if where == "checkpoint" else tmp / "out"

@@ -135,7 +135,7 @@ def _without_timing(d):
 def test_interrupted_by_sigint_and_resumed_gives_the_same_result(tmp_path):
     """A complete set in DIR survives an interrupted run into DIR byte for byte (the
     checkpoint is beside it), and --resume then completes as an uninterrupted run."""
-    from pamleg.design.run import checkpoint_folder
+    from pamleg.design.checkpoint import checkpoint_folder
 
     spec = _spec(tmp_path, CHEAP)
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}

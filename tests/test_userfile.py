@@ -102,7 +102,7 @@ def test_no_reader_of_a_user_file_opens_files_itself():
 
 
 def test_each_kind_s_limit_is_in_the_docs():
-    from pamleg.design import run
+    from pamleg.design import checkpoint
     from pamleg.io import designspec, forcemap
     from pamleg.model import ranges
     from pamleg.output import MANIFEST_BYTES
@@ -116,9 +116,9 @@ def test_each_kind_s_limit_is_in_the_docs():
                         ("schedule CSV", SCHEDULE_FILE_BYTES),
                         ("design spec", designspec.SPEC_FILE_BYTES),
                         ("force map (CSV)", forcemap._MAX_BYTES),
-                        ("a design run's identity, `design-run.json`", run.RUN_FILE_BYTES),
+                        ("a design run's identity, `design-run.json`", checkpoint.RUN_FILE_BYTES),
                         ("a design checkpoint file (`batch-*.npz`, `candidates.npz`)",
-                         run.CHECKPOINT_FILE_BYTES),
+                         checkpoint.CHECKPOINT_FILE_BYTES),
                         ("an output folder's manifest", MANIFEST_BYTES)):
         words = next(f"{limit >> s} {u}" for s, u in ((30, "GiB"), (20, "MiB"), (10, "KiB"))
                      if limit >= 1 << s)

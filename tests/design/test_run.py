@@ -1,6 +1,6 @@
-"""Running a design search (pamleg.design.run): the same result on any number of workers,
-a killed worker, an interrupted and resumed run, a candidate whose evaluation raises, and
-the checkpoint beside the output folder."""
+"""Running a design search (pamleg.design.run, pamleg.design.checkpoint): the same result on
+any number of workers, a killed worker, an interrupted and resumed run, a candidate whose
+evaluation raises, and the checkpoint beside the output folder."""
 
 from __future__ import annotations
 
@@ -13,8 +13,16 @@ import pytest
 
 import pamleg.design.evaluate as ev
 import pamleg.design.run as run_mod
+from pamleg.design.checkpoint import (
+    RUN_FILE,
+    RunError,
+    RunFolder,
+    all_candidates,
+    checkpoint_folder,
+    run_fingerprint,
+)
 from pamleg.design.result import CandidateStatus
-from pamleg.design.run import RUN_FILE, RunError, RunFolder, checkpoint_folder, run_design
+from pamleg.design.run import run_design
 from pamleg.io.designspec import spec_from_dict
 from pamleg.output import OutputError, output_files
 
@@ -191,8 +199,8 @@ def test_a_finished_set_is_kept_until_the_next_complete_set_replaces_it(spec, re
                                                                         tmp_path):
     out = tmp_path / "run"
     first = run_design(spec, N, 5, inline=True, batch_seconds=1e-9, folder=out)
-    store = RunFolder(out, run_mod.run_fingerprint(spec, N, 5))
-    store.write_final({**store.final_files(run_mod.all_candidates(first)), "x.txt": b"1"})
+    store = RunFolder(out, run_fingerprint(spec, N, 5))
+    store.write_final({**store.final_files(all_candidates(first)), "x.txt": b"1"})
     assert not checkpoint_folder(out).exists(), "the checkpoint goes with the complete set"
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     kept = _interrupted(spec, out)  # a new run (not resumed) into the same folder

@@ -5,9 +5,9 @@
     pamleg design SPEC.toml [--samples N] [--seed S] [--scheduler ADDRESS] [--workers N]
                   [--resume] [--json] [--out DIR]
 
-The spec format is ``docs/design.md``; the run (batches, checkpoints,
-resume, the front and the rule that picks ``best``) is
-:mod:`pamleg.design.run`.
+The spec format is ``docs/design.md``; the run (batches, the front and
+the rule that picks ``best``) is :mod:`pamleg.design.run`, its checkpoints
+and resume :mod:`pamleg.design.checkpoint`.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from ..design import candidate_leg
+from ..design.checkpoint import RunFolder, all_candidates, run_fingerprint
 from ..design.evaluate import METRICS, constraints_met, evaluate_batch
 from ..design.files import (
     candidates_csv,
@@ -31,7 +32,7 @@ from ..design.files import (
     refused_csv,
 )
 from ..design.result import CandidateStatus, DesignResult
-from ..design.run import Progress, RunFolder, all_candidates, run_design, run_fingerprint
+from ..design.run import Progress, run_design
 from ..errors import PamlegError
 from ..io.designspec import load_spec
 from ..model.design import DesignSpec
