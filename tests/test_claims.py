@@ -20,6 +20,7 @@ import pytest
 import pamleg
 from pamleg.artifacts import CLAIM_VERDICTS, Check, Claim, derive_verdict
 from pamleg.report import claims as claims_mod
+from pamleg.report import claims_dynamics, claims_text
 from pamleg.report import compute as compute_mod
 from pamleg.report import dynamics as dyn_mod
 from pamleg.report import planner as planner_mod
@@ -84,7 +85,7 @@ def _row(rows, topic, start):
 
 
 def _ev(at90: bool, near: tuple[int, int], far: tuple[int, int] | None) -> object:
-    return claims_mod.JumpEvidence(at90, "measured landings", "Runs: a test grid.",
+    return claims_dynamics.JumpEvidence(at90, "measured landings", "Runs: a test grid.",
                                    with_cause=near, without_cause=far)
 
 
@@ -203,22 +204,22 @@ def _sentences(text: str) -> list[str]:
 def test_no_how_checked_text_repeats_across_rows(full_rows):
     seen: dict[str, str] = {}
     for c in full_rows:
-        for s in _sentences(claims_mod.how_checked(c)):
+        for s in _sentences(claims_text.how_checked(c)):
             assert s not in seen, f"{s!r} in {c.paper!r} and {seen[s]!r}"
             seen[s] = c.paper
     # a shared method is a legend entry, named by the rows that use it
-    for key in claims_mod.LEGEND:
+    for key in claims_text.LEGEND:
         users = [c for c in full_rows if key in c.legend]
         assert users, key
-        assert all("Legend: " in claims_mod.how_checked(c) for c in users)
+        assert all("Legend: " in claims_text.how_checked(c) for c in users)
 
 
 def test_no_tracker_words_in_the_claims(full_rows):
     for c in full_rows:
-        for text in (c.topic, c.paper, c.computed, claims_mod.how_checked(c),
+        for text in (c.topic, c.paper, c.computed, claims_text.how_checked(c),
                      *(ch.text for ch in c.checks), *(ch.name for ch in c.checks)):
             assert not TRACKER.search(text), text
-    for text in claims_mod.LEGEND.values():
+    for text in claims_text.LEGEND.values():
         assert not TRACKER.search(text), text
 
 
@@ -228,14 +229,14 @@ def test_docs_state_every_rule_and_legend_entry():
                   "**depends on the convention**", "**consistent by construction**",
                   "**cannot be checked**", "**finding, not a claim**"):
         assert words in doc, words
-    for key, text in claims_mod.LEGEND.items():
+    for key, text in claims_text.LEGEND.items():
         assert f"- **{key}**: {text}" in doc, key
     readme = (DOCS.parents[1] / "README.md").read_text("utf-8")
     assert "docs/claims.md" in readme
 
 
 def test_summary_counts_every_category_apart(full_rows):
-    counts = claims_mod.verdict_counts(full_rows)
+    counts = claims_text.verdict_counts(full_rows)
     assert list(counts) == list(CLAIM_VERDICTS) == [
         "agree", "disagree", "existence_only", "by_convention", "by_construction",
         "cannot_check", "finding"]
@@ -243,12 +244,12 @@ def test_summary_counts_every_category_apart(full_rows):
     for v in CLAIM_VERDICTS:
         assert counts[v] == sum(c.verdict == v for c in full_rows)
     assert counts["existence_only"] and counts["by_convention"] and counts["finding"]
-    text = claims_mod.summary(counts)
+    text = claims_text.summary(counts)
     assert re.fullmatch(
         r"\d+ agree, \d+ disagree, \d+ existence only, \d+ depends? on the convention, "
         r"\d+ consistent by construction, \d+ cannot be checked, "
         r"\d+ findings? beyond the paper", text), text
-    one = claims_mod.summary(dict.fromkeys(CLAIM_VERDICTS, 1))
+    one = claims_text.summary(dict.fromkeys(CLAIM_VERDICTS, 1))
     assert "1 depends on the convention" in one and "1 finding beyond" in one
 
 
@@ -274,7 +275,7 @@ def test_a_failed_construction_is_a_disagreement():
     cl = Claim("t", "p", "c", False, "n", by_construction=True)
     assert cl.verdict == "disagree"
     assert Claim("t", "p", "c", None, "n", by_construction=True).verdict == "cannot_check"
-    assert claims_mod.verdict_words(Claim("t", "p", "c", True, "n", True)) == \
+    assert claims_text.verdict_words(Claim("t", "p", "c", True, "n", True)) == \
         "consistent by construction"
 
 
@@ -326,7 +327,7 @@ def test_stable_jump_cannot_be_checked_without_the_simulation(rows):
 @pytest.mark.parametrize("stable,verdict", [(True, "existence_only"), (False, "disagree")])
 def test_stable_jump_rests_on_the_simulation_evidence(computation, stable, verdict):
     """a/b = 4 and θe = 90° were the only values simulated: a stable jump is existence only."""
-    ev = claims_mod.JumpEvidence(stable, "landing study: stable at 3 of 5 scales",
+    ev = claims_dynamics.JumpEvidence(stable, "landing study: stable at 3 of 5 scales",
                                  "pam controller; stable as defined in [sim]",
                                  with_cause=(3 if stable else 0, 5))
     rows = claims_mod.claims(computation, stable_jump=ev)
@@ -334,20 +335,20 @@ def test_stable_jump_rests_on_the_simulation_evidence(computation, stable, verdi
     assert cl.verdict == verdict
     assert ev.computed in cl.computed and cl.note == ev.how and "simulation" in cl.legend
     assert [c.paper for c in rows] == [c.paper for c in claims_mod.claims(computation)]
-    assert claims_mod.stable_jump_claim(computation, ev) == cl
+    assert claims_dynamics.stable_jump_claim(computation, ev) == cl
 
 
 def test_jump_evidence_needs_a_verdict_and_its_basis():
     with pytest.raises(ValueError):
-        claims_mod.JumpEvidence(True, "", "how")
+        claims_dynamics.JumpEvidence(True, "", "how")
     with pytest.raises(ValueError):
-        claims_mod.JumpEvidence(True, "what", " ")
+        claims_dynamics.JumpEvidence(True, "what", " ")
     with pytest.raises(ValueError):
-        claims_mod.JumpEvidence(None, "what", "how")  # type: ignore[arg-type]
+        claims_dynamics.JumpEvidence(None, "what", "how")  # type: ignore[arg-type]
     with pytest.raises(ValueError):
-        claims_mod.JumpEvidence(True, "what", "how", with_cause=(3, 2))
+        claims_dynamics.JumpEvidence(True, "what", "how", with_cause=(3, 2))
     with pytest.raises(ValueError):
-        claims_mod.JumpEvidence(True, "what", "how", without_cause=(-1, 2))
+        claims_dynamics.JumpEvidence(True, "what", "how", without_cause=(-1, 2))
 
 
 # ------------------------------------------------------------ wording and digits
@@ -366,7 +367,7 @@ def test_fractions_below_one_stay_below_one(x, text):
 
 
 def test_the_trend_legend_says_what_the_direction_needs(rows):
-    text = claims_mod.LEGEND["trend"]
+    text = claims_text.LEGEND["trend"]
     assert ("'increases' needs at least one sample where the stiffness rises and none where "
             "it falls, 'decreases' the reverse") in text
     for c in rows:

@@ -18,7 +18,7 @@ import pamleg
 from pamleg.artifacts import Claim, FigureArtifact
 from pamleg.errors import LegError
 from pamleg.output import MANIFEST
-from pamleg.report import OutputError, check_output_dir, reproduce
+from pamleg.report import OutputError, check_output_dir, claims_text, reproduce
 from pamleg.report import claims as claims_mod
 from pamleg.report import compute as compute_mod
 from pamleg.report import figures as figures_mod
@@ -134,8 +134,8 @@ def test_claims_table_shows_each_verdict_and_the_legend(built):
     import csv
 
     html = _cells((built.out / "report.html").read_text("utf-8"))
-    counts = claims_mod.verdict_counts(built.claims)
-    assert f"claims: {claims_mod.summary(counts)}." in html
+    counts = claims_text.verdict_counts(built.claims)
+    assert f"claims: {claims_text.summary(counts)}." in html
     assert counts["by_construction"] > 0
     assert html.count('<td class="na">consistent by construction</td>') == \
         counts["by_construction"]
@@ -145,8 +145,8 @@ def test_claims_table_shows_each_verdict_and_the_legend(built):
         assert f"<dt>{key}</dt>" in html
     with open(built.out / "claims.csv", encoding="utf-8") as f:
         table = list(csv.DictReader(f))
-    assert [r["verdict"] for r in table] == [claims_mod.verdict_words(c) for c in built.claims]
-    assert [r["how checked"] for r in table] == [claims_mod.how_checked(c)
+    assert [r["verdict"] for r in table] == [claims_text.verdict_words(c) for c in built.claims]
+    assert [r["how checked"] for r in table] == [claims_text.how_checked(c)
                                                  for c in built.claims]
 
 
@@ -162,7 +162,7 @@ def test_interval_table_columns(built):
 
     html = _cells((built.out / "report.html").read_text("utf-8"))
     fe = built.computation.studies.feasibility
-    cells = [escape(claims_mod.format_intervals(fe[("a", cr)], "knee"))
+    cells = [escape(claims_text.format_intervals(fe[("a", cr)], "knee"))
              for cr in ("paper", "exact", "posture")]
     assert "<td>" + "</td><td>".join(cells) + "</td>" in html
 
@@ -178,7 +178,7 @@ def test_claims_cover_the_paper(built):
     assert all(isinstance(c, Claim) and c.agrees in (True, False, None) for c in built.claims)
     assert any(c.verdict == "cannot_check" for c in built.claims)  # Table 1's numbers
     for c in built.claims:
-        assert c.paper and c.computed and claims_mod.how_checked(c)
+        assert c.paper and c.computed and claims_text.how_checked(c)
         assert "nan" not in c.computed.lower()
 
 

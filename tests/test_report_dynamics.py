@@ -16,6 +16,7 @@ import pytest
 
 import pamleg
 from pamleg.report import claims as claims_mod
+from pamleg.report import claims_text
 from pamleg.report import compute as compute_mod
 from pamleg.report import dynamics as dyn_mod
 from pamleg.report import figures as figures_mod
@@ -117,7 +118,7 @@ def test_changing_the_evidence_changes_the_verdicts(computation, dynamics, stabl
     assert (c2.verdict, c3.verdict, s6.verdict) == (verdict,) * 3
     assert dynamics.jump_evidence().computed in c2.computed
     assert all("simulation" in c.legend for c in (c2, c3, s6))
-    assert "MuJoCo" in claims_mod.LEGEND["simulation"]
+    assert "MuJoCo" in claims_text.LEGEND["simulation"]
 
 
 def test_without_evidence_the_dynamics_rows_cannot_be_checked(computation):

@@ -35,7 +35,7 @@ from pamleg.report import figures as figures_mod
 from pamleg.report import html as html_mod
 from pamleg.report import planner
 from pamleg.report import writer as writer_mod
-from pamleg.report.claims import format_interval
+from pamleg.report.claims_text import format_interval
 from pamleg.report.muscleset import muscle_plan_figures
 from pamleg.report.real_muscle import real_muscle_parts
 from pamleg.report.realisable import realisable_figure

@@ -23,7 +23,7 @@ def _cfg(p: argparse.ArgumentParser) -> None:
 
 @command("reproduce", _cfg)
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from ..report.claims import summary, verdict_counts
+    from ..report.claims_text import summary, verdict_counts
     from ..report.writer import check_output_dir, reproduce
 
     out = check_output_dir(args.out)  # before any work: exit 2 if it cannot be written

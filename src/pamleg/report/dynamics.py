@@ -3,7 +3,7 @@
 Compute only: every number comes from :func:`pamleg.sim.jump.simulate_jump`
 (MuJoCo, with pamleg's muscle forces or the ideal impedance torques); this
 module chooses which jumps to run and turns their measured landing verdicts
-into :class:`~pamleg.report.claims.JumpEvidence` for the claims table.  It
+into :class:`~pamleg.report.claims_dynamics.JumpEvidence` for the claims table.  It
 holds no physics formula.  The small θe grid here is a stand-in for the
 full ``pamleg landing-study`` and is meant to be replaced by it.
 
@@ -39,7 +39,7 @@ from ..sim.control import CONTROLLERS
 from ..sim.engine import SimulationError
 from ..sim.jump import JumpResult, simulate_jump
 from ..sim.mjcf import build_model
-from .claims import JumpEvidence
+from .claims_dynamics import JumpEvidence
 from .paper import PAPER
 
 __all__ = ["CARRY_SCALE", "GRID_THETA_DEG", "NEAR_90_DEG", "PERPENDICULAR_TOL_DEG",

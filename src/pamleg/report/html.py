@@ -13,7 +13,14 @@ import numpy as np
 from ..artifacts import Claim, FigureArtifact
 from ..leg import SHIPPED_LEGS
 from ..studies import CRITERIA
-from .claims import LEGEND, format_intervals, how_checked, summary, verdict_counts, verdict_words
+from .claims_text import (
+    LEGEND,
+    format_intervals,
+    how_checked,
+    summary,
+    verdict_counts,
+    verdict_words,
+)
 from .compute import Computation
 from .errata import with_errata_appendix
 from .figures import COLUMN_WIDTH_IN, CSS_PX_PER_IN

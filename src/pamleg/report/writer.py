@@ -21,7 +21,7 @@ from ..studies.muscle_sets import MuscleSetComparison, compare_muscle_sets
 from . import figures as _figures
 from . import planner
 from .claims import claims as compute_claims
-from .claims import how_checked, verdict_words
+from .claims_text import how_checked, verdict_words
 from .compute import Computation, compute
 from .dynamics import Dynamics, compute_dynamics
 from .html import render_html
