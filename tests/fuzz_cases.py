@@ -939,7 +939,7 @@ def _outside_limits(argv: Sequence[str], info: LegInfo) -> str | None:
             value = float(text) if text is not None else None
         except ValueError:
             continue
-        # the CLI allows 1e-9 deg of rounding at the ends (cli._common.posture_from_args)
+        # the CLI allows 1e-9 deg of rounding at the ends (app.args.posture_from_args)
         if value is not None and not lo - 1e-9 <= value <= hi + 1e-9:
             return f"{flag} {text} outside [{lo:g}, {hi:g}]"
     return None

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import pamleg
-from pamleg.cli import to_jsonable
+from pamleg.app.jsonout import to_jsonable
 from pamleg.ellipse import ellipse_to_joint, ellipse_to_joint_result, joint_to_ellipse
 from pamleg.joint import evaluate_joint
 from pamleg.kinematics import jacobian

@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 import pamleg
+from pamleg.app.jsonout import NonFiniteResult, to_jsonable
 from pamleg.cli import _common
-from pamleg.cli._common import NonFiniteResult, matrix_text, text_table, to_jsonable
+from pamleg.cli._common import matrix_text, text_table
 from pamleg.model.ranges import JOINT_STIFFNESS, PRESSURE_MPA, SEMI_AXIS
 
 POSTURE = ("--knee-deg", "-60", "--hip-deg", "30")

@@ -27,7 +27,7 @@ from scipy.optimize import lsq_linear
 
 import pamleg
 from conftest import FIXTURE_LEG
-from pamleg.cli._common import to_jsonable
+from pamleg.app.jsonout import to_jsonable
 from pamleg.ellipse import (
     ellipse_from_axes,
     ellipse_from_stiffness,

@@ -9,23 +9,14 @@ from typing import Any
 
 import numpy as np
 
+from ..app.args import leg_from_args, posture_from_args, ranged
+from ..app.commands import CommandTable
+from ..app.jsonout import json_object
 from ..errors import PamlegError
 from ..leg import SHIPPED_LEGS, Leg, shipped_leg_text
 from ..model.ranges import JOINT_STIFFNESS, PRESSURE_MPA
 from ..muscle import MuscleState
-from ._common import (
-    CommandTable,
-    ellipse_args,
-    json_object,
-    leg_from_args,
-    matrix_text,
-    posture_args,
-    posture_from_args,
-    print_json,
-    ranged,
-    say,
-    text_table,
-)
+from ._common import ellipse_args, matrix_text, posture_args, print_json, say, text_table
 
 __all__ = ["COMMANDS", "ellipse_to_joint_json", "joint_to_ellipse_json", "stiffness_json"]
 

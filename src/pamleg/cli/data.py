@@ -13,8 +13,8 @@ import sys
 from importlib import resources
 from types import MappingProxyType
 
+from ..app.commands import CommandTable
 from ..errors import PamlegError
-from ._common import CommandTable
 
 __all__ = ["COMMANDS", "DATA_FILES", "data_bytes"]
 

@@ -21,6 +21,8 @@ from typing import Any
 
 import numpy as np
 
+from ..app.commands import CommandTable
+from ..app.jsonout import to_jsonable
 from ..design import candidate_leg
 from ..design.checkpoint import RunFolder, all_candidates, run_fingerprint
 from ..design.evaluate import METRICS, constraints_met, evaluate_batch
@@ -38,7 +40,7 @@ from ..io.designspec import load_spec
 from ..model.design import DesignSpec
 from ..output import OutputError, check_output_dir, render_artifact
 from ..takeoff import plan_takeoff
-from ._common import CommandTable, emit_json, say, to_jsonable
+from ._common import emit_json, say
 
 __all__ = ["COMMANDS"]
 

@@ -16,9 +16,9 @@ import argparse
 import errno
 import sys
 
+from ..app.commands import CommandTable
 from ..errors import PamlegError
 from . import COMMAND_SET
-from ._common import CommandTable
 
 __all__ = ["COMMANDS", "DEFAULT_PORT"]
 

@@ -5,13 +5,15 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..app.args import ranged
+from ..app.commands import CommandTable
 from ..errors import PamlegError
 from ..forcelaw import LAWS
 from ..forcelaw.fit import GEOMETRIC_LAWS, fit_law
 from ..io.forcemap import read_force_data
 from ..model.ranges import DIAMETER, LENGTH
 from ..output import OutputError, render_artifact, write_output
-from ._common import CommandTable, emit_json, out_from_args, ranged, say
+from ._common import emit_json, out_from_args, say
 
 __all__ = ["COMMANDS"]
 

@@ -27,13 +27,16 @@ import os
 import sys
 from pathlib import Path
 
+from ..app.args import leg_from_args, ranged
+from ..app.commands import CommandTable
+from ..app.jsonout import to_jsonable
 from ..errors import PlanError
 from ..leg import SHIPPED_LEGS
 from ..model import ranges as R
 from ..output import OutputError, csv_bytes, render_artifact, write_output
 from ..sim.control import CONTROLLERS
 from ..sim.landing import LandingGrid, LandingStudy, landing_study
-from ._common import CommandTable, leg_from_args, out_from_args, ranged, say, to_jsonable
+from ._common import out_from_args, say
 
 __all__ = ["COMMANDS", "DEFAULT_GRID", "QUICK_GRID"]
 

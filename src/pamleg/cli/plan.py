@@ -34,24 +34,15 @@ from typing import Any
 
 import numpy as np
 
+from ..app.args import leg_from_args, ranged
+from ..app.commands import CommandTable
+from ..app.jsonout import json_object
 from ..leg import Leg
 from ..model.ranges import TORQUE_WEIGHT
 from ..output import OutputError, render_artifact, write_output
 from ..plan import PlanError, StiffnessPlan, load_schedule_csv, plan_takeoff_stiffness
 from ..planning import PressurePlan, plan_takeoff_pressures
-from ._common import (
-    CommandTable,
-    ellipse_args,
-    ellipse_given,
-    json_object,
-    leg_from_args,
-    num,
-    out_from_args,
-    print_json,
-    ranged,
-    say,
-    text_table,
-)
+from ._common import ellipse_args, ellipse_given, num, out_from_args, print_json, say, text_table
 
 __all__ = ["COMMANDS", "plan_json"]
 

@@ -9,22 +9,15 @@ from typing import Any
 
 import numpy as np
 
+from ..app.args import leg_from_args, posture_from_args, ranged
+from ..app.commands import CommandTable
+from ..app.jsonout import json_object
 from ..errors import PamlegError
 from ..leg import Leg
 from ..model.ranges import GRID_RATIO, SEMI_AXIS
 from ..output import OutputError, render_artifact, write_output
 from ..studies.realisable import ENTRY_NAMES, realisable_set
-from ._common import (
-    CommandTable,
-    json_object,
-    leg_from_args,
-    out_from_args,
-    posture_args,
-    posture_from_args,
-    print_json,
-    ranged,
-    say,
-)
+from ._common import out_from_args, posture_args, print_json, say
 
 __all__ = ["COMMANDS", "realisable_json"]
 

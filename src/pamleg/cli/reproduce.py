@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ._common import CommandTable, emit_json, leg_from_args, say
+from ..app.args import leg_from_args
+from ..app.commands import CommandTable
+from ._common import emit_json, say
 
 __all__ = ["COMMANDS"]
 

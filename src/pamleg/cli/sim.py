@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..app.args import leg_from_args
+from ..app.commands import CommandTable
 from ..sim.mjcf import mjcf_xml
-from ._common import CommandTable, leg_from_args
 
 __all__ = ["COMMANDS"]
 

@@ -29,21 +29,14 @@ import sys
 
 import numpy as np
 
+from ..app.args import leg_from_args
+from ..app.commands import CommandTable
 from ..errors import PlanError
 from ..output import OutputError, csv_bytes, render_artifact, write_output
 from ..planning.schedule import load_schedule_csv
 from ..sim.control import CONTROLLERS
 from ..sim.jump import JumpResult, simulate_jump
-from ._common import (
-    CommandTable,
-    ellipse_args,
-    ellipse_given,
-    emit_json,
-    leg_from_args,
-    out_from_args,
-    say,
-    text_table,
-)
+from ._common import ellipse_args, ellipse_given, emit_json, out_from_args, say, text_table
 
 __all__ = ["COMMANDS"]
 

@@ -8,8 +8,10 @@ import sys
 
 import numpy as np
 
+from ..app.args import leg_from_args
+from ..app.commands import CommandTable
 from ..takeoff import plan_takeoff, stiffness_range
-from ._common import CommandTable, emit_json, leg_from_args, say, text_table
+from ._common import emit_json, say, text_table
 
 __all__ = ["COMMANDS"]
 
