@@ -98,7 +98,7 @@ def __getattr__(name: str) -> Any:
         globals()["MODULES"] = modules
         return modules
     if name == "to_jsonable":
-        return importlib.import_module("pamleg.cli._common").to_jsonable
+        return importlib.import_module("pamleg.app.jsonout").to_jsonable
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 

@@ -4,8 +4,9 @@ Every command module registers its subcommands into a
 :class:`~pamleg.app.commands.CommandTable` of its own; :mod:`pamleg.cli` lists
 the modules explicitly, so no command is found by import-time discovery.
 What the server of ``pamleg explore`` shares with the command line (the
-table, the JSON conversion, the argument helpers) lives in :mod:`pamleg.app`;
-the names below from there are the command modules' one place to import them.
+table, the JSON conversion, the argument helpers) lives in :mod:`pamleg.app`,
+and the command modules import it from there; this module holds only the
+command line's own helpers.
 """
 
 from __future__ import annotations
@@ -21,17 +22,14 @@ from typing import Any
 
 import numpy as np
 
-from ..app.args import leg_from_args, posture_from_args, ranged
-from ..app.commands import CommandTable
-from ..app.jsonout import NonFiniteResult, json_object, to_jsonable
+from ..app.args import ranged
+from ..app.jsonout import json_object
 from ..errors import PamlegError
 from ..model.ranges import ANGLE_DEG, POSTURE_DEG, SEMI_AXIS
 from ..output import OutputError, check_output_dir
 
-__all__ = ["CommandTable", "NonFiniteResult", "ellipse_args", "ellipse_given", "emit_json",
-           "json_object", "leg_from_args", "matrix_text", "num", "out_from_args",
-           "posture_args", "print_json",
-           "posture_from_args", "ranged", "say", "text_table", "to_jsonable"]
+__all__ = ["ellipse_args", "ellipse_given", "emit_json", "matrix_text", "num",
+           "out_from_args", "posture_args", "print_json", "say", "text_table"]
 
 
 def print_json(obj: Any) -> None:
@@ -51,14 +49,14 @@ def emit_json(obj: Any, nullable: Sequence[str] = ()) -> None:
     Parameters
     ----------
     obj : Any
-        Anything :func:`to_jsonable` takes.
+        Anything :func:`~pamleg.app.jsonout.to_jsonable` takes.
     nullable : sequence of str
         Key-path patterns whose non-finite numbers print as null (the
         result's documented nulls); any other non-finite number is an error.
 
     Raises
     ------
-    NonFiniteResult
+    pamleg.app.jsonout.NonFiniteResult
         Before anything is printed.
     """
     print_json(json_object(obj, nullable))
