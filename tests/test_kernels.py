@@ -48,7 +48,7 @@ def _sincos_many(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if _kernels.available():
         from numba import njit
 
-        sincos = _kernels._sincos
+        sincos = _kernels.sincos
 
         @njit
         def loop(x):
@@ -58,7 +58,7 @@ def _sincos_many(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             return s, c
 
         return loop(x)
-    s, c = zip(*(_kernels._sincos(float(v)) for v in x), strict=True)
+    s, c = zip(*(_kernels.sincos(float(v)) for v in x), strict=True)
     return np.array(s, dtype=float), np.array(c, dtype=float)
 
 
@@ -103,7 +103,7 @@ def test_sincos_within_one_ulp_of_the_c_library():
 def test_sincos_python_and_compiled_agree():
     # The plain-Python function is the source numba compiles: same algorithm.
     x = np.random.default_rng(2).uniform(-25.0, 25.0, 2000)
-    py = getattr(_kernels._sincos, "py_func", _kernels._sincos)
+    py = getattr(_kernels.sincos, "py_func", _kernels.sincos)
     s, c = zip(*(py(float(v)) for v in x), strict=True)
     cs, cc = _sincos_many(x)
     # Fused multiply-adds may move the compiled result by an ulp.

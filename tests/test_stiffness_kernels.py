@@ -13,7 +13,7 @@ from pamleg.stiffness import _kernels, affine_terms, evaluate_muscles, leg_stiff
 DRAFT = Path(__file__).parent / "data" / "legs" / "biarticular_draft.toml"
 N = 2 * _kernels.MIN_BATCH + 17  # above the batch threshold, not a multiple of the block
 
-needs_kernel = pytest.mark.skipif(not _kernels._compile(), reason="numba is not usable")
+needs_kernel = pytest.mark.skipif(not _kernels.compile_kernels(), reason="numba is not usable")
 
 
 def _legs():

@@ -13,7 +13,7 @@ Why the kernel carries its own ``sin``/``cos``
 cannot be vectorised: numba would need Intel's SVML, which the llvmlite
 wheels do not link.  With two angles per posture those calls alone take
 longer than the whole vectorised C loop the benchmark compares against (see
-``benchmarks/``).  :func:`_sincos` is therefore a transcription into plain
+``benchmarks/``).  :func:`sincos` is therefore a transcription into plain
 arithmetic, which LLVM vectorises, of the double-precision ``sin``/``cos``
 of fdlibm as musl and FreeBSD ship it:
 
@@ -80,13 +80,24 @@ _C5 = 2.08757232129817482790e-09
 _C6 = -1.13596475577881948265e-11
 
 
-def _sincos(x):  # pragma: no cover - compiled by _compile
+def sincos(x):  # pragma: no cover - compiled by _compile
     """``(sin x, cos x)`` for finite ``|x| < _SINCOS_MAX``, in plain arithmetic.
 
     fdlibm's algorithm (module docstring).  The compensated steps
     (``(t - r) - w``, ``(1 - w) - hz``) rely on IEEE rounding as written: no
     reassociation.  Fused multiply-adds are harmless, every product feeding
-    those steps being exact.
+    those steps being exact.  Numba code of the other kernel modules calls it
+    once :func:`_compile` has run.
+
+    Parameters
+    ----------
+    x : float
+        The angle (rad), finite and below ``_SINCOS_MAX`` in magnitude.
+
+    Returns
+    -------
+    tuple of float
+        ``(sin x, cos x)`` (dimensionless).
     """
     # __rem_pio2, medium case, x = n pi/2 + (y0 + y1), its 2nd round always
     # taken (its 1st round's result is discarded by the 2nd).
@@ -136,8 +147,19 @@ def _joint_from_foot(sq, cq, sh, ch, l1, l2, K11, K12, K22):  # pragma: no cover
     return k00, k01, k11
 
 
-def _in_range(knee, hip):  # pragma: no cover - compiled by _compile
-    """True when every ``knee + hip`` and ``hip`` is finite and below ``_SINCOS_MAX``."""
+def in_range(knee, hip):  # pragma: no cover - compiled by _compile
+    """True when every ``knee + hip`` and ``hip`` is finite and below ``_SINCOS_MAX``.
+
+    Parameters
+    ----------
+    knee, hip : ndarray
+        The joint angles (rad), 1-D and of one length.
+
+    Returns
+    -------
+    bool
+        Whether :func:`sincos` may take every angle of the postures.
+    """
     bad = 0
     for i in range(knee.shape[0]):
         h = hip[i]
@@ -154,8 +176,8 @@ def _block(l1, l2, K11, K12, K22, knee, hip, out, polynomial):  # pragma: no cov
     if polynomial:  # no calls in this loop: LLVM vectorises it
         for i in range(knee.shape[0]):
             h = hip[i]
-            sq, cq = _sincos(knee[i] + h)
-            sh, ch = _sincos(h)
+            sq, cq = sincos(knee[i] + h)
+            sh, ch = sincos(h)
             k00, k01, k11 = _joint_from_foot(sq, cq, sh, ch, l1, l2, K11, K12, K22)
             out[4 * i] = k00
             out[4 * i + 1] = k01
@@ -179,22 +201,23 @@ def _ellipse_to_joint_kernel(l1, l2, K11, K12, K22, knee, hip, out):  # pragma: 
     for start in range(0, n, _BLOCK):
         stop = min(start + _BLOCK, n)
         kb, hb = knee[start:stop], hip[start:stop]
-        _block(l1, l2, K11, K12, K22, kb, hb, out[4 * start:4 * stop], _in_range(kb, hb))
+        _block(l1, l2, K11, K12, K22, kb, hb, out[4 * start:4 * stop], in_range(kb, hb))
 
 
 # The functions above are plain Python (and run as such, slowly); _compile
 # replaces them by numba dispatchers on first use, so that ``import pamleg``
 # does not pay for importing numba (about 0.1 s) unless a large batch needs it.
-_JIT = {"cache": True, "nogil": True, "error_model": "numpy", "boundscheck": False,
-        # contract: fused multiply-add, as gcc compiles the C library by default;
-        # no reassociation, which would undo the compensated steps of _sincos.
-        "fastmath": {"contract"}}
+#: The options every pamleg kernel module compiles its numba functions with.
+JIT = {"cache": True, "nogil": True, "error_model": "numpy", "boundscheck": False,
+       # contract: fused multiply-add, as gcc compiles the C library by default;
+       # no reassociation, which would undo the compensated steps of sincos.
+       "fastmath": {"contract"}}
 _lock = threading.Lock()
 _state: list[bool] = []  # [] before _compile ran, then [numba usable]
 
 
 def _compile() -> bool:
-    global _sincos, _joint_from_foot, _in_range, _block, _ellipse_to_joint_kernel
+    global sincos, _joint_from_foot, in_range, _block, _ellipse_to_joint_kernel
     with _lock:
         if not _state:
             try:
@@ -205,11 +228,11 @@ def _compile() -> bool:
                 _state.append(False)
             else:
                 # Callees first: numba resolves a callee when compiling its caller.
-                _sincos = njit(inline="always", **_JIT)(_sincos)
-                _joint_from_foot = njit(inline="always", **_JIT)(_joint_from_foot)
-                _in_range = njit(**_JIT)(_in_range)
-                _block = njit(**_JIT)(_block)
-                _ellipse_to_joint_kernel = njit(**_JIT)(_ellipse_to_joint_kernel)
+                sincos = njit(inline="always", **JIT)(sincos)
+                _joint_from_foot = njit(inline="always", **JIT)(_joint_from_foot)
+                in_range = njit(**JIT)(in_range)
+                _block = njit(**JIT)(_block)
+                _ellipse_to_joint_kernel = njit(**JIT)(_ellipse_to_joint_kernel)
                 _state.append(True)
         return _state[0]
 

@@ -664,7 +664,7 @@ def _compile() -> bool:
                 # no fused multiply-add: the port then rounds as bvls.py does, step for
                 # step (bit-identical on the tests' problems), so that the ties of
                 # rank-deficient systems break the same way
-                jit = {**base._JIT, "fastmath": False}
+                jit = {**base.JIT, "fastmath": False}
                 _ldl = njit(inline="always", **jit)(_ldl)
                 _ldl_solve = njit(inline="always", **jit)(_ldl_solve)
                 _gradient = njit(inline="always", **jit)(_gradient)

@@ -97,8 +97,8 @@ def _seg_dist(ox, oy, px, py, qx, qy):  # pragma: no cover - compiled
 
 def _measures(b0, u0, v0, b1, u1, v1, l2, knee_axis, hip_axis, knee, hip):  # pragma: no cover
     """Length and clearance from the spanned joints' axes at one posture (m)."""
-    sh, ch = base._sincos(hip)
-    ss, cs = base._sincos(knee + hip)
+    sh, ch = base.sincos(hip)
+    ss, cs = base.sincos(knee + hip)
     px, py = _point(b0, u0, v0, l2, sh, ch, ss, cs)
     qx, qy = _point(b1, u1, v1, l2, sh, ch, ss, cs)
     dx, dy = qx - px, qy - py
@@ -172,7 +172,7 @@ def _bi_length2(geo, h, klo, khi, e):  # pragma: no cover - compiled
         tu, tv, u, v = u0, v0, u1, v1
     else:
         tu, tv, u, v = u1, v1, u0, v0
-    sh, ch = base._sincos(h)
+    sh, ch = base.sincos(h)
     dx, dy = tv + l2 * sh, -tu + l2 * ch          # trunk point (v, -u) minus the knee
     A = -u * dx - v * dy                          # D . (u a_s + v c_s) = A sin phi + B cos phi
     B = v * dx - u * dy
@@ -185,8 +185,8 @@ def _bi_length2(geo, h, klo, khi, e):  # pragma: no cover - compiled
     star += 2.0 * math.pi * math.ceil((plo - star) / (2.0 * math.pi))
     if star <= phi_hi:
         return sign * (total + 2.0 * sign * rho), min(max(star - h, klo), khi)
-    s_lo, c_lo = base._sincos(plo)
-    s_hi, c_hi = base._sincos(phi_hi)
+    s_lo, c_lo = base.sincos(plo)
+    s_hi, c_hi = base.sincos(phi_hi)
     lo_val = total - 2.0 * (A * s_lo + B * c_lo)
     hi_val = total - 2.0 * (A * s_hi + B * c_hi)
     if sign * lo_val >= sign * hi_val:
@@ -501,7 +501,7 @@ def _compile() -> bool:
             else:
                 from numba import njit
 
-                jit = base._JIT
+                jit = base.JIT
                 _point = njit(**jit)(_point)
                 _seg_dist = njit(**jit)(_seg_dist)
                 _measures = njit(inline="always", **jit)(_measures)

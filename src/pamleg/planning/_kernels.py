@@ -47,9 +47,9 @@ def _plan_kernel(knee, hip, Jinv, Kt, tau_t, weight, with_torque, k_knee, k_hip,
         ss, cs, sh, ch = math.sin(q), math.cos(q), math.sin(h), math.cos(h)
         g00, g01, g10, g11 = Jinv[i, 0], Jinv[i, 1], Jinv[i, 2], Jinv[i, 3]
         for m in range(nm):
-            l, gk, gh, hkk, hkh, hhh = sk._muscle(b0[m], u0[m], v0[m], b1[m], u1[m], v1[m],
+            l, gk, gh, hkk, hkh, hhh = sk.muscle_terms(b0[m], u0[m], v0[m], b1[m], u1[m], v1[m],
                                                   l2, sh, ch, ss, cs)
-            f, df = sk._chou_unit(l, l0[m], area[m], beta1[m], beta2[m])
+            f, df = sk.chou_unit(l, l0[m], area[m], beta1[m], beta2[m])
             C[m, 0] = df * gk * gk + f * hkk
             C[m, 1] = df * gk * gh + f * hkh
             C[m, 2] = df * gh * gh + f * hhh
@@ -152,14 +152,14 @@ def _compile() -> bool:
     global _plan_kernel
     with _lock:
         if not _state:
-            if not sk._compile():
+            if not sk.compile_kernels():
                 _state.append(False)
             else:
                 from numba import njit
 
                 from .. import _kernels as base
 
-                _plan_kernel = njit(**base._JIT)(_plan_kernel)
+                _plan_kernel = njit(**base.JIT)(_plan_kernel)
                 _state.append(True)
         return _state[0]
 
@@ -198,7 +198,7 @@ def square_plan(leg, knee, hip, Jinv, K_t, tau_t, weight, k_springs, tau0):  # n
     from ..forcelaw import parameter
     from ..muscle import STRETCH_TOLERANCE
 
-    geo, law = sk._arrays(leg)
+    geo, law = sk.leg_arrays(leg)
     p = np.empty((n, M))
     ok = np.empty(n, np.bool_)
     K = np.zeros((n, 3))  # zero where the kernel leaves a sample to the bounded path

@@ -5,7 +5,7 @@ the geometric muscle states, each muscle's pressure threshold, and the
 iteration of :func:`pamleg.planning.newton.bounded_gauss_newton` from the
 same starts (:func:`pamleg.planning.newton.start_points`) with the same trust
 region, the same tolerances and the same lifted Jacobian columns, on the same
-rows as :func:`pamleg.planning.pressures._system`.  The bounded linear least squares
+rows as :func:`pamleg.planning.pressures.system`.  The bounded linear least squares
 of a step is solved exactly by enumerating the faces of the box (``3^M``
 candidates: each variable at its lower bound, free or at its upper bound;
 the free ones by the normal equations), which for ``M <= 4`` muscles is
@@ -139,7 +139,7 @@ def _surface(code, m, p, mc, P, Q, cc):  # pragma: no cover - compiled
 def _law(code, m, l, p, l0, area, beta1, beta2, fc, mc, P, Q, cc):  # pragma: no cover
     """F, dF/dl, dF/dp, d2F/(dl dp) of muscle m at length l and pressure p >= 0."""
     if code == _CHOU:
-        f, df = sk._chou_unit(l, l0[m], area[m], beta1[m], beta2[m])
+        f, df = sk.chou_unit(l, l0[m], area[m], beta1[m], beta2[m])
         return p * f, p * df, f, df
     if mc[m, 9] != 0.0:  # past the free contraction (set by _prepare)
         return 0.0, 0.0, 0.0, 0.0
@@ -436,7 +436,7 @@ def _plan_kernel(knee, hip, Jinv, Kt, tau_t, weight, with_torque, k_knee, k_hip,
         ss, cs, sh, ch = math.sin(q), math.cos(q), math.sin(h), math.cos(h)
         usable = True
         for m in range(nm):
-            l, gk, gh, hkk, hkh, hhh = sk._muscle(b0[m], u0[m], v0[m], b1[m], u1[m], v1[m],
+            l, gk, gh, hkk, hkh, hhh = sk.muscle_terms(b0[m], u0[m], v0[m], b1[m], u1[m], v1[m],
                                                   l2, sh, ch, ss, cs)
             lg[m, 0], lg[m, 1], lg[m, 2], lg[m, 3], lg[m, 4], lg[m, 5] = l, gk, gh, hkk, hkh, hhh
             eps = (l0[m] - l) / l0[m]
@@ -561,14 +561,14 @@ def _compile() -> bool:
     global _box_lstsq, _plan_kernel
     with _lock:
         if not _state:
-            if not sk._compile():
+            if not sk.compile_kernels():
                 _state.append(False)
             else:
                 from numba import njit
 
                 from .. import _kernels as base
 
-                jit = base._JIT
+                jit = base.JIT
                 # inlined: a call that passes arrays costs their reference counts
                 _basis = njit(inline="always", **jit)(_basis)
                 _cell = njit(inline="always", **jit)(_cell)
@@ -643,7 +643,7 @@ def newton_plan(leg, knee, hip, Jinv, K_t, tau_t, weight, k_springs, tau0, atol)
 
     ms = leg.muscles
     M = len(ms)
-    geo, chou = sk._arrays(leg)
+    geo, chou = sk.leg_arrays(leg)
     codes = np.array([_CODES[m.law] for m in ms], np.int64)
     sar = np.zeros((M, 6))
     for i, m in enumerate(ms):

@@ -292,7 +292,7 @@ def _forces_kernel(ten_length, ten_idx, p, cmd, decay, code, l0, area, beta1,  #
         F = 0.0
         if length >= lo[m] and length <= hi[m] and pm > 0.0:
             if code[m] == _CHOU:
-                f, _ = _stiffness_kernels._chou_unit(length, l0[m], area[m], beta1[m],
+                f, _ = _stiffness_kernels.chou_unit(length, l0[m], area[m], beta1[m],
                                                      beta2[m])
                 F = pm * f
             elif code[m] == _TONDU:
@@ -315,12 +315,12 @@ def _compile() -> bool:
     global _forces_kernel
     with _lock:
         if not _compiled:
-            if not _stiffness_kernels._compile():  # numba missing or PAMLEG_NO_NUMBA
+            if not _stiffness_kernels.compile_kernels():  # numba missing or PAMLEG_NO_NUMBA
                 _compiled.append(False)
             else:
                 from numba import njit
 
-                _forces_kernel = njit(**_base_kernels._JIT)(_forces_kernel)
+                _forces_kernel = njit(**_base_kernels.JIT)(_forces_kernel)
                 _compiled.append(True)
         return _compiled[0]
 
@@ -406,7 +406,7 @@ class Simulator:
             raise ValueError(f"the compiled step covers the laws {', '.join(_CODES)} only")
         self.compiled = bool(want and _compile())
         if self.compiled:
-            _, law = _stiffness_kernels._arrays(leg)
+            _, law = _stiffness_kernels.leg_arrays(leg)
             extra = np.zeros((M, 6))
             for i, mus in enumerate(leg.muscles):
                 keys = _CODES[mus.law][1]

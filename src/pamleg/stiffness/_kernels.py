@@ -7,7 +7,7 @@ diag(k)`` (ERRATA 23) without temporaries.  They are used only for
 large batches of legs whose muscles all follow Chou's law; every entry point
 returns ``None`` when it does not apply and the caller takes the NumPy path.
 ``tests/test_stiffness_kernels.py`` checks kernel against NumPy to 1e-12.
-The ``sin``/``cos`` of a posture come from :func:`pamleg._kernels._sincos`
+The ``sin``/``cos`` of a posture come from :func:`pamleg._kernels.sincos`
 (fdlibm in plain arithmetic, so that LLVM vectorises the loop), with
 ``math.sin``/``math.cos`` for blocks whose angles are out of its range.
 """
@@ -21,7 +21,8 @@ import numpy as np
 
 from .. import _kernels as base
 
-__all__ = ["affine_coefficients", "joint_stiffness"]
+__all__ = ["affine_coefficients", "chou_unit", "compile_kernels", "joint_stiffness", "leg_arrays",
+           "muscle_terms"]
 
 #: Smallest number of postures for which the kernels are used.
 MIN_BATCH = 4096
@@ -50,8 +51,25 @@ def _end(b, u, v, l2, sh, ch, ss, cs):  # pragma: no cover - compiled
             -s * wx, -s * wy, -s * wx, -s * wy, -ox - th * wx, -oy - th * wy)
 
 
-def _muscle(b0, u0, v0, b1, u1, v1, l2, sh, ch, ss, cs):  # pragma: no cover
-    """Length, g (2) and H (3: kk, kh, hh) of one muscle at one posture."""
+def muscle_terms(b0, u0, v0, b1, u1, v1, l2, sh, ch, ss, cs):  # pragma: no cover
+    """Length, g (2) and H (3: kk, kh, hh) of one muscle at one posture.
+
+    Parameters
+    ----------
+    b0, u0, v0, b1, u1, v1 : float
+        The two ends' bodies (0 shank, 1 thigh, 2 trunk) and local points (m),
+        as :func:`leg_arrays` gives them.
+    l2 : float
+        The thigh's length (m).
+    sh, ch, ss, cs : float
+        ``sin``/``cos`` of the hip angle and of knee + hip.
+
+    Returns
+    -------
+    tuple of float
+        The length (m), the moment arms ``g`` (knee, hip; m/rad) and the
+        Hessian entries ``H`` (kk, kh, hh; m/rad^2).
+    """
     p = _end(b0, u0, v0, l2, sh, ch, ss, cs)
     q = _end(b1, u1, v1, l2, sh, ch, ss, cs)
     dx, dy = q[0] - p[0], q[1] - p[1]
@@ -67,8 +85,23 @@ def _muscle(b0, u0, v0, b1, u1, v1, l2, sh, ch, ss, cs):  # pragma: no cover
     return l, gk, gh, hkk, hkh, hhh
 
 
-def _chou_unit(l, l0, area, beta1, beta2):  # pragma: no cover - compiled
-    """Chou's tension and its length slope at 1 Pa, Eq. (2); 0 where slack."""
+def chou_unit(l, l0, area, beta1, beta2):  # pragma: no cover - compiled
+    """Chou's tension and its length slope at 1 Pa, Eq. (2); 0 where slack.
+
+    Parameters
+    ----------
+    l, l0 : float
+        The muscle's length and rest length (m).
+    area : float
+        Its cross-section ``pi d0^2 / 4`` (m^2).
+    beta1, beta2 : float
+        Chou's coefficients of the braid angle (dimensionless).
+
+    Returns
+    -------
+    tuple of float
+        The tension per pascal (N/Pa) and its slope in length (N/(Pa m)).
+    """
     r = l / l0
     bracket = beta1 * r * r - beta2
     taut = bracket > 0.0
@@ -81,8 +114,8 @@ def _angles(knee, hip, trig, polynomial):  # pragma: no cover - compiled
     if polynomial:  # no calls: LLVM vectorises this loop
         for i in range(knee.shape[0]):
             h = hip[i]
-            ss, cs = base._sincos(knee[i] + h)
-            sh, ch = base._sincos(h)
+            ss, cs = base.sincos(knee[i] + h)
+            sh, ch = base.sincos(h)
             trig[0, i], trig[1, i], trig[2, i], trig[3, i] = sh, ch, ss, cs
     else:
         for i in range(knee.shape[0]):
@@ -103,7 +136,7 @@ def _stiffness_kernel(knee, hip, p, geo, law, k_knee, k_hip, out):  # pragma: no
         stop = min(start + _BLOCK, knee.shape[0])
         kb, hb = knee[start:stop], hip[start:stop]
         nb = stop - start
-        _angles(kb, hb, trig, base._in_range(kb, hb))
+        _angles(kb, hb, trig, base.in_range(kb, hb))
         for i in range(nb):
             k00[i], k01[i], k11[i] = k_knee, 0.0, k_hip
         for m in range(b0.shape[0]):
@@ -112,9 +145,9 @@ def _stiffness_kernel(knee, hip, p, geo, law, k_knee, k_hip, out):  # pragma: no
             for i in range(nb):  # a braided muscle cannot push: no tension below 0 Pa
                 pb[i] = max(p[start + i, m], 0.0)
             for i in range(nb):
-                l, gk, gh, hkk, hkh, hhh = _muscle(B0, U0, V0, B1, U1, V1, l2, sh[i], ch[i],
+                l, gk, gh, hkk, hkh, hhh = muscle_terms(B0, U0, V0, B1, U1, V1, l2, sh[i], ch[i],
                                                    ss[i], cs[i])
-                f, df = _chou_unit(l, L0, A, BE1, BE2)
+                f, df = chou_unit(l, L0, A, BE1, BE2)
                 F, dF = pb[i] * f, pb[i] * df
                 k00[i] += dF * gk * gk + F * hkk
                 k01[i] += dF * gk * gh + F * hkh
@@ -133,14 +166,14 @@ def _affine_kernel(knee, hip, geo, law, out_l, out_C, out_T):  # pragma: no cove
     for start in range(0, knee.shape[0], _BLOCK):
         stop = min(start + _BLOCK, knee.shape[0])
         kb, hb = knee[start:stop], hip[start:stop]
-        _angles(kb, hb, trig, base._in_range(kb, hb))
+        _angles(kb, hb, trig, base.in_range(kb, hb))
         for m in range(b0.shape[0]):
             B0, U0, V0, B1, U1, V1 = b0[m], u0[m], v0[m], b1[m], u1[m], v1[m]
             L0, A, BE1, BE2 = l0[m], area[m], beta1[m], beta2[m]
             for i in range(stop - start):
-                l, gk, gh, hkk, hkh, hhh = _muscle(B0, U0, V0, B1, U1, V1, l2, sh[i], ch[i],
+                l, gk, gh, hkk, hkh, hhh = muscle_terms(B0, U0, V0, B1, U1, V1, l2, sh[i], ch[i],
                                                    ss[i], cs[i])
-                f, df = _chou_unit(l, L0, A, BE1, BE2)
+                f, df = chou_unit(l, L0, A, BE1, BE2)
                 j = start + i
                 out_l[m, j] = l
                 out_C[m, 0, j] = df * gk * gk + f * hkk
@@ -154,8 +187,18 @@ _lock = threading.Lock()
 _state: list[bool] = []
 
 
-def _compile() -> bool:
-    global _end, _muscle, _chou_unit, _angles, _stiffness_kernel, _affine_kernel
+def compile_kernels() -> bool:
+    """Replace the kernels by numba dispatchers, once; whether numba is usable.
+
+    The other kernel modules call :func:`muscle_terms` and :func:`chou_unit`
+    from their own numba code, and compile it after this has run.
+
+    Returns
+    -------
+    bool
+        True when the compiled kernels are in place.
+    """
+    global _end, muscle_terms, chou_unit, _angles, _stiffness_kernel, _affine_kernel
     with _lock:
         if not _state:
             if not base.available():
@@ -163,10 +206,10 @@ def _compile() -> bool:
             else:
                 from numba import njit
 
-                jit = base._JIT
+                jit = base.JIT
                 _end = njit(inline="always", **jit)(_end)
-                _muscle = njit(inline="always", **jit)(_muscle)
-                _chou_unit = njit(inline="always", **jit)(_chou_unit)
+                muscle_terms = njit(inline="always", **jit)(muscle_terms)
+                chou_unit = njit(inline="always", **jit)(chou_unit)
                 _angles = njit(**jit)(_angles)
                 _stiffness_kernel = njit(**jit)(_stiffness_kernel)
                 _affine_kernel = njit(**jit)(_affine_kernel)
@@ -176,10 +219,24 @@ def _compile() -> bool:
 
 def _applies(leg, n: int) -> bool:  # noqa: ANN001
     return (n >= MIN_BATCH and len(leg.muscles) > 0
-            and all(m.law == "chou" for m in leg.muscles) and _compile())
+            and all(m.law == "chou" for m in leg.muscles) and compile_kernels())
 
 
-def _arrays(leg):  # noqa: ANN001, ANN202
+def leg_arrays(leg):  # noqa: ANN001, ANN202
+    """The muscle set of `leg` as the contiguous arrays the kernels take.
+
+    Parameters
+    ----------
+    leg : Leg
+        A leg whose muscles follow Chou's law.
+
+    Returns
+    -------
+    geo : tuple
+        The two ends' bodies and local points (m, per muscle) and ``l2`` (m).
+    law : tuple of ndarray
+        ``l0`` (m), the cross-section (m^2), ``beta1`` and ``beta2`` per muscle.
+    """
     from ..forcelaw import parameter
     from ..geometry.paths import path_arrays
     from ..muscle import beta_coefficients
@@ -214,7 +271,7 @@ def joint_stiffness(leg, knee, hip, pressures, k_springs):  # noqa: ANN001, ANN2
     n = knee.size
     if not _applies(leg, n) or not np.all(np.isfinite(pressures)):
         return None
-    geo, law = _arrays(leg)
+    geo, law = leg_arrays(leg)
     out = np.empty(knee.shape + (2, 2))
     _stiffness_kernel(np.ravel(knee), np.ravel(hip),
                       np.ascontiguousarray(pressures.reshape(n, -1)), geo, law,
@@ -239,7 +296,7 @@ def affine_coefficients(leg, knee, hip):  # noqa: ANN001, ANN201
     n = knee.size
     if not _applies(leg, n):
         return None
-    geo, law = _arrays(leg)
+    geo, law = leg_arrays(leg)
     M = len(leg.muscles)
     l, C, T = np.empty((M, n)), np.empty((M, 3, n)), np.empty((M, 2, n))
     _affine_kernel(np.ravel(knee), np.ravel(hip), geo, law, l, C, T)
