@@ -34,7 +34,7 @@ from pamleg.errors import PamlegError  # noqa: E402
 from pamleg.geometry._extremes import path_extremes  # noqa: E402
 from pamleg.geometry.paths import path_arrays  # noqa: E402
 from pamleg.io.designspec import spec_from_dict  # noqa: E402
-from pamleg.io.legfile import _DATA_DIR, leg_from_dict, shipped_leg, shipped_leg_text  # noqa: E402
+from pamleg.io.legfile import DATA_DIR, leg_from_dict, shipped_leg, shipped_leg_text  # noqa: E402
 from pamleg.takeoff import plan_takeoff  # noqa: E402
 
 REPEATS = 3
@@ -97,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     print("1. leg_from_dict (target <= 3 ms each)")
     for name in ("biarticular", "antagonistic"):
         doc = tomllib.loads(shipped_leg_text(name))
-        dt = _best(lambda doc=doc, name=name: [leg_from_dict(doc, name, _DATA_DIR)
+        dt = _best(lambda doc=doc, name=name: [leg_from_dict(doc, name, DATA_DIR)
                                                for _ in range(20)]) / 20
         print(f"   {name:<14} {dt * 1e3:8.3f} ms")
     print("2. path_extremes per candidate (10^4 candidates of the shipped geometry)")

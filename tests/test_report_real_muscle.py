@@ -195,10 +195,10 @@ def test_fit_errors_are_fit_laws(study):
 
 def _data():
     from pamleg.io.forcemap import read_force_data
-    from pamleg.io.legfile import _DATA_DIR
+    from pamleg.io.legfile import DATA_DIR
     from pamleg.studies.real_muscle import MAP_FILE
 
-    return read_force_data(_DATA_DIR / MAP_FILE)
+    return read_force_data(DATA_DIR / MAP_FILE)
 
 
 # --------------------------------------------------------------------------- report

@@ -32,7 +32,7 @@ from pamleg.design.result import DesignResult
 from pamleg.errors import PamlegError
 from pamleg.geometry.paths import muscle_paths
 from pamleg.io.designspec import spec_from_dict
-from pamleg.io.legfile import _DATA_DIR, SHIPPED_LEGS, leg_from_dict, shipped_leg_text
+from pamleg.io.legfile import DATA_DIR, SHIPPED_LEGS, leg_from_dict, shipped_leg_text
 from pamleg.kinematics import foot_position
 from pamleg.leg import shipped_leg
 from pamleg.output import render_artifact
@@ -255,7 +255,7 @@ def test_dmsp10_law_parameters_are_written_exactly():
 def test_a_relative_force_map_path_is_made_absolute(tmp_path, monkeypatch):
     legs = tmp_path / "legs"
     legs.mkdir()
-    shutil.copy(_DATA_DIR / "festo-dmsp-10-250-force-map.csv", legs / "map.csv")
+    shutil.copy(DATA_DIR / "festo-dmsp-10-250-force-map.csv", legs / "map.csv")
     doc = tomllib.loads(shipped_leg_text("dmsp10"))
     doc["pam"] = {"law": "map", "map": "map.csv", "d0": 0.01, "alpha0_deg": 30.0,
                   "p_max": 600000.0, "max_contraction": 0.199}

@@ -40,9 +40,9 @@ from ..errors import LegError, PamlegError
 from ..forcelaw import parameter
 from ..geometry._extremes import LONGEST, SHORTEST, path_extremes
 from ..geometry.paths import path_arrays
-from ..io.legfile import _check_mass, leg_from_dict
+from ..io.legfile import check_mass, leg_from_dict
 from ..io.muscles import (
-    _attachment,
+    attachment,
     check_path_extremes,
     never_taut,
     path_faults,
@@ -271,7 +271,7 @@ def candidate_batch(spec: DesignSpec, X: ArrayLike, index: ArrayLike
                 body = (mu.origin, mu.insertion)[end].body
                 refuse(np.any(_bad(local[:, end, m, :], within=R.ATTACHMENT), axis=-1),
                        lambda c, end=end, m=m, name=name, body=body: _reason(
-                           lambda: _attachment(Table(sources[c], tables[m], {name: {
+                           lambda: attachment(Table(sources[c], tables[m], {name: {
                                "body": body, "at": [float(v) for v in local[c, end, m]]}}),
                                name)))
         for key, arr, rng in (("l0", l0, R.LENGTH), ("d0", d0, R.DIAMETER)):
@@ -337,7 +337,7 @@ def candidate_batch(spec: DesignSpec, X: ArrayLike, index: ArrayLike
             bad |= mass.thigh_com > seg[:, 1]
         if mass.shank_com is not None:
             bad |= mass.shank_com > seg[:, 0]
-        refuse(bad, lambda c: _reason(lambda: _check_mass(
+        refuse(bad, lambda c: _reason(lambda: check_mass(
             sources[c], mass, leg.body, Segments(*(float(v) for v in seg[c])))))
 
     # 4. the take-off (plan_takeoff): start, lift-off, the path, the joint limits

@@ -54,7 +54,7 @@ from ..model.leg import Segments
 from ..muscle import STRETCH_TOLERANCE
 from ..planning.bvls import bounded_lstsq
 from ..planning.loads import joint_torque_from_force
-from ..planning.pressures import EXACT_RTOL, _system, _torque_met
+from ..planning.pressures import EXACT_RTOL, system, torque_met
 from ..stiffness import AffineTerms
 from . import _plan_kernel
 from .batch import LegBatch
@@ -287,7 +287,7 @@ def _numpy_metrics(batch: LegBatch, K_F: ArrayLike, *, loaded: bool = False,
     M = len(batch.names)
 
     def plan(tau_t: NDArray | None) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-        A, b = _system(terms, Jinv, K_t, tau_t, torque_weight)
+        A, b = system(terms, Jinv, K_t, tau_t, torque_weight)
         A = np.where(held[..., None, :], 0.0, A)
         sol = bounded_lstsq(A.reshape(Cn * n, -1, M), b.reshape(Cn * n, -1), 0.0,
                             upper.reshape(Cn * n, M))
@@ -297,7 +297,7 @@ def _numpy_metrics(batch: LegBatch, K_F: ArrayLike, *, loaded: bool = False,
         err = np.sqrt(np.sum((K_F_real - K_F_t) ** 2, axis=(-1, -2)))
         exact = err <= EXACT_RTOL * norm_t
         if tau_t is not None:
-            exact &= _torque_met(tau_t, terms.tau0 + (p[..., None] * terms.T).sum(axis=-2))
+            exact &= torque_met(tau_t, terms.tau0 + (p[..., None] * terms.T).sum(axis=-2))
         return p, err / np.maximum(norm_t, 1e-300), exact, sol.iterations.reshape(Cn, n)
 
     p, error, exact, its = plan(None)

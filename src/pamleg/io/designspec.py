@@ -35,7 +35,7 @@ from ..model.design import (
 )
 from ..model.leg import Leg
 from ..model.ranges import LEG_FILE_BYTES
-from .legfile import _DATA_DIR, SHIPPED_LEGS, leg_from_dict, shipped_leg_text
+from .legfile import DATA_DIR, SHIPPED_LEGS, leg_from_dict, shipped_leg_text
 from .userfile import UserFileError, read_user_text
 
 __all__ = ["SPEC_FILE_BYTES", "SpecError", "load_spec", "spec_from_dict"]
@@ -302,7 +302,7 @@ def spec_from_dict(doc: Mapping[str, Any], source: str = "<spec>",
         raise _fail(source, "base", "missing: a shipped leg name "
                     f"({', '.join(SHIPPED_LEGS)}) or a leg file path")
     if base in SHIPPED_LEGS:
-        text, leg_dir = shipped_leg_text(base), _DATA_DIR
+        text, leg_dir = shipped_leg_text(base), DATA_DIR
     else:
         path = Path(base)
         if not path.is_absolute() and base_dir is not None:

@@ -49,8 +49,8 @@ from .userfile import UserFileError, read_user_text
 
 _rad = math.radians
 
-__all__ = ["SHIPPED_LEGS", "leg_from_dict", "load_leg", "reference_leg", "reference_leg_text",
-           "shipped_leg", "shipped_leg_text"]
+__all__ = ["DATA_DIR", "SHIPPED_LEGS", "check_mass", "leg_from_dict", "load_leg", "reference_leg",
+           "reference_leg_text", "shipped_leg", "shipped_leg_text"]
 
 def _segments(t: Table) -> Segments:
     return Segments(*(t.number(key, positive=True, within=R.LENGTH)
@@ -286,11 +286,28 @@ def _sim(t: Table) -> Sim:
     )
 
 
-def _check_mass(source: str, mass: Mass, body: Body | None, seg: Segments) -> None:
+def check_mass(source: str, mass: Mass, body: Body | None, seg: Segments) -> None:
     """``[mass]`` against ``[body]`` and ``[segments]``: centres on their segments, trunk > 0.
 
     Without ``[body]`` the leg still loads (only the simulation needs it, and
     asks for it by name when it builds the model).
+
+    Parameters
+    ----------
+    source : str
+        The file (or text) named in the error message.
+    mass : Mass
+        The leg's ``[mass]`` (kg, centres of mass in m).
+    body : Body or None
+        Its ``[body]``, if any.
+    seg : Segments
+        Its ``[segments]`` (m).
+
+    Raises
+    ------
+    LegError
+        When a centre of mass lies beyond its segment, or the thigh and shank leave the
+        trunk less than the least mass allowed.
     """
     for key, com, length, name in (("thigh_com", mass.thigh_com, seg.l2, "l2"),
                                    ("shank_com", mass.shank_com, seg.l1, "l1")):
@@ -416,7 +433,7 @@ def leg_from_dict(data: Mapping[str, Any], source: str = "<dict>",
         muscles, springs = legacy_muscles(parts["segments"].l2, pam_defaults, parts["knee"],
                                           parts["hip"])
     if "mass" in parts:
-        _check_mass(source, parts["mass"], parts.get("body"), parts["segments"])
+        check_mass(source, parts["mass"], parts.get("body"), parts["segments"])
     leg = Leg(**parts, muscles=muscles, springs=springs, source=source)
     if leg.landing is not None:
         for name in leg.landing.pressures:
@@ -474,7 +491,8 @@ def _parse(text: str, source: str, base_dir: Path | None = None) -> Leg:
 
 
 #: The folder of pamleg's data files: a shipped leg's relative paths start here.
-_DATA_DIR = Path(str(resources.files("pamleg").joinpath("data")))
+#: The folder of the data files the package ships (legs, design specifications).
+DATA_DIR = Path(str(resources.files("pamleg").joinpath("data")))
 
 #: The legs pamleg ships (``pamleg leg --list``), name -> file in ``pamleg/data``.
 SHIPPED_LEGS: Mapping[str, str] = MappingProxyType({
@@ -526,7 +544,7 @@ def shipped_leg(name: str = "reference") -> Leg:
     -------
     Leg
     """
-    return _parse(shipped_leg_text(name), f"<{name} leg>", _DATA_DIR)
+    return _parse(shipped_leg_text(name), f"<{name} leg>", DATA_DIR)
 
 
 def reference_leg_text() -> str:

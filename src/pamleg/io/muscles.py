@@ -27,7 +27,7 @@ from ..muscle import STRETCH_TOLERANCE, MuscleState, state_names
 from .forcemap import force_map_from_data, read_force_data
 from .tables import Table
 
-__all__ = ["AXIS_CLEARANCE", "MAX_BRAID_DEG", "check_muscle_paths",
+__all__ = ["AXIS_CLEARANCE", "MAX_BRAID_DEG", "attachment", "check_muscle_paths",
            "check_no_tension_when_stretched", "check_path_extremes", "check_taut_somewhere",
            "never_taut", "path_faults", "taut_lengths",
            "legacy_muscles", "read_muscles", "read_springs"]
@@ -208,7 +208,26 @@ class _Probe:
             setattr(self, k, v)
 
 
-def _attachment(t: Table, key: str) -> Attachment:
+def attachment(t: Table, key: str) -> Attachment:
+    """The attachment point `key` of a muscle's table: ``{ body = ..., at = [along, across] }``.
+
+    Parameters
+    ----------
+    t : Table
+        The muscle's table.
+    key : str
+        The key of the point in it.
+
+    Returns
+    -------
+    Attachment
+        The body and the point on it (m along and across the segment).
+
+    Raises
+    ------
+    LegError
+        When the entry is missing or malformed.
+    """
     raw = t.data.get(key)
     t.used.add(key)
     if raw is None:
@@ -266,7 +285,7 @@ def read_muscles(source: str, tables: Any, pam: Mapping[str, Any] | None,
         if any(m.name == name for m in muscles):
             raise t.fail("name", f"duplicate muscle name {name!r}")
         t.name = f"muscle[{i}] {name}"
-        origin, insertion = _attachment(t, "origin"), _attachment(t, "insertion")
+        origin, insertion = attachment(t, "origin"), attachment(t, "insertion")
         if origin.body == insertion.body:
             raise t.fail("insertion", f"both ends are on the {origin.body}: a muscle must span "
                          "a joint")

@@ -68,7 +68,7 @@ from .newton import (
     start_points,
 )
 
-__all__ = ["EXACT_RTOL", "PlanReason", "PressurePlan", "solve_pressures"]
+__all__ = ["EXACT_RTOL", "PlanReason", "PressurePlan", "solve_pressures", "system", "torque_met"]
 
 #: A sample is realised exactly when the foot-stiffness error (and, with
 #: torque, the foot-force error) is below this fraction of the request.
@@ -428,7 +428,7 @@ def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa:
         e = np.sqrt(np.sum(r[idx, :3] ** 2, axis=-1)) / np.maximum(norm_t[idx], 1e-300)
         met = e <= EXACT_RTOL
         if tau_t is not None:
-            met &= _torque_met(tau_t[idx], tau[idx])
+            met &= torque_met(tau_t[idx], tau[idx])
         ok[idx] = met
         out["p"], out["unconstrained"] = p, p.copy()
         out["residual"] = np.sqrt(np.sum(r * r, axis=-1))
@@ -452,7 +452,7 @@ def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa:
         norm_t, 1e-300)
     exact = error <= EXACT_RTOL
     if tau_t is not None:
-        exact &= _torque_met(tau_t, out["tau_real"])
+        exact &= torque_met(tau_t, out["tau_real"])
     realised = _realised_ellipse(out["K_F_real"], requested, error <= _SAME_ELLIPSE)
     with np.errstate(invalid="ignore"):
         angle = axis_error(realised, requested)
@@ -468,8 +468,19 @@ def solve_pressures(leg, knee: ArrayLike, hip: ArrayLike, J: ArrayLike,  # noqa:
                  "loaded": G is not None})
 
 
-def _torque_met(tau_t: NDArray, tau: NDArray) -> NDArray:
-    """Torque realised to :data:`EXACT_RTOL` of the torques' size (at least of 1 N m)."""
+def torque_met(tau_t: NDArray, tau: NDArray) -> NDArray:
+    """Torque realised to :data:`EXACT_RTOL` of the torques' size (at least of 1 N m).
+
+    Parameters
+    ----------
+    tau_t, tau : ndarray
+        The asked and the realised joint torques, ``(..., 2)`` (N m).
+
+    Returns
+    -------
+    ndarray of bool
+        ``(...)``: whether `tau` meets `tau_t`.
+    """
     # relative to the torques' size, with a floor of 1 N m: near lift-off the
     # needed torque is ~1e-13 N m and a purely relative test would fail on rounding
     def norm(v: NDArray) -> NDArray:
@@ -494,7 +505,7 @@ def _bounded(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN001
                                norm_t, start)
     terms = affine_terms(leg, knee, hip)
     M = len(terms.names)
-    A, b = _system(terms, Jinv, K_t, tau_t, torque_weight)
+    A, b = system(terms, Jinv, K_t, tau_t, torque_weight)
     # a muscle that is not 'ok' at a posture (slack, over-contracted, over-stretched:
     # geometric) cannot be used there: it is held at 0 Pa, as in the realisable set
     # (inside 0..p_max the state does not depend on the pressure: computed once)
@@ -515,7 +526,7 @@ def _bounded(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN001
     K_F_real = foot_stiffness_from_joint(J, K_real if G is None else K_real - G)
     exact = np.sqrt(np.sum((K_F_real - K_F_t) ** 2, axis=(-1, -2))) <= EXACT_RTOL * norm_t
     if tau_t is not None:
-        exact &= _torque_met(tau_t, tau_real)
+        exact &= torque_met(tau_t, tau_real)
     reason, which = _diagnose(A, b, terms.C * terms.p_max[:, None, None], terms.K0,
                               terms.p_max, K_t, unconstrained, exact, held)
     return {"p": p, "unconstrained": unconstrained, "active": sol.active,
@@ -523,12 +534,32 @@ def _bounded(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN001
             "K_F_real": K_F_real, "reason": reason, "which": which}
 
 
-def _system(terms: AffineTerms, Jinv: NDArray, K_t: NDArray, tau_t: NDArray | None,
+def system(terms: AffineTerms, Jinv: NDArray, K_t: NDArray, tau_t: NDArray | None,
             torque_weight: float) -> tuple[NDArray, NDArray]:
     """The weighted system ``A p = b`` of the affine `terms`, ``(n, m, M)`` and ``(n, m)``.
 
     Rows: the foot stiffness ``(E11, sqrt2 E12, E22)`` of ``J^-T (K_q(p) - K_t) J^-1``
     (Eq. 16), and with `tau_t` the foot force ``J^-T (tau(p) - tau_t)`` times the weight.
+
+    Parameters
+    ----------
+    terms : AffineTerms
+        The leg's affine terms at the postures (per Pa of each muscle).
+    Jinv : ndarray
+        The inverse Jacobians, ``(n, 2, 2)`` (rad/m).
+    K_t : ndarray
+        The target joint stiffness, ``(n, 2, 2)`` (N m/rad).
+    tau_t : ndarray or None
+        The target joint torques, ``(n, 2)`` (N m), or None for stiffness rows only.
+    torque_weight : float
+        The weight of the foot-force rows (1/m).
+
+    Returns
+    -------
+    A : ndarray
+        ``(n, m, M)``: rows in N/m (stiffness) and weighted N (force) per Pa.
+    b : ndarray
+        ``(n, m)``: the right-hand side, in the same units times Pa.
     """
     M = terms.C.shape[-3]
     m_rows = 3 if tau_t is None else 5
@@ -588,7 +619,7 @@ def _bounded_newton(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN00
         sub = MusclePaths(paths.names, paths.length[idx], paths.moment_arm[idx],
                           paths.hessian[idx])
         terms = linearised_terms(leg, knee[idx], hip[idx], p, paths=sub)
-        A, b = _system(terms, Jinv[idx], K_t[idx], None if tau_t is None else tau_t[idx],
+        A, b = system(terms, Jinv[idx], K_t[idx], None if tau_t is None else tau_t[idx],
                        torque_weight)
         r = np.einsum("...ij,...j->...i", A, p) - b
         lifted = np.flatnonzero(np.any(p_jac != p, axis=-1))
@@ -597,7 +628,7 @@ def _bounded_newton(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN00
                                   paths=MusclePaths(sub.names, sub.length[lifted],
                                                     sub.moment_arm[lifted],
                                                     sub.hessian[lifted]))
-            A[lifted] = _system(tl, Jinv[idx[lifted]], K_t[idx[lifted]],
+            A[lifted] = system(tl, Jinv[idx[lifted]], K_t[idx[lifted]],
                                 None if tau_t is None else tau_t[idx[lifted]],
                                 torque_weight)[0]
         return r, np.where(held[idx][:, None, :], 0.0, A)
@@ -645,12 +676,12 @@ def _bounded_newton(leg, knee: NDArray, hip: NDArray, J: NDArray,  # noqa: ANN00
     true = linearised_terms(leg, knee, hip, p, paths=paths)
     K_real = true.K0 + (p[..., None, None] * true.C).sum(axis=-3)
     tau_real = true.tau0 + (p[..., None] * true.T).sum(axis=-2)
-    A_t, b_t = _system(true, Jinv, K_t, tau_t, torque_weight)
+    A_t, b_t = system(true, Jinv, K_t, tau_t, torque_weight)
     residual = np.sqrt(np.sum((np.einsum("...ij,...j->...i", A_t, p) - b_t) ** 2, axis=-1))
     K_F_real = foot_stiffness_from_joint(J, K_real if G is None else K_real - G)
     exact = np.sqrt(np.sum((K_F_real - K_F_t) ** 2, axis=(-1, -2))) <= EXACT_RTOL * norm_t
     if tau_t is not None:
-        exact &= _torque_met(tau_t, tau_real)
+        exact &= torque_met(tau_t, tau_real)
     # what the request asks for without bounds: the final linearisation's square solve
     unconstrained = sol.x.copy()
     rest = np.flatnonzero((np.any((active != 0) & ~held, axis=-1)) | ~exact)

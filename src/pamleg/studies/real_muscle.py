@@ -65,7 +65,7 @@ from numpy.typing import NDArray
 from ..forcelaw import get_law
 from ..forcelaw.fit import fit_law
 from ..io.forcemap import read_force_data
-from ..io.legfile import _DATA_DIR, leg_from_dict
+from ..io.legfile import DATA_DIR, leg_from_dict
 from ..joint import JointResult, evaluate_joint, joint_posture
 from ..landing import LandingStates, landing_states
 from ..leg import SHIPPED_LEGS, JointGeometry, Leg, shipped_leg, shipped_leg_text
@@ -154,7 +154,7 @@ def measured_leg(changes: Mapping[str, Mapping[str, float]] | None = None) -> Le
     for table, keys in (changes or {}).items():
         data[table] = {**data[table], **keys}
         label += "; " + ", ".join(f"{table}.{k} = {v:.4g}" for k, v in keys.items())
-    return leg_from_dict(data, f"<{label}>", base_dir=_DATA_DIR)
+    return leg_from_dict(data, f"<{label}>", base_dir=DATA_DIR)
 
 
 # --------------------------------------------------------------------------- fits
@@ -742,7 +742,7 @@ def real_muscle_study(target: Mapping[str, tuple[float, float]]) -> RealMuscle:
     -------
     RealMuscle
     """
-    data = read_force_data(_DATA_DIR / MAP_FILE)
+    data = read_force_data(DATA_DIR / MAP_FILE)
     chou = leg_outcome("Chou (reference leg)", shipped_leg("reference"))
     mleg = measured_leg()
     measured = [leg_outcome("DMSP-10 map", mleg)]
