@@ -56,7 +56,7 @@ from .engine import SimulationError, Simulator, quiet_mujoco, sim_settings
 from .mjcf import SimModel, build_model
 
 __all__ = ["FLIGHT_GRACE", "LIFTOFF_CLEARANCE", "PHASES", "TAKEOFF_GRACE", "JumpResult",
-           "Trajectory", "landing_metrics", "simulate_jump"]
+           "Recorder", "Trajectory", "landing_metrics", "simulate_jump"]
 
 #: How long past the planned take-off a leg may stay on the ground, s.
 TAKEOFF_GRACE = 0.2
@@ -205,7 +205,7 @@ class JumpResult:
 
 
 def landing_step(s: Simulator, ctl: ImpedanceController | None, cmd: NDArray | None,
-                 rec: _Recorder) -> NDArray | None:
+                 rec: Recorder) -> NDArray | None:
     """One landing step: the pressures `cmd` (``ctl`` None) or the impedance landing torque.
 
     Parameters
@@ -214,7 +214,7 @@ def landing_step(s: Simulator, ctl: ImpedanceController | None, cmd: NDArray | N
     ctl : ImpedanceController or None
         The impedance controller; None to hold the muscles at `cmd`.
     cmd : ndarray, Pa, ``(M,)``, or None
-    rec : _Recorder
+    rec : Recorder
         Its last row says whether the foot was on the ground (a bounce: the
         flying leg's damping while the foot is off it).
 
@@ -235,12 +235,21 @@ def landing_step(s: Simulator, ctl: ImpedanceController | None, cmd: NDArray | N
     return torque
 
 
-class _Recorder:
+class Recorder:
     """Preallocated rows of the trajectory.
 
     With ``full=False`` only the rows :func:`landing_metrics` reads are kept
     (a landing study's trials); :meth:`trajectory` then leaves the drawing
     fields (points, muscles, pressures, torques) empty.
+
+    Parameters
+    ----------
+    s : Simulator
+        The simulation whose states are recorded.
+    n : int
+        The rows to allocate (more are added by :meth:`reserve`).
+    full : bool, optional
+        Whether to keep the drawing fields too.
     """
 
     _DRAWING = ("xpos", "sites", "pressure", "tension", "torque")
@@ -264,7 +273,13 @@ class _Recorder:
         self._foot_xpos = s.data.site_xpos[sim.foot_site]
 
     def reserve(self, more: int) -> None:
-        """Room for `more` rows after the current one."""
+        """Room for `more` rows after the current one.
+
+        Parameters
+        ----------
+        more : int
+            How many rows are still to come.
+        """
         need = self.k + max(int(more), 0) + 1
         if need <= self.n:
             return
@@ -277,6 +292,20 @@ class _Recorder:
         self.n = need
 
     def record(self, phase: int, torque: tuple[float, float] | None) -> bool:
+        """Append the simulation's current state as the next row.
+
+        Parameters
+        ----------
+        phase : int
+            The phase (an index into :data:`PHASES`).
+        torque : tuple of float or None
+            The joint torques applied (knee, hip; N m), None for none.
+
+        Returns
+        -------
+        bool
+            Whether the foot touches the ground.
+        """
         s, d, k = self.s, self.s.data, self.k
         c = s.contact()
         self.t[k] = s.time
@@ -297,6 +326,12 @@ class _Recorder:
         return c.on_ground
 
     def trajectory(self) -> Trajectory:
+        """The rows recorded so far, as a :class:`Trajectory`.
+
+        Returns
+        -------
+        Trajectory
+        """
         k, sim = self.k, self.s.sim
         qa, va = sim.joint_qpos, sim.joint_dof
         pitch = (self.qpos[:k, qa["trunk_pitch"]] if "trunk_pitch" in qa else np.zeros(k))
@@ -402,7 +437,7 @@ def _simulate(leg: Leg, a: float | None, b: float | None, theta_e: float | None,
     L = leg.segments.l1 + leg.segments.l2 + leg.segments.l3
     n_takeoff = int(math.ceil((spec.duration + TAKEOFF_GRACE) / dt))
     n_land = int(math.ceil(st.landing_time / dt))
-    rec = _Recorder(s, 1 + n_takeoff + int(math.ceil(0.5 / dt)) + n_land)
+    rec = Recorder(s, 1 + n_takeoff + int(math.ceil(0.5 / dt)) + n_land)
     rec.record(0, None)
     qa, va = sim.joint_qpos, sim.joint_dof
     qpos, qvel = s.data.qpos, s.data.qvel

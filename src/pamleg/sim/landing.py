@@ -50,7 +50,7 @@ from ..planning import PressurePlan, solve_pressures
 from ..planning.loads import joint_torque_from_force
 from .control import CONTROLLERS, ImpedanceController, torque_by_default
 from .engine import SimulationError, Simulator, quiet_mujoco, sim_settings
-from .jump import JumpResult, Trajectory, _Recorder, landing_metrics, landing_step, simulate_jump
+from .jump import JumpResult, Recorder, Trajectory, landing_metrics, landing_step, simulate_jump
 from .mjcf import SimModel, build_model
 
 __all__ = ["MAP_NEAR_90_DEG", "MATTERS", "TOUCHDOWN_WAIT", "LandingGrid", "LandingResult",
@@ -312,7 +312,7 @@ def land(sim: SimModel, state: TouchdownState, a: float, b: float, theta_e: floa
         vx, vz = va["trunk_x"], va["trunk_z"]
         n_wait = int(math.ceil(TOUCHDOWN_WAIT / dt))
         n_land = int(math.ceil(st.landing_time / dt))
-        rec = _Recorder(s, 2 + n_wait + n_land, full=keep_trajectory)
+        rec = Recorder(s, 2 + n_wait + n_land, full=keep_trajectory)
         on = rec.record(1, None)
         touchdown = 0 if on else None
         hold = float(st.settle_hold)

@@ -10,13 +10,13 @@ from numpy.typing import NDArray
 from ..leg import Leg
 from ..takeoff import StiffnessRange, TakeoffPlan, plan_takeoff, stiffness_range
 from .sweeps import (
-    _BISECTIONS,
-    _INDEX,
+    BISECTIONS,
     CRITERIA,
+    INDEX,
     JOINTS,
     Family,
-    _joint_stiffness,
     stiffness_bounds,
+    sweep_joint_stiffness,
 )
 
 
@@ -100,11 +100,11 @@ def _margins(leg: Leg, family: Family, s: NDArray, plan: TakeoffPlan,
     ``min_i min(K_i - lo_i, hi_i - K_i) / (hi_i - lo_i)``: non-negative exactly
     where every sample is inside the bounds.
     """
-    K = _joint_stiffness(leg, family, s, plan)  # (..., n, 2, 2)
+    K = sweep_joint_stiffness(leg, family, s, plan)  # (..., n, 2, 2)
     out = {}
     for joint in JOINTS:
         lo, hi = bounds[joint]
-        k = K[..., _INDEX[joint], _INDEX[joint]]
+        k = K[..., INDEX[joint], INDEX[joint]]
         out[joint] = (np.minimum(k - lo, hi - k) / (hi - lo)).min(axis=-1)
     out["both"] = np.minimum(out["knee"], out["hip"])
     return out
@@ -161,7 +161,7 @@ def feasible_intervals(leg: Leg, family: Family, criterion: str,
     inside = np.where(rising, grid[idx + 1], grid[idx])
     outside = np.where(rising, grid[idx], grid[idx + 1])
     if idx.size:
-        for _ in range(_BISECTIONS):  # vectorised over all edges
+        for _ in range(BISECTIONS):  # vectorised over all edges
             mid = 0.5 * (inside + outside)
             m = _margins(leg, family, mid, plan, bounds)
             good = np.choose(owner, [m[w] for w in which_all]) >= 0.0

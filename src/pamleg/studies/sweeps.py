@@ -18,8 +18,10 @@ from ..takeoff import StiffnessRange, TakeoffPlan, plan_takeoff
 CRITERIA = ("exact", "paper", "posture")
 #: Joints, in the order of ``K_q``'s rows.
 JOINTS = ("knee", "hip")
-_INDEX = {"knee": 0, "hip": 1}
-_BISECTIONS = 48  # halves a grid step 48 times: ~1e-18 of the sweep range, below rounding
+#: The index of each joint in the 2 x 2 joint stiffness.
+INDEX = {"knee": 0, "hip": 1}
+#: How many times a sweep halves a grid step when it seeks a crossing.
+BISECTIONS = 48  # halves a grid step 48 times: ~1e-18 of the sweep range, below rounding
 
 
 @dataclass(frozen=True)
@@ -109,8 +111,24 @@ def families(leg: Leg) -> dict[str, Family]:
     return out
 
 
-def _joint_stiffness(leg: Leg, family: Family, s: NDArray, plan: TakeoffPlan) -> NDArray:
-    """Full ``K_q`` (``s.shape + (n, 2, 2)``) along `family` at the take-off samples."""
+def sweep_joint_stiffness(leg: Leg, family: Family, s: NDArray, plan: TakeoffPlan) -> NDArray:
+    """Full ``K_q`` (``s.shape + (n, 2, 2)``) along `family` at the take-off samples.
+
+    Parameters
+    ----------
+    leg : Leg
+    family : Family
+        The family of foot ellipses swept.
+    s : ndarray
+        The family's parameter values (its unit, e.g. m).
+    plan : TakeoffPlan
+        The take-off whose postures are used.
+
+    Returns
+    -------
+    ndarray
+        ``s.shape + (n, 2, 2)``: the joint stiffness (N m/rad).
+    """
     a, b, th = family.params(s)
     ex = (...,) + (None,)
     # K_q (..., n, 2, 2) = J^T K_F J, Eq. (21) in full (ERRATA 6)
@@ -149,7 +167,7 @@ class Sweep:
         -------
         ndarray, N m/rad, ``(m, n)``
         """
-        i = _INDEX[joint]
+        i = INDEX[joint]
         return self.K_q[..., i, i]
 
     @property
@@ -175,7 +193,7 @@ class Sweep:
         lo, hi : ndarray, ``(m,)``
             N m/rad (dimensionless for ``'coupling_ratio'``).
         """
-        v = self.stiffness(quantity) if quantity in _INDEX else getattr(self, quantity)
+        v = self.stiffness(quantity) if quantity in INDEX else getattr(self, quantity)
         return v.min(axis=-1), v.max(axis=-1)
 
 
@@ -200,7 +218,7 @@ def sweep(leg: Leg, family: Family, values: ArrayLike | None = None,
     """
     plan = plan_takeoff(leg) if plan is None else plan
     s = np.linspace(*family.span, n) if values is None else np.asarray(values, float)
-    return Sweep(family, s, _joint_stiffness(leg, family, s, plan), plan.t)
+    return Sweep(family, s, sweep_joint_stiffness(leg, family, s, plan), plan.t)
 
 
 # --------------------------------------------------------------------------- feasibility

@@ -18,7 +18,7 @@ from ..ellipse import (
 )
 from ..leg import Leg, Study
 from ..takeoff import TakeoffPlan, plan_takeoff
-from .sweeps import _INDEX, Family, _joint_stiffness
+from .sweeps import INDEX, Family, sweep_joint_stiffness
 
 # --------------------------------------------------------------------------- trends
 
@@ -109,8 +109,8 @@ def trend(leg: Leg, family: Family, joint: str, plan: TakeoffPlan | None = None)
     plan = plan_takeoff(leg) if plan is None else plan
     x = family.held_value
     h = 1e-6 * (family.span[1] - family.span[0])
-    K = _joint_stiffness(leg, family, np.array([x - h, x, x + h]), plan)
-    k = K[..., _INDEX[joint], _INDEX[joint]]  # (3, n)
+    K = sweep_joint_stiffness(leg, family, np.array([x - h, x, x + h]), plan)
+    k = K[..., INDEX[joint], INDEX[joint]]  # (3, n)
     d = (k[2] - k[0]) / (2.0 * h)
     tol = 16.0 * np.finfo(float).eps * np.abs(k).max(axis=0) / h
     return Trend(family, joint, d, d * x / k[1], tol)
@@ -151,7 +151,7 @@ class RatioEffect:
             Samples where it rises (falls) from each ratio to the next by more
             than ``1e-12`` relative, and the rest (flat or not monotone).
         """
-        i = _INDEX[joint]
+        i = INDEX[joint]
         k = getattr(self, which)[..., i, i]  # (r, n)
         d = np.diff(k, axis=0)
         tol = 1e-12 * np.abs(k).max(axis=0)
