@@ -159,3 +159,79 @@ def test_only_the_explore_command_imports_the_server(graph):
     importers = {m for m, ts in graph.items()
                  if not _in(m, "pamleg.server") and any(_in(t, "pamleg.server") for t in ts)}
     assert importers == {"pamleg.cli.explore"}
+
+
+def private_reads(root: Path = ROOT) -> list[str]:
+    """Where a pamleg module takes another pamleg module's private name.
+
+    Two forms, anywhere in a module (at module level or inside a function): a
+    ``from M import _name`` of a name that is not a module (``from . import
+    _kernels`` imports a whole private module, which is allowed), and a read
+    ``X._name`` where ``X`` is bound to an imported pamleg module.  Dunder names
+    (``__version__``) are not private.
+
+    Parameters
+    ----------
+    root : Path
+        The package's folder.
+
+    Returns
+    -------
+    list of str
+        ``"module: name from source"`` per offence, sorted.
+    """
+    mods = _modules(root)
+    found = set()
+
+    def private(name: str) -> bool:
+        return name.startswith("_") and not name.startswith("__")
+
+    for m, f in mods.items():
+        package = m if f.name == "__init__.py" else m.rpartition(".")[0]
+        tree = ast.parse(f.read_text(encoding="utf-8"), str(f))
+        bound: dict[str, str] = {}  # local name -> the pamleg module it stands for
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    parts = package.split(".")[: len(package.split(".")) - node.level + 1]
+                    base = ".".join(parts + ([base] if base else []))
+                if base not in mods:
+                    continue
+                for a in node.names:
+                    if f"{base}.{a.name}" in mods:
+                        bound[a.asname or a.name] = f"{base}.{a.name}"
+                    elif private(a.name) and base != m:
+                        found.add(f"{m}: {a.name} from {base}")
+            elif isinstance(node, ast.Import):
+                for a in node.names:
+                    if a.name in mods:  # import a.b binds a; import a.b as c binds c
+                        name = a.asname or a.name.partition(".")[0]
+                        bound[name] = a.name if a.asname else name
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) \
+                    and node.value.id in bound and private(node.attr) \
+                    and bound[node.value.id] != m:
+                found.add(f"{m}: {node.attr} from {bound[node.value.id]}")
+    return sorted(found)
+
+
+def test_the_private_name_check_catches_both_forms(tmp_path):
+    pkg = tmp_path / "pamleg"
+    (pkg / "a").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "a" / "__init__.py").write_text("")
+    (pkg / "a" / "_k.py").write_text("_JIT = {}\n\ndef _sincos(x):\n    return x\n")
+    (pkg / "a" / "x.py").write_text("def f():\n    from ._k import _sincos, __doc__\n")
+    (pkg / "a" / "y.py").write_text("from . import _k as base\nimport pamleg.a.x\n\n"
+                                    "def g():\n    return base._JIT, pamleg.a.x.f, base.__doc__\n")
+    (pkg / "b.py").write_text("from .a import _k\nfrom .a._k import __doc__\n"
+                              "_own = 1\nfrom .b import _own as again\n")
+    assert private_reads(pkg) == ["pamleg.a.x: _sincos from pamleg.a._k",
+                                  "pamleg.a.y: _JIT from pamleg.a._k"]
+    (pkg / "c.py").write_text("import pamleg\n\nX = pamleg._hidden\n")
+    assert private_reads(pkg)[-1] == "pamleg.c: _hidden from pamleg"
+
+
+def test_no_module_takes_another_modules_private_name():
+    assert private_reads() == []
