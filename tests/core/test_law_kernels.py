@@ -198,3 +198,52 @@ def test_a_mixed_set_matches_each_law(kernels):
         _close(out[:, i:i + 1, 0], law.force(length[:, i:i + 1], pressure[:, i:i + 1], [m]))
         _close(out[:, i:i + 1, 1],
                law.force_length_slope(length[:, i:i + 1], pressure[:, i:i + 1], [m]))
+
+
+def test_map_root_is_the_zero_of_the_surface_and_the_bisection_threshold():
+    """:func:`map_root`: the zero of the map's cubic in pressure at a fixed contraction.
+
+    Symbolic: the NumPy surface (:func:`pamleg.forcelaw.map.map_surface`) vanishes
+    there; finite differences: it changes sign across it (monotone in pressure);
+    peer: the bisection of :func:`pressure_threshold` gives the same pressure.
+    """
+    from pamleg.forcelaw.map import hermite_table, map_surface
+
+    muscles = _muscles("map")
+    laws = law_set(muscles)
+    P = hermite_table(_MAP)[0]
+    p_max = 6e5
+    rng = np.random.default_rng(11)
+    eps = np.concatenate([rng.uniform(_MAP.contractions[0], _MAP.contractions[-1], 400),
+                          _MAP.contractions])  # on the grid lines too
+    m = 0
+    l0 = muscles[m].l0
+    roots, bisect = np.empty(eps.size), np.empty(eps.size)
+    root, thr = lk.map_root, lk.pressure_threshold
+    if lk.compile_kernels():
+        from numba import njit
+
+        @njit
+        def _both(laws, eps, roots, bisect):  # pragma: no cover - compiled
+            for k in range(eps.shape[0]):
+                pr = lk.prepare_contraction(laws, 0, eps[k])
+                roots[k] = lk.map_root(laws.P, laws.Q, pr, 6e5)
+                bisect[k] = lk.pressure_threshold(laws, 0, l0 * (1.0 - eps[k]), 60)
+        _both(laws, eps, roots, bisect)
+    else:  # pragma: no cover - numba missing
+        for k, e in enumerate(eps):
+            roots[k] = root(laws.P, laws.Q, lk.prepare_contraction(laws, m, e), p_max)
+            bisect[k] = thr(laws, m, l0 * (1.0 - e), 60)
+    found = roots >= 0.0
+    assert found.mean() > 0.5 and np.all(roots[found] <= p_max)
+    scale = float(np.max(np.abs(_MAP.forces)))
+    S = map_surface(_MAP, eps[found], roots[found])[0]
+    assert np.all(np.abs(S) <= 1e-9 * scale)
+    d = 1e-3 * (P[1] - P[0])
+    below = map_surface(_MAP, eps[found], np.maximum(roots[found] - d, 0.0))[0]
+    above = map_surface(_MAP, eps[found], roots[found] + d)[0]
+    assert np.all(below <= 1e-9 * scale) and np.all(above > 0.0)
+    # where the muscle does not pull at 0+, the bisection's threshold is the root
+    pos = found & (bisect > 0.0)
+    assert pos.mean() > 0.5
+    np.testing.assert_allclose(roots[pos], bisect[pos], rtol=0, atol=1e-6)

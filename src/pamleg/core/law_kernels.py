@@ -54,7 +54,8 @@ from .chou_eq2 import STRETCH_TOLERANCE
 __all__ = ["AREA", "BETA1", "BETA2", "CHOU", "EXTRA", "FREE_C", "L0", "LAW_CODES", "LONG_EPS",
            "MAP", "MAX_C", "NPARAM", "NPREP", "PRESSURE_RTOL", "P_MAX", "SAROSI", "SHORT_EPS",
            "TONDU",
-           "LawSet", "chou_terms", "chou_unit", "compile_kernels", "force_terms", "muscle_state",
+           "LawSet", "chou_terms", "chou_unit", "compile_kernels", "force_terms", "map_root",
+           "muscle_state",
            "prepare_contraction", "prepare_terms", "prepared_force_terms", "prepared_surface",
            "pressure_threshold", "surface"]
 
@@ -148,10 +149,8 @@ def _map_at(pr, p, P, Q):  # pragma: no cover - compiled
     bp = _basis((pc - P[i]) / hp)
     S = S_p = S_e = S_ep = 0.0
     for a in range(4):
-        row = (Q[i, j, a, 0] * pr[4] + Q[i, j, a, 1] * pr[5] + Q[i, j, a, 2] * pr[6]
-               + Q[i, j, a, 3] * pr[7])
-        drow = (Q[i, j, a, 0] * pr[8] + Q[i, j, a, 1] * pr[9] + Q[i, j, a, 2] * pr[10]
-                + Q[i, j, a, 3] * pr[11])
+        row = _row(Q, i, j, a, pr[4], pr[5], pr[6], pr[7])
+        drow = _row(Q, i, j, a, pr[8], pr[9], pr[10], pr[11])
         S += bp[a] * row
         S_p += bp[4 + a] * row
         S_e += bp[a] * drow
@@ -504,15 +503,86 @@ def pressure_threshold(laws, m, l, iterations):  # pragma: no cover - compiled
     return hi
 
 
+def map_root(P, Q, pr, p_max):  # pragma: no cover - compiled by compile_kernels
+    """Where a measured map's surface, prepared at one contraction, crosses zero in pressure.
+
+    At a fixed contraction the surface is, on each pressure cell ``[P_i, P_i+1]``,
+    the cubic ``c(t) = v0 H00 + v1 H01 + m0 H10 + m1 H11``, ``t = (p - P_i) / h_p``
+    (``v`` its knot values, ``m`` its knot slopes times ``h_p``).  The knot values
+    grow with pressure (the map is monotone in it): a bisection over the knots
+    finds the first cell whose right knot pulls, then safeguarded Newton steps
+    on that cell's cubic its zero, with no table look-up per step.
+
+    Parameters
+    ----------
+    P, Q : ndarray
+        The map table, :attr:`LawSet.P` and :attr:`LawSet.Q`.
+    pr : tuple of float
+        :func:`prepare_contraction`'s numbers of a MAP muscle.
+    p_max : float, Pa
+        The muscle's largest pressure.
+
+    Returns
+    -------
+    float, Pa
+        The root in ``[P_0, p_max]``, or -1 where the knots bracket none there
+        (outside the grid, or knots not ordered): then search otherwise.
+    """
+    j, nP = int(pr[3]), P.shape[0]
+    w0, w1, w2, w3 = pr[4], pr[5], pr[6], pr[7]
+    if _knot(Q, nP - 1, j, w0, w1, w2, w3) <= 0.0 or _knot(Q, 0, j, w0, w1, w2, w3) > 0.0:
+        return -1.0
+    lo, hi = 0, nP - 1  # knot lo does not pull, knot hi does
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if _knot(Q, mid, j, w0, w1, w2, w3) > 0.0:
+            hi = mid
+        else:
+            lo = mid
+    c = (_row(Q, lo, j, 0, w0, w1, w2, w3), _row(Q, lo, j, 1, w0, w1, w2, w3),
+         _row(Q, lo, j, 2, w0, w1, w2, w3), _row(Q, lo, j, 3, w0, w1, w2, w3))
+    a, b = 0.0, 1.0  # c(a) <= 0 < c(b)
+    t = c[0] / (c[0] - c[1]) if c[0] < 0.0 else 0.0
+    for _ in range(100):
+        if c[0] >= 0.0:
+            break
+        bt = _basis(t)
+        v = c[0] * bt[0] + c[1] * bt[1] + c[2] * bt[2] + c[3] * bt[3]
+        dv = c[0] * bt[4] + c[1] * bt[5] + c[2] * bt[6] + c[3] * bt[7]
+        if v > 0.0:
+            b = t
+        else:
+            a = t
+        q = t - v / dv if dv > 0.0 else 0.5 * (a + b)
+        if not (a < q < b):
+            q = 0.5 * (a + b)
+        if abs(q - t) <= 1e-15 or b - a <= 1e-15:
+            t = q
+            break
+        t = q
+    p = P[lo] + t * (P[lo + 1] - P[lo])
+    return p if p <= p_max else -1.0
+
+
+def _knot(Q, i, j, w0, w1, w2, w3):  # pragma: no cover - compiled
+    """The prepared map surface at pressure knot `i` (contraction cell `j`, weights `w`)."""
+    last = i == Q.shape[0]
+    return _row(Q, i - 1 if last else i, j, 1 if last else 0, w0, w1, w2, w3)
+
+
+def _row(Q, i, j, a, w0, w1, w2, w3):  # pragma: no cover - compiled
+    """Row `a` of cell ``(i, j)`` of the Hermite table against the contraction weights."""
+    return Q[i, j, a, 0] * w0 + Q[i, j, a, 1] * w1 + Q[i, j, a, 2] * w2 + Q[i, j, a, 3] * w3
+
 _state: list[bool] = []
 
 
 def _build(njit) -> bool:  # noqa: ANN001
     base.jit_all(njit, globals(),
-                 plain=("_cell", "_map_prepare", "_map_at", "pressure_threshold",
+                 plain=("_cell", "_map_prepare", "_map_at", "pressure_threshold", "map_root",
                         "_contraction_terms", "_contraction_slack"),
-                 inline=("_basis", "prepare_contraction", "prepared_surface", "surface",
-                         "chou_unit", "_chou_at", "chou_terms", "force_terms",
+                 inline=("_basis", "_knot", "_row", "prepare_contraction", "prepared_surface",
+                         "surface", "chou_unit", "_chou_at", "chou_terms", "force_terms",
                          "_prepared_contraction", "prepare_terms", "prepared_force_terms",
                          "muscle_state"))
     return True

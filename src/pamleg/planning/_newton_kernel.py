@@ -69,8 +69,8 @@ Outputs = namedtuple("Outputs", "p ok K tau r state iterations")
 #: paths ``lg`` ``(M, 6)``; each muscle's prepared law ``pr`` ``(M, NPREP)``
 #: (:func:`pamleg.core.law_kernels.prepare_terms`); the best start's ``xbest``,
 #: ``rbest``; the bounded muscles' ``p_max`` Pa; the bounded solve's
-#: :class:`~pamleg.core.bvls_kernel.Sample`.
-_Work = namedtuple("_Work", "x xt xj lift lower d r rs A As lg pr xbest rbest p_max one")
+#: :class:`~pamleg.core.bvls_kernel.Sample`; the square solve's augmented matrix ``G``.
+_Work = namedtuple("_Work", "x xt xj lift lower d r rs A As lg pr xbest rbest p_max one G")
 
 
 def _work(nm, mr):  # pragma: no cover - compiled
@@ -78,7 +78,7 @@ def _work(nm, mr):  # pragma: no cover - compiled
                  np.empty(nm), np.empty(mr), np.empty(mr), np.empty((mr, nm)),
                  np.empty((mr, nm)), np.empty((nm, 6)), np.empty((nm, lk.NPREP)),
                  np.empty(nm), np.empty(mr),
-                 np.empty(nm), bk.new_sample())
+                 np.empty(nm), bk.new_sample(), np.empty((mr, nm + 1)))
 
 
 def _prepared(pr, m):  # pragma: no cover - compiled
@@ -109,12 +109,7 @@ def _residual(i, x, xj, lg, pr, tg, st, P, Q, r, A):  # pragma: no cover - compi
         t1 -= F * gh
         if xj[m] != x[m]:  # lifted off its threshold (newton.LIFT)
             _, _, Fp, Fpl = lk.prepared_force_terms(P, Q, prm, xj[m])
-        A[0, m], A[1, m], A[2, m] = pk.foot_rows(g00, g01, g10, g11, Fpl * gk * gk + Fp * hkk,
-                                                 Fpl * gk * gh + Fp * hkh,
-                                                 Fpl * gh * gh + Fp * hhh)
-        if torque:
-            A[3, m] = weight * (g00 * (-Fp * gk) + g10 * (-Fp * gh))
-            A[4, m] = weight * (g01 * (-Fp * gk) + g11 * (-Fp * gh))
+        _column(A, m, g00, g01, g10, g11, weight, torque, Fpl, Fp, lg)
     r[0], r[1], r[2] = pk.foot_rows(g00, g01, g10, g11, K00 - Kt[i, 0], K01 - Kt[i, 1],
                                     K11 - Kt[i, 2])
     if torque:
@@ -125,6 +120,53 @@ def _residual(i, x, xj, lg, pr, tg, st, P, Q, r, A):  # pragma: no cover - compi
     for k in range(r.shape[0]):
         acc += r[k] * r[k]
     return math.sqrt(acc), K00, K01, K11, t0, t1
+
+
+def _column(A, m, g00, g01, g10, g11, weight, torque, a, b, lg):  # pragma: no cover - compiled
+    """Column `m` of the rows for a change ``a`` of ``dF/dl`` and ``b`` of ``F`` of muscle `m`.
+
+    The foot rows of ``a g g^T + b H`` and the weighted foot-force rows of
+    ``-b g`` (with ``a, b = d2F/(dl dp), dF/dp``: the Jacobian's column).
+    """
+    gk, gh, hkk, hkh, hhh = lg[m, 1], lg[m, 2], lg[m, 3], lg[m, 4], lg[m, 5]
+    A[0, m], A[1, m], A[2, m] = pk.foot_rows(g00, g01, g10, g11, a * gk * gk + b * hkk,
+                                             a * gk * gh + b * hkh, a * gh * gh + b * hhh)
+    if torque:
+        A[3, m] = weight * (g00 * (-b * gk) + g10 * (-b * gh))
+        A[4, m] = weight * (g01 * (-b * gk) + g11 * (-b * gh))
+
+
+def _solve_square(A, b, d, G):  # pragma: no cover - compiled
+    """``d = A^-1 b`` by Gaussian elimination with partial pivoting in `G`; False if singular.
+
+    A pivot below ``1e-13`` of ``A``'s largest entry counts as singular.
+    """
+    n = d.shape[0]
+    big = 0.0
+    for k in range(n):
+        for m in range(n):
+            G[k, m] = A[k, m]
+            big = max(big, abs(A[k, m]))
+        G[k, n] = b[k]
+    for c in range(n):
+        piv = c
+        for k in range(c + 1, n):
+            if abs(G[k, c]) > abs(G[piv, c]):
+                piv = k
+        if not abs(G[piv, c]) > 1e-13 * big:
+            return False
+        for m in range(n + 1):
+            G[c, m], G[piv, m] = G[piv, m], G[c, m]
+        for k in range(c + 1, n):
+            f = G[k, c] / G[c, c]
+            for m in range(c, n + 1):
+                G[k, m] -= f * G[c, m]
+    for c in range(n - 1, -1, -1):
+        acc = G[c, n]
+        for m in range(c + 1, n):
+            acc -= G[c, m] * d[m]
+        d[c] = acc / G[c, c]
+    return True
 
 
 def _threshold(code, p_max, P, Q, pr):  # pragma: no cover - compiled
@@ -141,7 +183,8 @@ def _threshold(code, p_max, P, Q, pr):  # pragma: no cover - compiled
     if code == lk.CHOU or code == lk.TONDU or lk.prepared_force_terms(P, Q, pr, 1e-300)[0] > 0.0:
         return 0.0
     lo, hi, p = 0.0, p_max, 0.5 * p_max
-    for _ in range(100):
+    q = lk.map_root(P, Q, pr, p_max) if code == lk.MAP else -1.0
+    for _ in range(0 if q >= 0.0 else 100):  # the map's root from its cubics, else Newton
         S, _, S_p, _ = lk.prepared_surface(P, Q, pr, p)
         if S > 0.0:
             hi = p
@@ -188,10 +231,24 @@ def _setup(i, tg, laws, paths, w, state):  # pragma: no cover - compiled
     return usable
 
 
-def _step(radius, x, lower, p_max, r, A, d, one):  # pragma: no cover - compiled
-    """The bounded linear least squares of a Gauss-Newton step in the trust region; `d`."""
+def _step(radius, x, lower, p_max, r, A, d, one, G):  # pragma: no cover - compiled
+    """The bounded linear least squares of a Gauss-Newton step in the trust region; `d`.
+
+    A square system whose Newton step ``-A^-1 r`` stays in the box and the
+    trust region has that step as its solution (what the bounded solve finds
+    after its unconstrained solve): it is taken without the bounded solve.
+    """
     oA, ob, olo, ohi, ox, _, _ = one
     nm, mr = x.shape[0], r.shape[0]
+    if nm == mr and _solve_square(A, r, d, G):
+        step, inside = 0.0, True
+        for m in range(nm):
+            inside &= max(lower[m], x[m] - radius) <= x[m] - d[m] <= min(p_max[m], x[m] + radius)
+        if inside:
+            for m in range(nm):
+                d[m] = -d[m]
+                step = max(step, abs(d[m]))
+            return step
     for k in range(mr):
         acc = -r[k]
         for m in range(nm):
@@ -233,7 +290,7 @@ def _from_start(i, s, tg, st, P, Q, w):  # pragma: no cover - compiled
     for _ in range(st.max_iter if s == 0 else st.restart_iter):
         if res <= atol:
             break
-        step = _step(radius, x, lower, p_max, r, A, d, w.one)
+        step = _step(radius, x, lower, p_max, r, A, d, w.one, w.G)
         for m in range(nm):
             xt[m] = min(max(x[m] + d[m], lower[m]), p_max[m])
             xj[m] = max(xt[m], lift[m])
@@ -305,7 +362,8 @@ def _compile_all(njit) -> bool:  # noqa: ANN001
         return False
     # inlined: a call that passes arrays costs their reference counts
     base.jit_all(njit, globals(), plain=("_work", "_plan_kernel"),
-                 inline=("_prepared", "_residual", "_threshold", "_setup", "_step", "_from_start"))
+                 inline=("_prepared", "_residual", "_threshold", "_setup", "_step", "_from_start",
+                         "_column", "_solve_square"))
     return True
 
 
