@@ -2,7 +2,7 @@
 
 1. ``leg_stiffness`` on 10^7 postures x 3 muscles (the compiled kernel),
    beside ``ellipse_to_joint`` on the same 10^7 postures in the same run:
-   target within 3x.
+   target within 3x; again with one pressure row broadcast over the postures.
 2. Planning 10^6 samples (``pamleg.planning.solve_pressures``: the affine
    terms, the weighted system, the bounded solve, the realised K_q, ellipse,
    errors and diagnosis), each sample with its own posture and target:
@@ -85,6 +85,12 @@ def bench_stiffness(n: int) -> None:
     print(f"ellipse_to_joint, {n:.0e} postures:              {we:.3f} s wall, {ce:.3f} s CPU")
     print(f"  ratio leg_stiffness / ellipse_to_joint: {cs / ce:.2f} (CPU), {ws / we:.2f} "
           "(wall); target <= 3")
+    row = p[0]  # one pressure row for every posture (broadcast, as a caller passes it)
+    wr, cr = _best(lambda: leg_stiffness(leg, knee, hip, row))
+    we2, ce2 = _best(lambda: pamleg.ellipse_to_joint(leg, 0.15, 0.09, np.pi / 2, knee, hip))
+    print(f"leg_stiffness, one pressure row broadcast over {n:.0e} postures: {wr:.3f} s wall, "
+          f"{cr:.3f} s CPU; ratio to ellipse_to_joint (timed again) {cr / ce2:.2f} (CPU), "
+          f"{wr / we2:.2f} (wall); target <= 3")
 
 
 def _targets(leg, n, rng, spread, torque):
@@ -173,8 +179,11 @@ def bench_plan(n: int, label: str, leg: pamleg.Leg, spread: float, torque: bool,
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=float, default=1.0, help="scale of the sample counts")
+    ap.add_argument("--stiffness-only", action="store_true", help="case 1 only")
     args = ap.parse_args(argv)
     bench_stiffness(int(1e7 * args.n))
+    if args.stiffness_only:
+        return 0
     ok = bench_plan(int(1e6 * args.n), "(a) square, stiffness only",
                     _leg("biarticular", HERE.parent / "tests/data/legs/biarticular_draft.toml"),
                     0.0, False, 0.5)

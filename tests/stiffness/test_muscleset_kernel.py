@@ -89,6 +89,30 @@ def test_leg_stiffness_kernel_covers_every_law(law):
 
 
 @needs_kernel
+@pytest.mark.parametrize("law", ["chou", "map"])
+def test_one_pressure_row_broadcast_equals_the_full_array(law):
+    # the kernel reads a broadcast row once; the numbers are those of the (n, M) array
+    leg = pamleg.load_leg(DRAFT)
+    leg = leg if law == "chou" else _with_law(leg, law)
+    rng = np.random.default_rng(9)
+    knee, hip = _postures(leg, N, rng)
+    row = np.array([1.5e5, 4.0e5, 5.5e5])
+    K = leg_stiffness(leg, knee, hip, row)
+    full = np.tile(row, (N, 1))
+    np.testing.assert_array_equal(K, leg_stiffness(leg, knee, hip, full))
+    K_np = evaluate_muscles(leg, knee, hip, full).K_q
+    np.testing.assert_allclose(K, K_np, rtol=1e-12, atol=1e-12 * np.abs(K_np).max())
+    # a row over a 2-D grid of postures; with a NaN in it, the NumPy path
+    K2 = leg_stiffness(leg, knee[:, None], hip[None, :7], row)
+    assert K2.shape == (N, 7, 2, 2)
+    np.testing.assert_array_equal(K2[:, 3], leg_stiffness(leg, knee, np.full(N, hip[3]), row))
+    bad = row.copy()
+    bad[1] = np.nan
+    assert _kernels.joint_stiffness(leg, knee, hip, np.broadcast_to(bad, (N, 3)),
+                                    np.zeros(2)) is None
+
+
+@needs_kernel
 def test_affine_kernel_covers_tondus_law_only_among_the_others():
     leg = _with_law(pamleg.load_leg(DRAFT), "tondu")
     rng = np.random.default_rng(7)

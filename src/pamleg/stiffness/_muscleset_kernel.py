@@ -65,7 +65,12 @@ def _muscle_block(paths, laws, m, nb, trig, pb, k):  # pragma: no cover - compil
 
 
 def _stiffness_kernel(knee, hip, p, paths, laws, k_knee, k_hip, out):  # pragma: no cover
-    """K_q (n, 4) of a muscle set: muscles outer, postures inner (vectorised)."""
+    """K_q (n, 4) of a muscle set: muscles outer, postures inner (vectorised).
+
+    `p` is ``(n, M)``, or ``(1, M)``: one pressure row for every posture (not
+    broadcast into ``(n, M)`` by the caller, which would copy it).
+    """
+    one = p.shape[0] == 1
     trig = np.empty((4, _BLOCK))
     k, pb = np.empty((3, _BLOCK)), np.empty(_BLOCK)
     for start in range(0, knee.shape[0], _BLOCK):
@@ -75,8 +80,11 @@ def _stiffness_kernel(knee, hip, p, paths, laws, k_knee, k_hip, out):  # pragma:
         for i in range(nb):
             k[0, i], k[1, i], k[2, i] = k_knee, 0.0, k_hip
         for m in range(paths.b0.shape[0]):
-            for i in range(nb):
-                pb[i] = p[start + i, m]
+            if one:
+                pb[:nb] = p[0, m]
+            else:
+                for i in range(nb):
+                    pb[i] = p[start + i, m]
             _muscle_block(paths, laws, m, nb, trig, pb, k)
         for i in range(nb):
             j = 4 * (start + i)
@@ -221,12 +229,16 @@ def joint_stiffness(leg, knee, hip, pressures, k_springs):  # noqa: ANN001, ANN2
     ndarray, N m/rad, ``S + (2, 2)``, or None
     """
     n = knee.size
-    args = _args(leg, n) if np.all(np.isfinite(pressures)) else None
+    if all(st == 0 for st in pressures.strides[:-1]):  # one row broadcast over the postures:
+        flat = np.ascontiguousarray(pressures[(0,) * (pressures.ndim - 1)])[None, :]
+    else:  # (the kernel reads it once, not copied into (n, M))
+        flat = np.ascontiguousarray(pressures.reshape(n, -1))
+    # finite where the sum is (no (n, M) temporary; an overflow only sends it to NumPy)
+    args = _args(leg, n) if np.isfinite(np.sum(flat)) else None
     if args is None:
         return None
     out = np.empty(knee.shape + (2, 2))
-    _stiffness_kernel(np.ravel(knee), np.ravel(hip),
-                      np.ascontiguousarray(pressures.reshape(n, -1)), *args,
+    _stiffness_kernel(np.ravel(knee), np.ravel(hip), flat, *args,
                       float(k_springs[0]), float(k_springs[1]), out.reshape(-1))
     return out
 
