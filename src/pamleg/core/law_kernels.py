@@ -579,12 +579,12 @@ _state: list[bool] = []
 
 def _build(njit) -> bool:  # noqa: ANN001
     base.jit_all(njit, globals(),
-                 plain=("_cell", "_map_prepare", "_map_at", "pressure_threshold", "map_root",
+                 plain=("_cell", "_map_prepare", "pressure_threshold", "map_root",
                         "_contraction_terms", "_contraction_slack"),
-                 inline=("_basis", "_knot", "_row", "prepare_contraction", "prepared_surface",
-                         "surface", "chou_unit", "_chou_at", "chou_terms", "force_terms",
-                         "_prepared_contraction", "prepare_terms", "prepared_force_terms",
-                         "muscle_state"))
+                 inline=("_basis", "_knot", "_row", "_map_at", "prepare_contraction",
+                         "prepared_surface", "surface", "chou_unit", "_chou_at", "chou_terms",
+                         "force_terms", "_prepared_contraction", "prepare_terms",
+                         "prepared_force_terms", "muscle_state"))
     return True
 
 
