@@ -5,9 +5,10 @@ Per sample, in one loop, every formula from the core kernels:
 * the muscle paths (:func:`pamleg.core.path_kernels.muscle_path`);
 * the geometric muscle states (:func:`pamleg.core.law_kernels.muscle_state`,
   ERRATA 4) and each muscle's pressure threshold (:func:`_threshold`: what
-  the bisection of :func:`pamleg.planning.newton.pressure_thresholds` finds, by
-  Newton's method on :func:`pamleg.core.law_kernels.surface`; the two agree
-  to about 1e-9 Pa);
+  the bisection of :func:`pamleg.planning.newton.pressure_thresholds` finds:
+  a measured map's from its cubic in pressure,
+  :func:`pamleg.core.law_kernels.map_root`, another law's by Newton's method
+  on :func:`pamleg.core.law_kernels.surface`; the two agree to about 1e-9 Pa);
 * the laws' force and slopes (:func:`pamleg.core.law_kernels.force_terms`,
   the semantics of the registered laws' NumPy methods), each muscle's law
   prepared once per sample at its length
@@ -173,8 +174,9 @@ def _threshold(code, p_max, P, Q, pr):  # pragma: no cover - compiled
     """Lowest pressure at which a muscle of law `code` (``ok`` at its length) pulls, Pa.
 
     What :func:`pamleg.core.law_kernels.pressure_threshold` (the bisection of
-    :func:`pamleg.planning.newton.pressure_thresholds`) finds, by Newton's
-    method on the law's surface ``S(eps, p)`` safeguarded by bisection (a
+    :func:`pamleg.planning.newton.pressure_thresholds`) finds: a measured map's
+    root from its cubics (:func:`pamleg.core.law_kernels.map_root`), else by
+    Newton's method on the law's surface ``S(eps, p)`` safeguarded by bisection (a
     muscle ``ok`` pulls at ``p_max``, so the root is bracketed in ``[0, p_max]``),
     then the first pressure above the root at which it pulls: a few
     evaluations instead of fifty.  `p_max` Pa; `P`, `Q` the map table; `pr` the muscle's
