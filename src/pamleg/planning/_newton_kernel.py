@@ -43,6 +43,7 @@ from ..core import bvls_kernel as bk
 from ..core import jit as base
 from ..core import law_kernels as lk
 from ..core import path_kernels as pk
+from . import _square_kernel as sq
 from . import newton
 
 __all__ = ["MAX_M", "MIN_BATCH", "applies", "newton_plan"]
@@ -137,39 +138,6 @@ def _column(A, m, g00, g01, g10, g11, weight, torque, a, b, lg):  # pragma: no c
         A[4, m] = weight * (g01 * (-b * gk) + g11 * (-b * gh))
 
 
-def _solve_square(A, b, d, G):  # pragma: no cover - compiled
-    """``d = A^-1 b`` by Gaussian elimination with partial pivoting in `G`; False if singular.
-
-    A pivot below ``1e-13`` of ``A``'s largest entry counts as singular.
-    """
-    n = d.shape[0]
-    big = 0.0
-    for k in range(n):
-        for m in range(n):
-            G[k, m] = A[k, m]
-            big = max(big, abs(A[k, m]))
-        G[k, n] = b[k]
-    for c in range(n):
-        piv = c
-        for k in range(c + 1, n):
-            if abs(G[k, c]) > abs(G[piv, c]):
-                piv = k
-        if not abs(G[piv, c]) > 1e-13 * big:
-            return False
-        for m in range(n + 1):
-            G[c, m], G[piv, m] = G[piv, m], G[c, m]
-        for k in range(c + 1, n):
-            f = G[k, c] / G[c, c]
-            for m in range(c, n + 1):
-                G[k, m] -= f * G[c, m]
-    for c in range(n - 1, -1, -1):
-        acc = G[c, n]
-        for m in range(c + 1, n):
-            acc -= G[c, m] * d[m]
-        d[c] = acc / G[c, c]
-    return True
-
-
 def _threshold(code, p_max, P, Q, pr):  # pragma: no cover - compiled
     """Lowest pressure at which a muscle of law `code` (``ok`` at its length) pulls, Pa.
 
@@ -242,7 +210,7 @@ def _step(radius, x, lower, p_max, r, A, d, one, G):  # pragma: no cover - compi
     """
     oA, ob, olo, ohi, ox, _, _ = one
     nm, mr = x.shape[0], r.shape[0]
-    if nm == mr and _solve_square(A, r, d, G):
+    if nm == mr and sq.solve_square(A, r, nm, G, d):  # d = A^-1 r
         step, inside = 0.0, True
         for m in range(nm):
             inside &= max(lower[m], x[m] - radius) <= x[m] - d[m] <= min(p_max[m], x[m] + radius)
@@ -360,12 +328,13 @@ _state: list[bool] = []
 
 
 def _compile_all(njit) -> bool:  # noqa: ANN001
-    if not (bk.compile_kernels() and lk.compile_kernels() and pk.compile_kernels()):
+    if not (bk.compile_kernels() and lk.compile_kernels() and pk.compile_kernels()
+            and sq.compile_kernels()):
         return False
     # inlined: a call that passes arrays costs their reference counts
     base.jit_all(njit, globals(), plain=("_work", "_plan_kernel"),
                  inline=("_prepared", "_residual", "_threshold", "_setup", "_step", "_from_start",
-                         "_column", "_solve_square"))
+                         "_column"))
     return True
 
 

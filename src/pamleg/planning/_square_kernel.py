@@ -24,7 +24,7 @@ from ..core import law_kernels as lk
 from ..core import path_kernels as pk
 from ..stiffness import _muscleset_kernel as sk
 
-__all__ = ["square_plan"]
+__all__ = ["compile_kernels", "solve_square", "square_plan"]
 
 MIN_BATCH = 4096
 _MAX_M = 8
@@ -76,10 +76,25 @@ def _system(G, C, T, K, d, cst, A, bb):  # pragma: no cover - compiled
         bb[4] = w * (g01 * d[0] + g11 * d[1])
 
 
-def _solve(A, bb, n, W, x):  # pragma: no cover - compiled
+def solve_square(A, bb, n, W, x):  # pragma: no cover - compiled
     """x = A^-1 bb (n x n) by Gaussian elimination with partial pivoting; False if singular.
 
     Singular: all of A zero, or a pivot at most 1e-13 of A's largest entry.
+    The Gauss-Newton kernel's square steps use it too.
+
+    Parameters
+    ----------
+    A : ndarray, ``(>= n, >= n)``
+    bb : ndarray, ``(>= n,)``
+    n : int
+    W : ndarray, ``(>= n, >= n + 1)``
+        Scratch (the augmented matrix).
+    x : ndarray, ``(>= n,)``
+        Receives the solution.
+
+    Returns
+    -------
+    bool
     """
     scale = 0.0
     for r in range(n):
@@ -158,7 +173,7 @@ def _plan_kernel(knee, hip, tg, cst, paths, laws, out):  # pragma: no cover - co
             inside = True
             for m in range(nm):  # a muscle not 'ok' here is held at 0 Pa: the bounded path
                 inside = inside and state[i, m] == 0
-            inside = inside and _solve(A, bb, nm, W, x)
+            inside = inside and solve_square(A, bb, nm, W, x)
             for m in range(nm):  # the unbounded solution, inside the box or not; NaN if none
                 p_out[i, m] = x[m] if inside else np.nan
             for m in range(nm):
@@ -177,12 +192,22 @@ def _build(njit) -> bool:  # noqa: ANN001
         return False
     # the per-sample steps inlined: no call overhead
     base.jit_all(njit, globals(), plain=("_block_terms", "_plan_kernel"),
-                 inline=("_system", "_solve", "_realise"))
+                 inline=("_system", "solve_square", "_realise"))
     return True
 
 
 def _compile() -> bool:
     return base.compile_once(_state, _build)
+
+
+def compile_kernels() -> bool:
+    """Compile this module's kernels (and the core's), once; whether numba is usable.
+
+    Returns
+    -------
+    bool
+    """
+    return _compile()
 
 
 def square_plan(leg, knee, hip, Jinv, K_t, tau_t, weight, k_springs, tau0):  # noqa: ANN001, ANN201
