@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import contextlib
 import decimal
+import functools
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -65,6 +66,7 @@ from ..errors import PamlegError
 from ..forcelaw.kernel_set import law_set
 from ..model.pneumatics import Pneumatics
 from ..model.sim_settings import Sim
+from . import contact_sums as cs
 from . import pressure_model
 from .mjcf import SimModel, set_posture
 from .muscle_forces import MuscleForces
@@ -108,9 +110,14 @@ def step_time(steps: int, dt: float) -> float:
     -------
     float, s
     """
-    exponent = decimal.Decimal(repr(float(dt))).as_tuple().exponent
-    digits = -exponent if isinstance(exponent, int) and exponent < 0 else 0
-    return round(int(steps) * float(dt), digits)
+    return round(int(steps) * float(dt), _decimals(float(dt)))
+
+
+@functools.lru_cache(maxsize=64)
+def _decimals(dt: float) -> int:
+    """The decimals of `dt`'s shortest representation (once per step size: every step asks)."""
+    exponent = decimal.Decimal(repr(dt)).as_tuple().exponent
+    return -exponent if isinstance(exponent, int) and exponent < 0 else 0
 
 
 class SimulationError(PamlegError):
@@ -221,7 +228,8 @@ _compiled: list[bool] = []
 
 def _build(njit) -> bool:  # noqa: ANN001
     global forces_kernel, _valve_forces_kernel
-    if not (law_kernels.compile_kernels() and pressure_model.compile_kernels()):
+    if not (law_kernels.compile_kernels() and pressure_model.compile_kernels()
+            and cs.compile_kernels()):
         return False
     forces_kernel = njit(**JIT)(forces_kernel)
     _valve_forces_kernel = njit(**JIT)(_valve_forces_kernel)
@@ -348,7 +356,12 @@ class Simulator:
             self._lo = np.ascontiguousarray(self.forces.lo)
             self._hi = np.ascontiguousarray(self.forces.hi)
             self._p_max = np.ascontiguousarray(self.forces.p_max)
-        self._buf = np.zeros(6)
+        kinds = {g: cs.OTHER for g in range(model.ngeom)}
+        kinds.update({g: cs.TRUNK for g in sim.trunk_geoms})
+        kinds[sim.foot_geom] = cs.FOOT
+        self._geom_slot, self._geom_kind = cs.geom_tables(model.ngeom, sim.floor_geom, [kinds])
+        self._sums = (np.zeros(1), np.zeros(1), np.zeros(1, np.bool_), np.zeros(1, np.bool_),
+                      np.zeros(1))
         self._warn0 = self._warnings()
         self.steps = 0
 
@@ -515,31 +528,16 @@ class Simulator:
         SimulationError
             If a contact is deeper than :data:`MAX_PENETRATION`.
         """
-        m, d, s = self.model, self.data, self.sim
-        fx = fz = 0.0
-        on, trunk, depth = False, False, 0.0
-        n = d.ncon
-        if n:
-            con = d.contact
-            geom, dist, frame = con.geom, con.dist, con.frame
-            buf = self._buf
-            for i in range(n):
-                g1, g2 = int(geom[i, 0]), int(geom[i, 1])
-                depth = max(depth, -float(dist[i]))
-                if s.floor_geom not in (g1, g2):
-                    continue
-                other = g2 if g1 == s.floor_geom else g1
-                if other == s.foot_geom:
-                    mujoco.mj_contactForce(m, d, i, buf)
-                    # contact frame rows: normal (from geom1 to geom2), two tangents;
-                    # the force is geom1's on geom2: world = f0 n + f1 t1 + f2 t2
-                    fr = frame[i]
-                    sign = -1.0 if g1 == s.foot_geom else 1.0
-                    fx += sign * (buf[0] * fr[0] + buf[1] * fr[3] + buf[2] * fr[6])
-                    fz += sign * (buf[0] * fr[2] + buf[1] * fr[5] + buf[2] * fr[8])
-                    on = on or buf[0] > 0.0
-                elif other in s.trunk_geoms:
-                    trunk = True
+        d, s = self.data, self.sim
+        fx = fz = depth = 0.0
+        on = trunk = False
+        if d.ncon:  # pamleg.sim.contact_sums (compiled with the step, else plain Python)
+            con, (afx, afz, aon, atr, adp) = d.contact, self._sums
+            cs.contact_sums(con.geom, con.dist, con.frame, con.dim, con.efc_address,
+                            d.efc_force, s.floor_geom, self._geom_slot, self._geom_kind,
+                            afx, afz, aon, atr, adp)
+            fx, fz, on, trunk, depth = (float(afx[0]), float(afz[0]), bool(aon[0]),
+                                        bool(atr[0]), float(adp[0]))
         f = np.array([fx, fz])
         if depth > MAX_PENETRATION:
             raise self._diverged(self.time, f"a body is {depth:.3g} m deep in the floor "

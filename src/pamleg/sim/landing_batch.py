@@ -44,6 +44,7 @@ from numpy.typing import NDArray
 
 from ..core.jit import JIT, compile_once
 from ..forcelaw.kernel_set import law_set
+from . import contact_sums as cs
 from . import engine
 from .control import ImpedanceController
 from .engine import MAX_PENETRATION, SimulationError, Simulator, sim_settings, step_time
@@ -84,7 +85,7 @@ class BatchModel:
         Each copy's knee and hip motors.
     foot_site : ndarray of int, ``(n,)``
     geom_slot, geom_kind : ndarray of int, ``(ngeom,)``
-        The copy of each geom (-1 the floor) and its kind (1 foot, 2 trunk, 0 other).
+        The copy of each geom and its kind (:func:`pamleg.sim.contact_sums.geom_tables`).
     """
 
     sim: SimModel
@@ -126,12 +127,9 @@ def batch_model(sim: SimModel, n: int) -> BatchModel:
     pre = ["" if i == 0 else f"c{i}_" for i in range(n)]
     first = min(sim.joint_qpos, key=sim.joint_qpos.get)
     names = sim.leg.muscle_names
-    kind = np.zeros(model.ngeom, np.int64)
-    slot = np.full(model.ngeom, -1, np.int64)
-    for i, p in enumerate(pre):
-        for g, k in (("trunk", 2), ("thigh", 0), ("shank", 0), ("foot", 1)):
-            gid = model.geom(p + g).id
-            slot[gid], kind[gid] = i, k
+    kinds = (("trunk", cs.TRUNK), ("thigh", cs.OTHER), ("shank", cs.OTHER), ("foot", cs.FOOT))
+    slot, kind = cs.geom_tables(model.ngeom, model.geom("floor").id,
+                                [{model.geom(p + g).id: k for g, k in kinds} for p in pre])
     return BatchModel(
         sim=sim, model=model, n=n,
         qpos0=np.array([model.joint(p + first).qposadr[0] for p in pre], np.int64),
@@ -171,13 +169,14 @@ def _torques(s, active, imp, qpos, qvel, qpos0, dof0, iq, iv, on_last, ql, K, Dg
     ctrl[motor[s, 1]] = t1
 
 
-def _record(active, qpos, qvel, qacc, site_xpos, geom, dist, frame, efc_adr, efc_force, geom_slot,
-            geom_kind, floor, qpos0, dof0, foot_site, nq1, nv1, R_qpos, R_qvel, R_foot, R_grf,
-            R_on, R_trunk, krow, touchdown, below, settle, imp, iq, iv, ql, K, Dg, Df, og, of,
-            motor, ctrl, status):  # long: one pass over the contacts and the slots
+def _record(active, qpos, qvel, qacc, site_xpos, geom, dist, frame, dim, efc_adr, efc_force,
+            geom_slot, geom_kind, floor, qpos0, dof0, foot_site, nq1, nv1, R_qpos, R_qvel, R_foot,
+            R_grf, R_on, R_trunk, krow, touchdown, below, settle, imp, iq, iv, ql, K, Dg, Df, og,
+            of, motor, ctrl, status):  # long: one pass over the slots
     # pragma: no cover - compiled
     """Every active slot's row after a step, its touchdown, settling and end; next torques.
 
+    The contacts' sums per slot come from :func:`pamleg.sim.contact_sums.contact_sums`.
     ``settle``: ``n_wait, n_land, dt, hold, settle_speed, vx, vz`` (vx, vz
     the trunk's local dof indices, as floats).
     """
@@ -188,26 +187,8 @@ def _record(active, qpos, qvel, qacc, site_xpos, geom, dist, frame, efc_adr, efc
     on = np.zeros(S, np.bool_)
     trunk = np.zeros(S, np.bool_)
     depth = np.zeros(S)
-    for i in range(geom.shape[0]):
-        g1, g2 = geom[i, 0], geom[i, 1]
-        other = g2 if g1 == floor else g1
-        s = geom_slot[other]
-        if s < 0:
-            continue
-        depth[s] = max(depth[s], -dist[i])
-        if floor != g1 and floor != g2:
-            continue
-        if geom_kind[other] == 1:
-            a = efc_adr[i]
-            b0 = b1 = b2 = 0.0
-            if a >= 0:  # an elliptic cone's force is efc_force (mj_contactForce)
-                b0, b1, b2 = efc_force[a], efc_force[a + 1], efc_force[a + 2]
-            sign = -1.0 if g1 == other else 1.0
-            fx[s] += sign * (b0 * frame[i, 0] + b1 * frame[i, 3] + b2 * frame[i, 6])
-            fz[s] += sign * (b0 * frame[i, 2] + b1 * frame[i, 5] + b2 * frame[i, 8])
-            on[s] = on[s] or b0 > 0.0
-        elif geom_kind[other] == 2:
-            trunk[s] = True
+    cs.contact_sums(geom, dist, frame, dim, efc_adr, efc_force, floor, geom_slot, geom_kind, fx,
+                    fz, on, trunk, depth)
     n_wait, n_land, dt, hold, speed_limit = (int(settle[0]), int(settle[1]), settle[2],
                                              settle[3], settle[4])
     vx, vz = int(settle[5]), int(settle[6])
@@ -401,7 +382,7 @@ class _Batch:
             return -1
         con = d.contact
         return _record(self.active, self.qpos, self.qvel, self.qacc, self.site_xpos, con.geom,
-                       con.dist, con.frame, con.efc_address, d.efc_force, bm.geom_slot,
+                       con.dist, con.frame, con.dim, con.efc_address, d.efc_force, bm.geom_slot,
                        bm.geom_kind,
                        bm.sim.floor_geom, bm.qpos0, bm.dof0, bm.foot_site, bm.sim.model.nq,
                        bm.sim.model.nv, *self.R, self.krow, self.touchdown, self.below, settle,
