@@ -292,3 +292,42 @@ def test_the_geometric_state_is_the_muscle_state_at_an_admissible_pressure():
     full = muscle.muscle_state(length, 3e5, L0, ALPHA0, 6e5, 0.4)
     np.testing.assert_array_equal(geo, full)
     assert set(np.unique(geo)) == {0, 1, 2, 3}  # ok, slack, over-contracted, over-stretched
+
+
+def test_the_bracket_and_the_area_are_eq2_symbolically():
+    """``p A bracket`` is Eq. (2) written with the braid angle (sympy)."""
+    sp = pytest.importorskip("sympy")
+    l, l0, d0, a0, p = sp.symbols("l l0 d0 alpha0 p", positive=True)
+    eq2 = p * sp.pi * d0**2 / 4 * (3 * (l / l0) ** 2 / sp.tan(a0) ** 2 - 1 / sp.sin(a0) ** 2)
+    b1, b2 = 3 / sp.tan(a0) ** 2, 1 / sp.sin(a0) ** 2
+    ours = p * sp.pi * d0**2 / 4 * (b1 * (l / l0) ** 2 - b2)
+    assert sp.simplify(eq2 - ours) == 0
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        vals = {l: rng.uniform(0.1, 0.3), l0: 0.3, d0: rng.uniform(0.005, 0.02),
+                a0: rng.uniform(0.3, 0.7), p: rng.uniform(1e5, 6e5)}
+        beta1, beta2 = beta_coefficients(float(vals[a0]))
+        got = (vals[p] * muscle.piston_area(vals[d0])
+               * muscle.chou_bracket(vals[l], vals[l0], beta1, beta2))
+        assert float(got) == pytest.approx(float(eq2.subs(vals)), rel=1e-12)
+
+
+@given(st.floats(0.3, 0.75), st.floats(0.05, 0.5))
+def test_the_bracket_is_zero_at_the_free_length_and_grows_with_length(alpha0, l0):
+    beta1, beta2 = beta_coefficients(alpha0)
+    free = l0 * math.sqrt(beta2 / beta1)
+    assert muscle.chou_bracket(free, l0, beta1, beta2) == pytest.approx(0.0, abs=1e-12)
+    lengths = np.linspace(0.5 * free, l0, 50)
+    b = muscle.chou_bracket(lengths, l0, beta1, beta2)
+    assert np.all(np.diff(b) > 0.0)
+    # its slope by central differences: 2 beta1 l / l0^2
+    h = 1e-7 * l0
+    fd = (muscle.chou_bracket(lengths + h, l0, beta1, beta2)
+          - muscle.chou_bracket(lengths - h, l0, beta1, beta2)) / (2 * h)
+    np.testing.assert_allclose(fd, 2 * beta1 * lengths / l0**2, rtol=1e-6)
+
+
+def test_the_piston_area_of_a_dmsp10():
+    assert muscle.piston_area(0.010) == pytest.approx(7.853981633974483e-05, rel=1e-15)
+    np.testing.assert_allclose(muscle.piston_area([0.01, 0.02]), [7.853981633974483e-05,
+                                                                  3.141592653589793e-04])

@@ -22,12 +22,14 @@ __all__ = [
     "STRETCH_TOLERANCE",
     "MuscleState",
     "beta_coefficients",
+    "chou_bracket",
     "chou_force",
     "chou_force_slope",
     "chou_unit",
     "free_contraction",
     "geometric_state",
     "muscle_state",
+    "piston_area",
     "state_names",
 ]
 
@@ -125,12 +127,37 @@ def free_contraction(alpha0: ArrayLike) -> NDArray:
     return 1.0 - np.sqrt(beta2 / beta1)
 
 
-def _area(d0: ArrayLike) -> NDArray:
+def piston_area(d0: ArrayLike) -> NDArray:
+    """The rest cross-section ``A = pi d0^2 / 4`` of Eq. (2).
+
+    Parameters
+    ----------
+    d0 : array_like, m
+        Inner diameter at rest.
+
+    Returns
+    -------
+    ndarray, m^2
+    """
     return np.pi * np.asarray(d0, dtype=float) ** 2 / 4.0
 
 
-def _bracket(length: ArrayLike, l0: ArrayLike, beta1: ArrayLike, beta2: ArrayLike) -> NDArray:
-    """Chou's bracket ``beta1 (1 - eps)^2 - beta2`` of Eq. (2), ``1 - eps = l / l0``."""
+def chou_bracket(length: ArrayLike, l0: ArrayLike, beta1: ArrayLike,
+                 beta2: ArrayLike) -> NDArray:
+    """Chou's bracket ``beta1 (1 - eps)^2 - beta2`` of Eq. (2), ``1 - eps = l / l0``.
+
+    Parameters
+    ----------
+    length, l0 : array_like, m
+        Muscle length and rest length.
+    beta1, beta2 : array_like, dimensionless
+        :func:`beta_coefficients`.
+
+    Returns
+    -------
+    ndarray
+        Chou's tension per pascal over ``A``; positive where taut.
+    """
     return beta1 * (np.asarray(length, dtype=float) / l0) ** 2 - beta2
 
 
@@ -161,7 +188,7 @@ def chou_unit(length: ArrayLike, l0: ArrayLike, area: ArrayLike, beta1: ArrayLik
         ``df/dl = 2 area beta1 l / l0^2`` where taut, 0 where slack.
     """
     length = np.asarray(length, dtype=float)
-    bracket = _bracket(length, l0, beta1, beta2)
+    bracket = chou_bracket(length, l0, beta1, beta2)
     taut = bracket > 0.0
     f = np.where(taut, area * bracket, 0.0)
     df = np.where(taut, 2.0 * area * beta1 * length / (l0 * l0), 0.0)
@@ -230,9 +257,9 @@ def chou_force(length: ArrayLike, pressure: ArrayLike, l0: float, d0: float,
     ndarray, N
         Tension, broadcast shape of `length` and `pressure`.
     """
-    bracket = _bracket(length, l0, *beta_coefficients(alpha0))  # Eq. (2)
+    bracket = chou_bracket(length, l0, *beta_coefficients(alpha0))  # Eq. (2)
     p = np.maximum(np.asarray(pressure, dtype=float), 0.0)  # a braided muscle cannot push
-    return p * _area(d0) * np.maximum(bracket, 0.0)
+    return p * piston_area(d0) * np.maximum(bracket, 0.0)
 
 
 def chou_force_slope(length: ArrayLike, pressure: ArrayLike, l0: float, d0: float,
@@ -262,9 +289,9 @@ def chou_force_slope(length: ArrayLike, pressure: ArrayLike, l0: float, d0: floa
     """
     beta1, beta2 = beta_coefficients(alpha0)
     length = np.asarray(length, dtype=float)
-    taut = _bracket(length, l0, beta1, beta2) > 0.0  # a - b > 0 exactly when a > b
+    taut = chou_bracket(length, l0, beta1, beta2) > 0.0  # a - b > 0 exactly when a > b
     p = np.maximum(np.asarray(pressure, dtype=float), 0.0)  # as in chou_force
-    slope = 2.0 * p * _area(d0) * beta1 * length / l0**2
+    slope = 2.0 * p * piston_area(d0) * beta1 * length / l0**2
     return np.where(taut, slope, 0.0)
 
 

@@ -35,15 +35,14 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..core.chou_eq2 import beta_coefficients
+from ..core.chou_eq2 import beta_coefficients, chou_bracket, piston_area
 
 __all__ = ["chamber_volume", "chamber_volume_slope"]
 
 
 def _constants(l0: ArrayLike, d0: ArrayLike, alpha0: ArrayLike) -> tuple[NDArray, ...]:
     beta1, beta2 = beta_coefficients(alpha0)
-    area = np.pi * np.asarray(d0, dtype=float) ** 2 / 4.0
-    return np.asarray(l0, dtype=float), area, beta1, beta2
+    return np.asarray(l0, dtype=float), piston_area(d0), beta1, beta2
 
 
 def chamber_volume(length: ArrayLike, l0: ArrayLike, d0: ArrayLike,
@@ -93,4 +92,4 @@ def chamber_volume_slope(length: ArrayLike, l0: ArrayLike, d0: ArrayLike,
     """
     l0, area, beta1, beta2 = _constants(l0, d0, alpha0)
     length = np.asarray(length, dtype=float)
-    return area * (beta2 - beta1 * (length / l0) ** 2)
+    return -area * chou_bracket(length, l0, beta1, beta2)

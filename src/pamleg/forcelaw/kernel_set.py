@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..core import law_kernels as lk
-from ..core.chou_eq2 import beta_coefficients
+from ..core.chou_eq2 import beta_coefficients, piston_area
 from ..model import Muscle
 from . import get_law
 from .base import parameter
@@ -45,7 +45,7 @@ def law_set(muscles: Sequence[Muscle]) -> lk.LawSet | None:
         return None
     prm = np.zeros((len(muscles), lk.NPARAM))
     prm[:, lk.L0] = parameter(muscles, "l0")
-    prm[:, lk.AREA] = np.pi * parameter(muscles, "d0") ** 2 / 4.0
+    prm[:, lk.AREA] = piston_area(parameter(muscles, "d0"))
     prm[:, lk.BETA1], prm[:, lk.BETA2] = beta_coefficients(parameter(muscles, "alpha0"))
     prm[:, lk.P_MAX] = parameter(muscles, "p_max")
     prm[:, lk.MAX_C] = parameter(muscles, "max_contraction")

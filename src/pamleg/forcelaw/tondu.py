@@ -22,7 +22,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.chou_eq2 import beta_coefficients
+from ..core.chou_eq2 import beta_coefficients, piston_area
 from ..model import Muscle
 from ..model.ranges import Range
 from .base import LawParameter, law_parameter, parameter
@@ -56,7 +56,7 @@ class TonduLaw(ContractionLaw):
         S, S_eps : ndarray, N
         S_p, S_eps_p : ndarray, N/Pa
         """
-        area = np.pi * parameter(muscles, "d0") ** 2 / 4.0
+        area = piston_area(parameter(muscles, "d0"))
         A, B = beta_coefficients(parameter(muscles, "alpha0"))
         k = law_parameter(muscles, "k")
         q = 1.0 - k * eps

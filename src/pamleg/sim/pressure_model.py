@@ -63,7 +63,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..core import airflow
-from ..core.chou_eq2 import STRETCH_TOLERANCE, beta_coefficients
+from ..core.chou_eq2 import STRETCH_TOLERANCE, beta_coefficients, piston_area
 from ..core.jit import compile_once, jit_all
 from ..forcelaw.chamber import chamber_volume
 from ..model import Muscle
@@ -150,7 +150,7 @@ class PressureModel:
         d0 = np.array([m.d0 for m in muscles], float)
         alpha0 = np.array([m.alpha0 for m in muscles], float)
         self._geometry = (l0, d0, alpha0)
-        P[:, _L0], P[:, _AREA] = l0, np.pi * d0**2 / 4.0
+        P[:, _L0], P[:, _AREA] = l0, piston_area(d0)
         P[:, _BETA1], P[:, _BETA2] = beta_coefficients(alpha0)
         P[:, _LLO] = np.maximum(np.asarray(lo, float), 0.0)
         P[:, _LHI] = np.minimum(np.asarray(hi, float), l0 * (1.0 + STRETCH_TOLERANCE))
