@@ -20,7 +20,8 @@ from . import style
 if TYPE_CHECKING:  # pragma: no cover
     from ..sim.jump import JumpResult
 
-__all__ = ["FILMSTRIP_FRAMES", "GIF_FPS", "animation_gif", "filmstrip_png", "sim_figures"]
+__all__ = ["FILMSTRIP_FRAMES", "GIF_FPS", "animation_gif", "filmstrip_png", "hop_events",
+           "sim_figures"]
 
 #: Frames of the filmstrip.
 FILMSTRIP_FRAMES = 8
@@ -49,26 +50,54 @@ def _legend_below(fig, ax, ncols: int) -> None:  # noqa: ANN001
 
 
 def _events(ax, r: JumpResult) -> None:  # noqa: ANN001
-    """Lift-off and touchdown: dotted lines, labelled in a band above the data.
+    """Every hop's lift-off and touchdown: dotted lines, labelled in a band above the data.
 
-    The lift-off label ends at its line and the touchdown label starts at its
-    own, so the two never print over each other however short the flight; a
-    lift-off too close to the axes' left edge for its label puts the touchdown
-    label one line lower instead.  A leg that never left the ground has neither.
+    The first hop's lift-off label ends at its line and its touchdown label
+    starts at its own, so the two never print over each other however short
+    the flight; a lift-off too close to the axes' left edge for its label puts
+    the touchdown label one line lower instead.  A later hop's lift-off is
+    labelled with its number (``hop 2``).  A leg that never left the ground
+    has no events.
     """
-    if not r.left_ground:
+    events = hop_events(r)
+    if not events:
         return
     y0, y1 = ax.get_ylim()
     ax.set_ylim(y0, y1 + _HEADROOM * (y1 - y0))
-    t_off, t_down = r.achieved["liftoff_time"], r.landing["touchdown_time"]
     x0, x1 = ax.get_xlim()
-    room = (t_off - x0) / (x1 - x0) > 0.12
-    rows = (("lift-off ", "right", 0.99), (" touchdown", "left", 0.99)) if room else (
-        (" lift-off", "left", 0.99), (" touchdown", "left", 0.92))
-    for t, (label, ha, y) in zip((t_off, t_down), rows, strict=True):
-        ax.axvline(t, color=style.COLORS["limit"], ls=":", lw=1.0)
-        ax.text(t, y, label, transform=ax.get_xaxis_transform(), fontsize=_SMALL_PT,
-                va="top", ha=ha, color=style.COLORS["limit"])
+    for t_off, t_down, number in events:
+        if number == 1:
+            room = (t_off - x0) / (x1 - x0) > 0.12
+            rows = ((("lift-off ", "right", 0.99), (" touchdown", "left", 0.99)) if room else
+                    ((" lift-off", "left", 0.99), (" touchdown", "left", 0.92)))
+        else:
+            rows = ((f" hop {number}", "left", 0.99), ("", "left", 0.99))
+        for t, (label, ha, y) in zip((t_off, t_down), rows, strict=True):
+            ax.axvline(t, color=style.COLORS["limit"], ls=":", lw=1.0)
+            if label:
+                ax.text(t, y, label, transform=ax.get_xaxis_transform(), fontsize=_SMALL_PT,
+                        va="top", ha=ha, color=style.COLORS["limit"])
+
+
+def hop_events(r: JumpResult) -> list[tuple[float, float, int]]:
+    """``(lift-off time, touchdown time, hop number)`` of every hop that flew, s.
+
+    Parameters
+    ----------
+    r : JumpResult
+
+    Returns
+    -------
+    list of tuple
+        In hop order; empty for a leg that never left the ground.
+    """
+    if not r.left_ground:
+        return []
+    hops = r.hops or ({"hop": 1, "achieved": r.achieved, "landing": r.landing},)
+    return [(float(h["achieved"]["liftoff_time"]), float(h["landing"]["touchdown_time"]),
+             int(h["hop"])) for h in hops
+            if h["achieved"]["liftoff_time"] is not None
+            and h["landing"]["touchdown_time"] is not None]
 
 
 def _fig_joint_angles(r: JumpResult) -> FigureArtifact:
@@ -92,7 +121,7 @@ def _fig_joint_angles(r: JumpResult) -> FigureArtifact:
         "sim_joint_angles", "Joint angles: planned vs simulated",
         "Knee and hip angles of the planned take-off (Eq. 1 and inverse kinematics, dashed) "
         f"and of the MuJoCo simulation under the {r.controller} controller (solid), through "
-        "flight and landing.  Dotted: lift-off and touchdown.",
+        "flight and landing.  Dotted: each hop's lift-off and touchdown.",
         fig, ("t (s)", "knee planned (rad)", "hip planned (rad)", "knee simulated (rad)",
               "hip simulated (rad)"),
         np.column_stack([tr.t, planned, tr.q]))
