@@ -56,7 +56,11 @@ def _jsonable(value: Any, nullable: tuple[str, ...] | None, _path: str) -> Any:
     if isinstance(value, list | tuple):
         return [_jsonable(v, nullable, _path) for v in value]
     if isinstance(value, np.ndarray):
-        if nullable is not None and value.dtype.kind in "fc" and not np.all(np.isfinite(value)):
+        kind = value.dtype.kind
+        if kind in "biu" or (kind == "f" and np.all(np.isfinite(value))):
+            # tolist() already gives bool, int and finite float: nothing left to convert
+            return value.tolist()
+        if nullable is not None and kind in "fc" and not np.all(np.isfinite(value)):
             _check_nullable(_path, nullable)
             nullable = None  # checked for the whole array
         return _jsonable(value.tolist(), nullable, _path)
