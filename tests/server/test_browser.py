@@ -18,6 +18,8 @@ import pytest
 sync_api = pytest.importorskip("playwright.sync_api", reason="the [test] extra installs it")
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+#: Relative rounding of /api/plan-view's numbers (6 significant digits: at most 5e-6).
+VIEW_REL = 5e-6
 #: Flags for a root user on a closed network (no sandbox, no background traffic).
 CHROMIUM_FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                   "--disable-background-networking", "--disable-component-update",
@@ -111,11 +113,14 @@ def test_takeoff_slider_shows_the_plan(browser, live, run_main):
     plan = _cli_json(run_main, "plan", "--a=0.15", "--b=0.09", "--theta-e-deg=90")
     for i in (0, 120):
         _change(page, "#time", str(i))
-        assert float(page.get_attribute("#time-out", "data-value")) == plan["t"][i]
-        assert _values(page, "#kq-real") == [x for row in plan["K_q_realised"][i] for x in row]
+        # the page draws /api/plan-view: the plan's numbers to 6 significant digits
+        assert float(page.get_attribute("#time-out", "data-value")) == pytest.approx(
+            plan["t"][i], rel=VIEW_REL)
+        assert _values(page, "#kq-real") == pytest.approx(
+            [x for row in plan["K_q_realised"][i] for x in row], rel=VIEW_REL)
         shown = _values(page, "#muscles tbody tr td:nth-child(2)")
         assert shown == pytest.approx([plan["pressures"][m][i] / 1e6 for m in ("knee", "hip")],
-                                      rel=1e-12)
+                                      rel=VIEW_REL)
         assert page.text_content("#feasibility") == "feasible"
         assert page.locator("#cursor").count() == 1
     assert errors == []
@@ -178,7 +183,8 @@ def test_leg_choice_redraws_every_muscle(browser, live, run_main):
     assert page.locator("#leg-svg line.muscle").count() == 3
     plan = _cli_json(run_main, "plan", "--leg", "biarticular", "--a=0.15", "--b=0.09",
                      "--theta-e-deg=90")
-    assert _values(page, "#kq-real") == [x for row in plan["K_q_realised"][0] for x in row]
+    assert _values(page, "#kq-real") == pytest.approx(
+        [x for row in plan["K_q_realised"][0] for x in row], rel=VIEW_REL)
     assert page.locator("#real-svg rect.cell").count() > 10
     assert errors == []
 

@@ -42,6 +42,7 @@ from ..io.legfile import SHIPPED_LEGS, shipped_leg
 from ..model.leg import Leg
 from ..model.ranges import POSTURE_DEG
 from ..stiffness.ellipse import ellipse_from_stiffness, foot_stiffness_from_joint
+from .planview import parse_sample, plan_view, sample_posture_deg
 
 __all__ = ["API_COMMANDS", "EXCLUDED_FLAGS", "HELPERS", "Api", "ApiError", "Endpoint"]
 
@@ -51,7 +52,7 @@ API_COMMANDS = ("stiffness", "ellipse-to-joint", "joint-to-ellipse", "plan", "re
 #: (``--strict``), the output form (``--json``, ``--help``); ``leg`` is handled by name.
 EXCLUDED_FLAGS = frozenset({"help", "json", "out", "schedule", "strict", "leg"})
 #: Page helpers, not commands.
-HELPERS = ("legs", "leg-info", "geometry", "foot-ellipse")
+HELPERS = ("legs", "leg-info", "geometry", "foot-ellipse", "plan-view")
 _TRUE, _FALSE = frozenset({"", "1", "true"}), frozenset({"0", "false"})
 
 
@@ -177,6 +178,9 @@ class Api:
         self._legs: dict[str, Leg] = {}
         self._lock = threading.Lock()
         self.endpoints = {name: _endpoint(commands, name) for name in API_COMMANDS}
+        #: Each command's parser, built once (a parse keeps no state in it; about 0.5 ms
+        #: saved on every request).
+        self.parsers = {name: commands.parser(name, raising=True) for name in API_COMMANDS}
 
     # ------------------------------------------------------------------ legs
     def leg(self, query: Sequence[tuple[str, str]], where: str) -> Leg:
@@ -263,11 +267,7 @@ class Api:
         """
         try:
             if endpoint in self.endpoints:
-                ep = self.endpoints[endpoint]
-                leg = self.leg(query, endpoint)
-                argv = ep.argv(query)
-                args = self.commands.parser(endpoint, raising=True).parse_args(argv)
-                return ep.json_object(args, leg)
+                return self._command(endpoint, self.leg(query, endpoint), query)
             if endpoint == "legs":
                 self._only(endpoint, query, ())
                 return {"default": self.default_label, "legs": self.leg_names()}
@@ -276,6 +276,8 @@ class Api:
                 return self._leg_info(self.leg(query, endpoint))
             if endpoint == "foot-ellipse":
                 return self._foot_ellipse(self.leg(query, endpoint), query)
+            if endpoint == "plan-view":
+                return self._plan_view(self.leg(query, endpoint), query)
             if endpoint == "geometry":
                 self._only(endpoint, query, ("leg", "knee_deg", "hip_deg", "ignore_limits"))
                 return self._geometry(self.leg(query, endpoint), query)
@@ -285,6 +287,12 @@ class Api:
             raise ApiError(400, f"pamleg: error: {one_line(str(exc))}") from None
         raise ApiError(404, f"pamleg: error: no endpoint /api/{one_line(endpoint)}; the "
                             "endpoints are " + ", ".join([*API_COMMANDS, *HELPERS]))
+
+    def _command(self, name: str, leg: Leg, query: Sequence[tuple[str, str]]) -> Any:
+        """The answer of command `name` (its parser, its JSON function) for `query`."""
+        ep = self.endpoints[name]
+        args = self.parsers[name].parse_args(ep.argv(query))
+        return ep.json_object(args, leg)
 
     @staticmethod
     def _only(endpoint: str, query: Sequence[tuple[str, str]], keys: Sequence[str]) -> None:
@@ -312,7 +320,7 @@ class Api:
     def _foot_ellipse(self, leg: Leg, query: Sequence[tuple[str, str]]) -> dict[str, Any]:
         ep = self.endpoints["stiffness"]
         # the keys, values and messages of `stiffness`
-        args = self.commands.parser("stiffness", raising=True).parse_args(ep.argv(query))
+        args = self.parsers["stiffness"].parse_args(ep.argv(query))
         K_q = ep.json_object(args, leg)["K_q"]                           # same as /api/stiffness
         knee, hip = posture_from_args(args, leg)
         require_regular(leg.segments, knee)
@@ -321,6 +329,30 @@ class Api:
         return json_object({"K_q": K_q, "K_F": K_F, "a": e.a, "b": e.b, "theta_e": e.theta_e,
                             "positive_definite": bool(e.positive_definite)},
                            ("a", "b", "theta_e"))
+
+    def _plan_view(self, leg: Leg, query: Sequence[tuple[str, str]]) -> dict[str, Any]:
+        keys = ("leg", "sample", *self.endpoints["plan"].keys)
+        self._only("plan-view", query, keys)
+        try:
+            sample = parse_sample([v for k, v in query if k == "sample"])
+        except ValueError as exc:
+            raise ApiError(400, f"pamleg: error: plan-view: {exc}") from None
+        rest = [(k, v) for k, v in query if k != "sample"]
+        plan = self._command("plan", leg, rest)                # the answer of /api/plan
+        if sample is None:
+            return plan_view(plan)
+        n = len(plan["t"])
+        if sample >= n:
+            raise ApiError(400, f"pamleg: error: plan-view: sample {sample} is outside the "
+                                f"plan's samples 0..{n - 1}")
+        knee, hip = sample_posture_deg(plan, sample)
+        posture = [("knee_deg", knee), ("hip_deg", hip), ("ignore_limits", "1")]
+        ellipse = [(k, v) for k, v in rest if k in ("a", "b", "theta_e_deg")]
+        pressures = [("pressure", f"{name}={p[sample] / 1e6!r}")   # Pa -> MPa, the flag's unit
+                     for name, p in plan["pressures"].items() if p[sample] is not None]
+        at = {"ellipse_to_joint": self._command("ellipse-to-joint", leg, ellipse + posture),
+              "stiffness": self._command("stiffness", leg, posture + pressures)}
+        return plan_view(plan, sample, at)
 
     @staticmethod
     def _geometry(leg: Leg, query: Sequence[tuple[str, str]]) -> dict[str, Any]:

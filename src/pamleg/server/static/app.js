@@ -4,7 +4,8 @@
   const $ = (id) => document.getElementById(id);
   const SVGNS = "http://www.w3.org/2000/svg";
   const COLOURS = ["#2563eb", "#d97706", "#7c3aed", "#059669", "#db2777", "#0891b2"];
-  const st = { info: null, plan: null, legs: [], busy: false, again: false };
+  const st = { info: null, view: null, motion: null, legs: [], busy: false, again: false,
+    gen: 0, since: null, cache: new Map(), drawn: {} };
 
   // ------------------------------------------------------------------ helpers
   const fmt = (x, digits = 4) => (x === null || x === undefined || !isFinite(x)) ? "–"
@@ -82,29 +83,34 @@
   }
   function schedule(withPlan) {  // coalesce: at most one update in flight, then the latest
     st.needPlan = st.needPlan || withPlan;
+    if (st.since === null) st.since = performance.now();  // the oldest change not yet drawn
     if (st.busy) { st.again = true; return; }
     run();
   }
   async function run() {
     st.busy = true;
     document.body.dataset.busy = "1";
-    const t0 = performance.now();
-    const needPlan = st.needPlan; st.needPlan = false;
+    const since = st.since === null ? performance.now() : st.since;
+    st.since = null;
+    const needPlan = st.needPlan || (!st.view && mode() === "takeoff"); st.needPlan = false;
+    const gen = ++st.gen;  // a leg chosen meanwhile makes this update stale: not drawn
     try {
-      let planError = null, planP = Promise.resolve();
-      if (needPlan || (!st.plan && mode() === "takeoff")) {
-        planP = refreshPlan().catch((e) => {
-          if (!(e instanceof ApiError) || mode() === "takeoff") throw e;
-          planError = e.message;  // a free posture needs no plan
-        });
-      }
-      await refreshPosture(planP);
-      showMessage(planError);
-      document.body.dataset.updateMs = (performance.now() - t0).toFixed(1);
+      const d = await gather(needPlan);
+      if (gen !== st.gen) return;
+      const drawn = performance.now();
+      if (needPlan) st.view = d.view;
+      if (d.motion) st.motion = d.motion;
+      draw(d);
+      showMessage(d.planError);
+      const end = performance.now();  // from the change to every view redrawn, and its parts
+      Object.assign(document.body.dataset, { updateMs: (end - since).toFixed(1),
+        fetchMs: (drawn - since).toFixed(1), drawMs: (end - drawn).toFixed(1) });
     } catch (e) {
       if (!(e instanceof ApiError)) throw e;
+      if (gen !== st.gen) return;
+      if (needPlan && e.plan) st.view = null;
       showMessage(e.message);
-      if (!st.plan) $("plan-svg").innerHTML = "";
+      if (!st.view) $("plan-svg").innerHTML = "";
     } finally {
       st.busy = false;
       document.body.dataset.busy = st.again ? "1" : "0";
@@ -116,82 +122,123 @@
 
   // ------------------------------------------------------------------ data
   async function refreshLeg() {
+    st.gen++;  // an update in flight is for the previous leg
     st.info = await api("leg-info", []);
     $("leg-source").textContent = st.info.source;
     setupPressures();
     setupPosture();
-    st.plan = null;
+    st.view = null;
     st.motion = null;  // the take-off's samples: the same for every ellipse of a leg
+    st.drawn = {};
   }
-  async function refreshPlan() {
-    st.plan = null;
+  async function cached(endpoint, params) {  // posture-only answers: the same for every ellipse
+    const key = `${endpoint}?${new URLSearchParams(params)}&leg=${$("leg").value}`;
+    if (!st.cache.has(key)) {
+      const p = api(endpoint, params);
+      p.catch(() => st.cache.delete(key));
+      st.cache.set(key, p);
+      if (st.cache.size > 200) st.cache.delete(st.cache.keys().next().value);
+    }
+    return st.cache.get(key);
+  }
+  async function fetchView(extra) {  // /api/plan-view: the plan's curves, and `at` a sample
     for (const id of ["a", "b", "theta"]) $(id).classList.remove("invalid");
+    let view;
     try {
-      st.plan = await api("plan", ellipseParams());
-      st.motion = { t: st.plan.t, knee: st.plan.posture.knee, hip: st.plan.posture.hip };
+      view = await api("plan-view", [...ellipseParams(), ...extra]);
     } catch (e) {
       const m = /argument --(a|b|theta-e-deg)\b/.exec(e.message);
       if (m) $({ a: "a", b: "b", "theta-e-deg": "theta" }[m[1]]).classList.add("invalid");
+      e.plan = true;
       throw e;
     }
-    const n = st.plan.t.length, tr = $("time");
+    const n = view.samples, tr = $("time");
     tr.max = String(n - 1);
     if (Number(tr.value) > n - 1) tr.value = String(n - 1);
     const a = Number($("a").value), b = Number($("b").value);
     const sc = Math.sqrt(a * b);
     if (document.activeElement !== $("scale-in")) $("scale-in").value = String(Number(sc.toPrecision(4)));
     if (document.activeElement !== $("scale-range")) $("scale-range").value = String(sc);
+    return view;
   }
   function sample() { return Number($("time").value); }
-  function plannedPressures(i) {  // MPa, by muscle name
+  function plannedPressures(view, i) {  // MPa, by muscle name
     const out = {};
     for (const name of st.info.muscle_names) {
-      const p = st.plan.pressures[name][i];
+      const p = view.pressures[name][i];
       out[name] = p === null ? null : p / 1e6;
     }
     return out;
   }
-  async function refreshPosture(planP) {
-    const takeoff = mode() === "takeoff";
-    if (takeoff && !st.motion) await planP;
+  async function gather(needPlan) {  // every answer the views draw; nothing drawn yet
+    const takeoff = mode() === "takeoff", setP = $("forward").checked || !takeoff;
+    let motion = st.motion, view = needPlan ? null : st.view, planError = null;
+    // the take-off's samples known: the plan and the numbers at the sample in one round trip
+    const atSample = needPlan && takeoff && !setP && motion !== null;
+    let viewP = Promise.resolve();
+    if (needPlan) {
+      viewP = fetchView(atSample ? [["sample", String(sample())]] : []).then((v) => { view = v; },
+        (e) => {
+          if (!(e instanceof ApiError) || takeoff) throw e;
+          planError = e.message;  // a free posture needs no plan
+        });
+    }
+    if (takeoff && !motion) {
+      await viewP;
+      motion = { t: view.t, knee: view.posture.knee, hip: view.posture.hip };
+    }
     const i = sample();
     let knee, hip;
     if (takeoff) {  // the take-off's posture does not depend on the ellipse: no need to wait
-      knee = deg(st.motion.knee[i]); hip = deg(st.motion.hip[i]);
-      $("time-out").textContent = `${fmt(st.motion.t[i])}`;
-      $("time-out").dataset.value = String(st.motion.t[i]);
+      knee = deg(motion.knee[i]); hip = deg(motion.hip[i]);
     } else {
       knee = $("knee").value.trim(); hip = $("hip").value.trim();
     }
     const posture = [["knee_deg", String(knee)], ["hip_deg", String(hip)]];
     if (takeoff) posture.push(["ignore_limits", "1"]);
     const a = Number($("a").value), b = Number($("b").value);
+    const e2jP = atSample ? null : api("ellipse-to-joint", [...ellipseParams(), ...posture]);
     const early = Promise.allSettled([  // awaited below, after the plan
-      api("ellipse-to-joint", [...ellipseParams(), ...posture]),
-      api("geometry", posture),
-      api("realisable", [...posture, ["scale", String(Math.sqrt(a * b))]]),
+      e2jP || Promise.resolve(null),
+      cached("geometry", posture),
+      cached("realisable", [...posture, ["scale", String(Math.sqrt(a * b))]]),
     ]);
-    await planP;
-    const forward = $("forward").checked || !takeoff || !st.plan;
+    early.catch(() => {});
+    await viewP;
+    const forward = setP || !view;
     const pressures = forward ? Object.fromEntries(st.info.muscle_names.map((n) => [n, $(`p-${n}`).value.trim()]))
-      : plannedPressures(i);
-    const pArgs = Object.entries(pressures).filter(([, v]) => v !== null).map(([n, v]) => ["pressure", `${n}=${v}`]);
-    const [stiff, foot] = await Promise.all([
-      api("stiffness", [...posture, ...pArgs]),
-      forward ? api("foot-ellipse", [...posture, ...pArgs]) : Promise.resolve(null),
-    ]);
+      : plannedPressures(view, i);
+    let stiff, foot = null;
+    if (atSample) {
+      stiff = view.at.stiffness;
+    } else {
+      const pArgs = Object.entries(pressures).filter(([, v]) => v !== null).map(([n, v]) => ["pressure", `${n}=${v}`]);
+      [stiff, foot] = await Promise.all([
+        api("stiffness", [...posture, ...pArgs]),
+        forward ? api("foot-ellipse", [...posture, ...pArgs]) : Promise.resolve(null),
+      ]);
+    }
     const settled = await early;  // the first refusal in this order is the one shown
     const refused = settled.find((r) => r.status === "rejected");
     if (refused) throw refused.reason;
-    const [e2j, geo, real] = settled.map((r) => r.value);
+    const [e2jAnswer, geo, real] = settled.map((r) => r.value);
+    const e2j = atSample ? view.at.ellipse_to_joint : e2jAnswer;
     // the realised ellipse: the plan's at this sample, or that of the pressures set
-    const realised = !forward ? { a: st.plan.realised.a[i], b: st.plan.realised.b[i],
-      theta_e: st.plan.realised.theta_e[i] } : foot;
-    drawLeg(geo, stiff, realised);
-    showNumbers({ takeoff, forward, i, knee, hip, e2j, stiff, realised });
-    drawBars(pressures, stiff);
-    drawRealisable(real, a, b);
-    if (st.plan) drawPlan(takeoff ? i : null);
+    const realised = !forward ? { a: view.realised.a[i], b: view.realised.b[i],
+      theta_e: view.realised.theta_e[i] } : foot;
+    return { takeoff, forward, i, knee, hip, a, b, e2j, stiff, geo, real, realised, pressures,
+      view, motion, planError };
+  }
+  function draw(d) {
+    if (d.takeoff) {
+      $("time-out").textContent = `${fmt(d.motion.t[d.i])}`;
+      $("time-out").dataset.value = String(d.motion.t[d.i]);
+    }
+    drawLeg(d.geo, d.stiff, d.realised);
+    showNumbers(d);
+    drawBars(d.pressures, d.stiff);
+    drawRealisable(d.real, d.a, d.b);
+    if (st.view) drawPlan(d.takeoff ? d.i : null);
   }
 
   // ------------------------------------------------------------------ views
@@ -256,9 +303,10 @@
     const ellipseText = r.a === null || r.b === null ? `<span class="muted">none: K<sub>F</sub> is not positive definite</span>`
       : `a ${num(r.a, "m")}, b ${num(r.b, "m")}, θe ${num(deg(r.theta_e), "deg")}`;
     if (!o.forward) {
-      rows.push(["K<sub>q</sub> realised (plan)", `<span id="kq-real">${mat(st.plan.K_q_realised[o.i], "N m/rad")}</span>`]);
+      const K = st.view.K_q_realised;  // K11, K12, K21, K22 over the samples
+      rows.push(["K<sub>q</sub> realised (plan)", `<span id="kq-real">${mat([[K[0][o.i], K[1][o.i]], [K[2][o.i], K[3][o.i]]], "N m/rad")}</span>`]);
       rows.push(["realised ellipse", `<span id="ellipse-real">${ellipseText}</span>`]);
-      rows.push(["foot stiffness error", num(st.plan.error[o.i], "(relative)")]);
+      rows.push(["foot stiffness error", num(st.view.error[o.i], "(relative)")]);
     } else {
       rows.push(["K<sub>q</sub> realised (pressures)", `<span id="kq-real">${mat(stiff.K_q, "N m/rad")}</span>`]);
       rows.push(["K<sub>F</sub> realised (Eq. 16)", mat(o.realised.K_F, "N/m")]);
@@ -268,20 +316,14 @@
     $("numbers").tBodies[0].innerHTML = rows.map(([k, v]) => `<tr><td>${k}</td><td>${v}</td></tr>`).join("");
     const badge = $("feasibility");
     if (!o.forward) {
-      const ok = st.plan.feasible[o.i];
+      const ok = st.view.feasible[o.i];
       badge.className = "badge " + (ok ? "ok" : "bad");
-      badge.textContent = ok ? "feasible" : `infeasible: ${reasonAt(o.i)}`;
+      badge.textContent = ok ? "feasible" : `infeasible: ${st.view.reason[o.i]}`;
     } else {
       const bad = Object.entries(stiff.muscles).filter(([, m]) => m.state !== "ok");
       badge.className = "badge " + (bad.length ? "bad" : "ok");
       badge.textContent = bad.length ? `muscle state: ${bad.map(([n, m]) => `${n} ${m.state}`).join(", ")}` : "all muscles ok";
     }
-  }
-  function reasonAt(i) {  // the plan's reason label at sample i, and its run's explanation
-    const r = st.plan.reason;
-    if (!Array.isArray(r)) return Object.entries(r).filter(([, v]) => v[i] !== "ok").map(([j, v]) => `${j} ${v[i]}`).join(", ");
-    const run = st.plan.infeasible.find((x) => x.samples && x.samples[0] <= i && i <= x.samples[1] && x.why);
-    return run ? `${r[i]}: ${run.why}` : r[i];
   }
   function drawBars(pressures, stiff) {
     const box = $("bars"); box.innerHTML = "";
@@ -298,27 +340,34 @@
       return `<tr data-muscle="${n}"><td>${n}</td><td class="num">${num(m.pressure / 1e6, "")}</td><td class="num">${num(m.force, "")}</td><td>${m.state}</td></tr>`;
     }).join("");
   }
-  function drawRealisable(real, a, b) {
-    const svg = $("real-svg"); svg.innerHTML = "";
+  function drawRealisable(real, a, b) {  // the grid only when its answer changed; the circle always
+    const svg = $("real-svg");
     const G = real.grid, nt = G.theta_e.length, nr = G.ratio.length;
     const x0 = 44, y0 = 10, W = 340, H = 180, cw = W / nt, ch = H / nr;
-    el("rect", { x: x0, y: y0, width: W, height: H, fill: "#eef0f3" }, svg);
-    for (let i = 0; i < nt; i++) {  // one rectangle per run of realisable cells in a column
-      for (let j = 0; j < nr; j++) {
-        if (!G.realisable[i][j]) continue;
-        let k = j;
-        while (k + 1 < nr && G.realisable[i][k + 1]) k++;
-        el("rect", { x: x0 + i * cw, y: y0 + H - (k + 1) * ch, width: cw + 0.3, height: (k - j + 1) * ch,
-          fill: "#86efac", class: "cell" }, svg);
-        j = k;
+    if (st.drawn.real !== real) {
+      svg.innerHTML = "";
+      el("rect", { x: x0, y: y0, width: W, height: H, fill: "#eef0f3" }, svg);
+      for (let i = 0; i < nt; i++) {  // one rectangle per run of realisable cells in a column
+        for (let j = 0; j < nr; j++) {
+          if (!G.realisable[i][j]) continue;
+          let k = j;
+          while (k + 1 < nr && G.realisable[i][k + 1]) k++;
+          el("rect", { x: x0 + i * cw, y: y0 + H - (k + 1) * ch, width: cw + 0.3, height: (k - j + 1) * ch,
+            fill: "#86efac", class: "cell" }, svg);
+          j = k;
+        }
       }
+      el("rect", { x: x0, y: y0, width: W, height: H, fill: "none", stroke: "#98a2b3" }, svg);
+      const rmax = G.ratio[nr - 1];
+      for (const t of [0, 45, 90, 135, 180]) el("text", { x: x0 + W * t / 180 - 8, y: y0 + H + 14 }, svg, `${t}`);
+      for (const r of [1, (1 + rmax) / 2, rmax]) el("text", { x: x0 - 30, y: y0 + H - H * (r - 1) / (rmax - 1) + 4 }, svg, fmt(r, 3));
+      el("text", { x: x0 + W / 2 - 30, y: y0 + H + 30 }, svg, "θe (deg)");
+      el("text", { x: 2, y: y0 + H / 2 + 24 }, svg, "a/b");
+      st.drawn.real = real;
     }
-    el("rect", { x: x0, y: y0, width: W, height: H, fill: "none", stroke: "#98a2b3" }, svg);
+    const old = $("real-marker");
+    if (old) old.remove();
     const rmax = G.ratio[nr - 1];
-    for (const t of [0, 45, 90, 135, 180]) el("text", { x: x0 + W * t / 180 - 8, y: y0 + H + 14 }, svg, `${t}`);
-    for (const r of [1, (1 + rmax) / 2, rmax]) el("text", { x: x0 - 30, y: y0 + H - H * (r - 1) / (rmax - 1) + 4 }, svg, fmt(r, 3));
-    el("text", { x: x0 + W / 2 - 30, y: y0 + H + 30 }, svg, "θe (deg)");
-    el("text", { x: 2, y: y0 + H / 2 + 24 }, svg, "a/b");
     const th = ((Number($("theta").value) % 180) + 180) % 180, ratio = a / b;
     if (ratio >= 1 && ratio <= rmax) {
       el("circle", { cx: x0 + W * th / 180, cy: y0 + H - H * (ratio - 1) / (rmax - 1), r: 5, fill: "none",
@@ -330,45 +379,52 @@
       `K<sub>q</sub> set: a ${real.dimension}-D zonotope, ${real.vertices.length} vertices; muscles in it: ${used.join(", ") || "none"}). ` +
       (ratio >= 1 && ratio <= rmax ? "Circle: the requested ellipse." : "The requested a/b is outside the grid (1..5).");
   }
-  function drawPlan(cursor) {
-    const svg = $("plan-svg"); svg.innerHTML = "";
-    const P = st.plan, t = P.t, n = t.length;
-    const VW = Math.max(320, Math.round(svg.clientWidth || 800));
-    svg.setAttribute("viewBox", `0 0 ${VW} 240`);
+  function drawPlan(cursor) {  // the curves only when the plan (or the width) changed; the cursor always
+    const svg = $("plan-svg");
+    const P = st.view, t = P.t, n = t.length;
+    const VW = Math.max(320, Math.round(st.planWidth || 800));  // read by a ResizeObserver:
+    // svg.clientWidth here would lay the page out again in the middle of the redraw
     const x0 = 56, y0 = 10, W = VW - 80, H = 190;
-    const pm = Math.max(...st.info.muscle_names.map((m) => st.info.muscles[m].p_max)) / 1e6;
-    let ymax = pm * 1.1, ymin = 0;
-    for (const m of st.info.muscle_names) for (const p of P.pressures[m]) if (p !== null) {
-      ymax = Math.max(ymax, p / 1e6); ymin = Math.min(ymin, p / 1e6);
+    const X = (x) => x0 + W * (x - t[0]) / (t[n - 1] - t[0] || 1);
+    if (st.drawn.plan !== P || st.drawn.planWidth !== VW || !svg.firstChild) {
+      svg.innerHTML = "";
+      svg.setAttribute("viewBox", `0 0 ${VW} 240`);
+      const pm = Math.max(...st.info.muscle_names.map((m) => st.info.muscles[m].p_max)) / 1e6;
+      let ymax = pm * 1.1, ymin = 0;
+      for (const m of st.info.muscle_names) for (const p of P.pressures[m]) if (p !== null) {
+        ymax = Math.max(ymax, p / 1e6); ymin = Math.min(ymin, p / 1e6);
+      }
+      const Y = (y) => y0 + H - H * (y - ymin) / (ymax - ymin);
+      for (let i = 0; i < n; i++) if (!P.feasible[i]) {
+        const w = W / Math.max(1, n - 1);
+        el("rect", { x: X(t[i]) - w / 2, y: y0, width: w, height: H, fill: "#fee4e2", class: "infeasible" }, svg);
+      }
+      el("rect", { x: x0, y: y0, width: W, height: H, fill: "none", stroke: "#98a2b3" }, svg);
+      for (let k = 0; k <= 4; k++) {
+        const v = ymin + (ymax - ymin) * k / 4;
+        el("line", { x1: x0, x2: x0 + W, y1: Y(v), y2: Y(v), stroke: "#eef0f3" }, svg);
+        el("text", { x: 4, y: Y(v) + 4 }, svg, fmt(v, 3));
+        const tv = t[0] + (t[n - 1] - t[0]) * k / 4;
+        el("text", { x: X(tv) - 10, y: y0 + H + 14 }, svg, fmt(tv, 3));
+      }
+      el("line", { x1: x0, x2: x0 + W, y1: Y(pm), y2: Y(pm), stroke: "#b42318", "stroke-dasharray": "6 4" }, svg);
+      el("text", { x: x0 + W - 60, y: Y(pm) - 4 }, svg, "p_max");
+      el("text", { x: x0 + W / 2 - 10, y: y0 + H + 30 }, svg, "t (s)");
+      el("text", { x: 4, y: y0 + H / 2 + 22 }, svg, "MPa");
+      st.info.muscle_names.forEach((m, k) => {
+        const pts = [];
+        P.pressures[m].forEach((p, i) => { if (p !== null) pts.push(`${X(t[i]).toFixed(1)},${Y(p / 1e6).toFixed(1)}`); });
+        el("polyline", { points: pts.join(" "), fill: "none", stroke: COLOURS[k % COLOURS.length], "stroke-width": 2,
+          class: "pressure", "data-muscle": m }, svg);
+        el("text", { x: x0 + 8 + 70 * k, y: y0 + 14, style: `fill:${COLOURS[k % COLOURS.length]}` }, svg, `— ${m}`);
+      });
+      const bad = P.feasible.filter((f) => !f).length;
+      $("plan-text").innerHTML = `${n} samples over ${num(t[n - 1] - t[0], "s")}; ${bad ? `${bad} infeasible (red): ${P.runs.join("; ")}` : "all feasible"}.`;
+      st.drawn.plan = P; st.drawn.planWidth = VW;
     }
-    const X = (x) => x0 + W * (x - t[0]) / (t[n - 1] - t[0] || 1), Y = (y) => y0 + H - H * (y - ymin) / (ymax - ymin);
-    for (let i = 0; i < n; i++) if (!P.feasible[i]) {
-      const w = W / Math.max(1, n - 1);
-      el("rect", { x: X(t[i]) - w / 2, y: y0, width: w, height: H, fill: "#fee4e2", class: "infeasible" }, svg);
-    }
-    el("rect", { x: x0, y: y0, width: W, height: H, fill: "none", stroke: "#98a2b3" }, svg);
-    for (let k = 0; k <= 4; k++) {
-      const v = ymin + (ymax - ymin) * k / 4;
-      el("line", { x1: x0, x2: x0 + W, y1: Y(v), y2: Y(v), stroke: "#eef0f3" }, svg);
-      el("text", { x: 4, y: Y(v) + 4 }, svg, fmt(v, 3));
-      const tv = t[0] + (t[n - 1] - t[0]) * k / 4;
-      el("text", { x: X(tv) - 10, y: y0 + H + 14 }, svg, fmt(tv, 3));
-    }
-    el("line", { x1: x0, x2: x0 + W, y1: Y(pm), y2: Y(pm), stroke: "#b42318", "stroke-dasharray": "6 4" }, svg);
-    el("text", { x: x0 + W - 60, y: Y(pm) - 4 }, svg, "p_max");
-    el("text", { x: x0 + W / 2 - 10, y: y0 + H + 30 }, svg, "t (s)");
-    el("text", { x: 4, y: y0 + H / 2 + 22 }, svg, "MPa");
-    st.info.muscle_names.forEach((m, k) => {
-      const pts = [];
-      P.pressures[m].forEach((p, i) => { if (p !== null) pts.push(`${X(t[i]).toFixed(1)},${Y(p / 1e6).toFixed(1)}`); });
-      el("polyline", { points: pts.join(" "), fill: "none", stroke: COLOURS[k % COLOURS.length], "stroke-width": 2 }, svg);
-      el("text", { x: x0 + 8 + 70 * k, y: y0 + 14, style: `fill:${COLOURS[k % COLOURS.length]}` }, svg, `— ${m}`);
-    });
+    const old = $("cursor");
+    if (old) old.remove();
     if (cursor !== null) el("line", { x1: X(t[cursor]), x2: X(t[cursor]), y1: y0, y2: y0 + H, stroke: "#1d2430", "stroke-width": 1.5, id: "cursor" }, svg);
-    const bad = P.feasible.filter((f) => !f).length;
-    const runs = P.infeasible.map((r) => typeof r === "string" ? r
-      : r.why || `${r.joint || ""} ${r.reason || ""} samples ${r.samples[0]}-${r.samples[1]}`).join("; ");
-    $("plan-text").innerHTML = `${n} samples over ${num(t[n - 1] - t[0], "s")}; ${bad ? `${bad} infeasible (red): ${runs}` : "all feasible"}.`;
   }
 
   // ------------------------------------------------------------------ start
@@ -409,6 +465,14 @@
       schedule(true);
     });
     document.body.className = `mode-${mode()}`;
+    const planSvg = $("plan-svg");
+    st.planWidth = planSvg.clientWidth;
+    new ResizeObserver(() => {  // the chart's width: its curves redrawn to fit
+      const w = planSvg.clientWidth;
+      if (w === st.planWidth) return;
+      st.planWidth = w;
+      if (st.view && !st.busy) drawPlan(mode() === "takeoff" ? sample() : null);
+    }).observe(planSvg);
     schedule(true);
   }
   start().catch((e) => showMessage(String(e.message || e)));
