@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import time
 from collections.abc import Iterator
 
 import pytest
@@ -38,11 +39,14 @@ def browser(tmp_path_factory) -> Iterator[object]:
 
 
 def _open(browser, live, width: int = 1280, height: int = 800):
-    # bypass_csp: Playwright evaluates its waits as strings, which the page's CSP forbids
-    page = browser.new_page(viewport={"width": width, "height": height}, bypass_csp=True)
+    # the page's own Content-Security-Policy on (Playwright's waits run through the
+    # DevTools protocol, which it does not restrict); a refusal is an error of the page
+    page = browser.new_page(viewport={"width": width, "height": height})
     errors: list[str] = []
     page.set_default_timeout(120000)  # ms: a hang detector on a loaded machine
     page.on("pageerror", lambda e: errors.append(str(e)))
+    page.on("console", lambda m: errors.append(m.text)
+            if "Content Security Policy" in m.text else None)
     page.goto(live.url)
     _settle(page, 0)
     return page, errors
@@ -52,9 +56,18 @@ def _updates(page) -> int:
     return int(page.evaluate("Number(document.body.dataset.updates)"))
 
 
-def _settle(page, before: int) -> None:
-    page.wait_for_function(f"Number(document.body.dataset.updates) > {before} && "
-                           "document.body.dataset.busy === '0'", timeout=120000)
+def _settle(page, before: int, timeout: float = 120.0) -> None:
+    """Wait until the page has finished an update after the `before`-th one.
+
+    Polled from here: ``page.wait_for_function`` evaluates its predicate in the page, which
+    the page's CSP (no ``unsafe-eval``) refuses; ``page.evaluate`` goes through DevTools.
+    """
+    done = (f"Number(document.body.dataset.updates) > {before} && "
+            "document.body.dataset.busy === '0'")
+    deadline = time.monotonic() + timeout  # a hang detector on a loaded machine
+    while not page.evaluate(done):
+        assert time.monotonic() < deadline, f"no update after {before} within {timeout} s"
+        page.wait_for_timeout(5)
 
 
 def _change(page, selector: str, value: str) -> None:
@@ -199,4 +212,65 @@ def test_screenshot(browser, live, tmp_path, width):
     # nothing wider than the window: the page reflows instead of scrolling sideways
     assert page.evaluate("document.documentElement.scrollWidth") <= width
     print(f"\nscreenshot {path} (last update {page.evaluate('document.body.dataset.updateMs')} ms)")
+    assert errors == []
+
+
+def _api_requests(page) -> list[str]:
+    """The page's API requests from now on: ``endpoint?query`` of each, in order."""
+    seen: list[str] = []
+    page.on("request", lambda r: seen.append(r.url.split("/api/", 1)[1])
+            if "/api/" in r.url else None)
+    return seen
+
+
+def _theta_plan_matches(page, run_main, theta: str, i: int) -> None:
+    """What the page shows at sample `i` is the plan (and ellipse-to-joint) of `theta`."""
+    plan = _cli_json(run_main, "plan", "--a=0.15", "--b=0.09", f"--theta-e-deg={theta}")
+    assert _values(page, "#kq-real") == pytest.approx(
+        [x for row in plan["K_q_realised"][i] for x in row], rel=VIEW_REL)
+    shown = _values(page, "#muscles tbody tr td:nth-child(2)")
+    assert shown == pytest.approx([plan["pressures"][m][i] / 1e6 for m in ("knee", "hip")],
+                                  rel=VIEW_REL)
+    bad = ", ".join(f"{j} {r[i]}" for j, r in plan["reason"].items() if r[i] != "ok")
+    assert page.text_content("#feasibility") == (
+        "feasible" if plan["feasible"][i] else f"infeasible: {bad}")
+    # the target: the plan's own K_q target at that sample (J^T K_F J, Eq. 21)
+    assert _values(page, "#kq-target") == pytest.approx(
+        [x for row in plan["K_q_target"][i] for x in row], rel=1e-9, abs=1e-9)
+    # the chart: one point per sample of each muscle's planned pressure, in MPa
+    for m in ("knee", "hip"):
+        points = page.get_attribute(f"#plan-svg polyline.pressure[data-muscle={m}]", "points")
+        assert len(points.split()) == sum(p is not None for p in plan["pressures"][m])
+
+
+def test_theta_redraw_is_one_plan_view_request(browser, live, run_main):
+    page, errors = _open(browser, live)
+    _change(page, "#time", "60")
+    seen = _api_requests(page)
+    _change(page, "#theta-range", "70")
+    # one round trip: the plan's curves and the numbers at the sample; the drawing and
+    # the realisable grid at this posture were asked before and do not depend on theta_e
+    assert [q.split("?")[0] for q in seen] == ["plan-view"]
+    assert "theta_e_deg=70" in seen[0] and "sample=60" in seen[0]
+    _theta_plan_matches(page, run_main, "70", 60)
+    assert page.locator("#cursor").count() == 1
+    assert float(page.get_attribute("#real-marker", "cx")) == pytest.approx(44 + 340 * 70 / 180)
+    assert float(page.get_attribute("[data-update-ms]", "data-update-ms")) > 0
+    assert errors == []
+
+
+def test_fast_theta_moves_draw_only_the_newest(browser, live, run_main):
+    page, errors = _open(browser, live)
+    seen = _api_requests(page)
+    before = _updates(page)
+    # five moves in one task: the first is asked at once, the four others wait and
+    # are merged into one update with the last value
+    page.eval_on_selector("#theta-range", """(r) => { for (const v of [50, 55, 60, 65, 120]) {
+        r.value = String(v); r.dispatchEvent(new Event("input")); } }""")
+    _settle(page, before + 1)
+    views = [q for q in seen if q.startswith("plan-view?")]
+    assert len(views) == 2
+    assert "theta_e_deg=50" in views[0] and "theta_e_deg=120" in views[1]
+    assert page.input_value("#theta") == "120"
+    _theta_plan_matches(page, run_main, "120", 0)
     assert errors == []

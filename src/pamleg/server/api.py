@@ -13,14 +13,18 @@ flag without a value (``--ignore-limits``) takes ``1``/``true``/empty or
 one given at start-up), never a path.  Flags that read or write files
 (``--schedule``, ``--out``) and ``--strict`` (an exit status) are not keys.
 
-Four page helpers are not commands: ``/api/legs`` (the legs offered),
+Five page helpers are not commands: ``/api/legs`` (the legs offered),
 ``/api/leg-info`` (a leg's muscles, pressure bounds, joint limits),
 ``/api/geometry`` (joint and muscle attachment points at a posture, for the
 drawing: :func:`pamleg.geometry.kinematics.leg_points`,
-:func:`pamleg.geometry.paths.attachment_points`) and ``/api/foot-ellipse``
+:func:`pamleg.geometry.paths.attachment_points`), ``/api/foot-ellipse``
 (the keys of ``stiffness``: the foot ellipse its ``K_q`` gives, Eq. 16 with
 the coupling kept, :func:`pamleg.stiffness.ellipse.foot_stiffness_from_joint` and
-:func:`pamleg.stiffness.ellipse.ellipse_from_stiffness`).
+:func:`pamleg.stiffness.ellipse.ellipse_from_stiffness`) and ``/api/plan-view``
+(the keys of ``plan`` and ``sample``: the plan's answer made compact by
+:func:`pamleg.server.planview.plan_view`, with the answers of
+``ellipse-to-joint`` and ``stiffness`` at the sample: the page's redraw in one
+request).
 """
 
 from __future__ import annotations
@@ -250,7 +254,7 @@ class Api:
         Parameters
         ----------
         endpoint : str
-            A command of :data:`API_COMMANDS`, or ``legs``, ``leg-info``, ``geometry``.
+            A command of :data:`API_COMMANDS`, or a page helper of :data:`HELPERS`.
         query : sequence of (str, str)
             Decoded query pairs, in order.
 

@@ -4,8 +4,9 @@
   const $ = (id) => document.getElementById(id);
   const SVGNS = "http://www.w3.org/2000/svg";
   const COLOURS = ["#2563eb", "#d97706", "#7c3aed", "#059669", "#db2777", "#0891b2"];
+  const STALE_MS = 250;  // ms: an answer older than the controls is drawn only this late
   const st = { info: null, view: null, motion: null, legs: [], busy: false, again: false,
-    gen: 0, since: null, cache: new Map(), drawn: {} };
+    gen: 0, since: null, cache: new Map(), drawn: {}, lastDraw: 0 };
 
   // ------------------------------------------------------------------ helpers
   const fmt = (x, digits = 4) => (x === null || x === undefined || !isFinite(x)) ? "–"
@@ -98,16 +99,25 @@
       const d = await gather(needPlan);
       if (gen !== st.gen) return;
       const drawn = performance.now();
+      // a newer change waits: this answer is stale, not drawn (unless nothing was drawn for
+      // STALE_MS, so that a long drag still shows where it goes)
+      if (st.again && drawn - st.lastDraw < STALE_MS) {
+        document.body.dataset.stale = String(Number(document.body.dataset.stale || 0) + 1);
+        st.since = Math.min(st.since === null ? since : st.since, since);
+        st.needPlan = st.needPlan || needPlan;
+        return;
+      }
       if (needPlan) st.view = d.view;
       if (d.motion) st.motion = d.motion;
       draw(d);
       showMessage(d.planError);
-      const end = performance.now();  // from the change to every view redrawn, and its parts
+      const end = st.lastDraw = performance.now();  // from the change to every view redrawn
       Object.assign(document.body.dataset, { updateMs: (end - since).toFixed(1),
         fetchMs: (drawn - since).toFixed(1), drawMs: (end - drawn).toFixed(1) });
     } catch (e) {
       if (!(e instanceof ApiError)) throw e;
       if (gen !== st.gen) return;
+      if (st.again) { st.needPlan = st.needPlan || needPlan; return; }  // stale: the next tells
       if (needPlan && e.plan) st.view = null;
       showMessage(e.message);
       if (!st.view) $("plan-svg").innerHTML = "";
@@ -141,11 +151,11 @@
     }
     return st.cache.get(key);
   }
-  async function fetchView(extra) {  // /api/plan-view: the plan's curves, and `at` a sample
+  async function fetchView(ellipse, extra) {  // /api/plan-view: the plan's curves, `at` a sample
     for (const id of ["a", "b", "theta"]) $(id).classList.remove("invalid");
     let view;
     try {
-      view = await api("plan-view", [...ellipseParams(), ...extra]);
+      view = await api("plan-view", [...ellipse, ...extra]);
     } catch (e) {
       const m = /argument --(a|b|theta-e-deg)\b/.exec(e.message);
       if (m) $({ a: "a", b: "b", "theta-e-deg": "theta" }[m[1]]).classList.add("invalid");
@@ -155,7 +165,7 @@
     const n = view.samples, tr = $("time");
     tr.max = String(n - 1);
     if (Number(tr.value) > n - 1) tr.value = String(n - 1);
-    const a = Number($("a").value), b = Number($("b").value);
+    const a = Number(ellipse[0][1]), b = Number(ellipse[1][1]);
     const sc = Math.sqrt(a * b);
     if (document.activeElement !== $("scale-in")) $("scale-in").value = String(Number(sc.toPrecision(4)));
     if (document.activeElement !== $("scale-range")) $("scale-range").value = String(sc);
@@ -172,12 +182,13 @@
   }
   async function gather(needPlan) {  // every answer the views draw; nothing drawn yet
     const takeoff = mode() === "takeoff", setP = $("forward").checked || !takeoff;
+    const ellipse = ellipseParams();  // this update's request: what it draws, whatever moves later
     let motion = st.motion, view = needPlan ? null : st.view, planError = null;
     // the take-off's samples known: the plan and the numbers at the sample in one round trip
     const atSample = needPlan && takeoff && !setP && motion !== null;
     let viewP = Promise.resolve();
     if (needPlan) {
-      viewP = fetchView(atSample ? [["sample", String(sample())]] : []).then((v) => { view = v; },
+      viewP = fetchView(ellipse, atSample ? [["sample", String(sample())]] : []).then((v) => { view = v; },
         (e) => {
           if (!(e instanceof ApiError) || takeoff) throw e;
           planError = e.message;  // a free posture needs no plan
@@ -196,8 +207,8 @@
     }
     const posture = [["knee_deg", String(knee)], ["hip_deg", String(hip)]];
     if (takeoff) posture.push(["ignore_limits", "1"]);
-    const a = Number($("a").value), b = Number($("b").value);
-    const e2jP = atSample ? null : api("ellipse-to-joint", [...ellipseParams(), ...posture]);
+    const [a, b, th] = ellipse.map(([, v]) => Number(v));
+    const e2jP = atSample ? null : api("ellipse-to-joint", [...ellipse, ...posture]);
     const early = Promise.allSettled([  // awaited below, after the plan
       e2jP || Promise.resolve(null),
       cached("geometry", posture),
@@ -226,7 +237,7 @@
     // the realised ellipse: the plan's at this sample, or that of the pressures set
     const realised = !forward ? { a: view.realised.a[i], b: view.realised.b[i],
       theta_e: view.realised.theta_e[i] } : foot;
-    return { takeoff, forward, i, knee, hip, a, b, e2j, stiff, geo, real, realised, pressures,
+    return { takeoff, forward, i, knee, hip, a, b, th, e2j, stiff, geo, real, realised, pressures,
       view, motion, planError };
   }
   function draw(d) {
@@ -234,17 +245,16 @@
       $("time-out").textContent = `${fmt(d.motion.t[d.i])}`;
       $("time-out").dataset.value = String(d.motion.t[d.i]);
     }
-    drawLeg(d.geo, d.stiff, d.realised);
+    drawLeg(d.geo, d.stiff, d.realised, d.a, d.b, d.th);
     showNumbers(d);
     drawBars(d.pressures, d.stiff);
-    drawRealisable(d.real, d.a, d.b);
+    drawRealisable(d.real, d.a, d.b, d.th);
     if (st.view) drawPlan(d.takeoff ? d.i : null);
   }
 
   // ------------------------------------------------------------------ views
-  function drawLeg(geo, stiff, realised) {
+  function drawLeg(geo, stiff, realised, a, b, th) {  // the ellipse requested: a, b (m), th (deg)
     const svg = $("leg-svg"); svg.innerHTML = "";
-    const a = Number($("a").value), b = Number($("b").value), th = Number($("theta").value);
     // fit every drawn point (joints, muscle ends, the ellipses' boxes) into the 400 x 400 box
     const xs = [], ys = [];
     const add = (p, r = 0) => { xs.push(p[0] - r, p[0] + r); ys.push(p[1] - r, p[1] + r); };
@@ -275,7 +285,7 @@
       const mx = (m.origin[0] + m.insertion[0]) / 2, my = (m.origin[1] + m.insertion[1]) / 2;
       const [px, py] = toPx(mx, my);
       const t = el("text", { x: px + 8, y: py, "font-size": 12, class: "mlabel" }, svg, `${name} ${fmt(f.force, 3)} N`);
-      t.setAttribute("style", `fill:${COLOURS[k % COLOURS.length]}`);
+      t.style.fill = COLOURS[k % COLOURS.length];  // CSSOM: the page's CSP refuses style attributes
     });
     const pts = ["hip", "knee", "ankle", "foot"].map((n) => P[n]);
     el("polyline", { points: pts.map((p) => p.join(",")).join(" "), fill: "none", stroke: "#1d2430",
@@ -332,15 +342,18 @@
       const frac = Math.max(0, Math.min(1, p / pmax));
       const over = p > pmax * (1 + 1e-9) || p < 0;
       const d = el("div", { class: "bar", "data-muscle": name }, box);
-      d.innerHTML = `<span>${name}</span><span class="track"><span class="fill${over ? " over" : ""}" style="width:${(100 * frac).toFixed(1)}%;background:${COLOURS[k % COLOURS.length]}"></span></span>` +
+      d.innerHTML = `<span>${name}</span><span class="track"><span class="fill${over ? " over" : ""}"></span></span>` +
         `<span class="val">${num(p, "")} / ${fmt(pmax, 3)} <span class="unit">MPa</span></span>`;
+      const fill = d.querySelector(".fill");  // CSSOM: the page's CSP refuses style attributes
+      fill.style.width = `${(100 * frac).toFixed(1)}%`;
+      fill.style.background = COLOURS[k % COLOURS.length];
     });
     $("muscles").tBodies[0].innerHTML = st.info.muscle_names.map((n) => {
       const m = stiff.muscles[n];
       return `<tr data-muscle="${n}"><td>${n}</td><td class="num">${num(m.pressure / 1e6, "")}</td><td class="num">${num(m.force, "")}</td><td>${m.state}</td></tr>`;
     }).join("");
   }
-  function drawRealisable(real, a, b) {  // the grid only when its answer changed; the circle always
+  function drawRealisable(real, a, b, thetaDeg) {  // the grid only when its answer changed; the circle always
     const svg = $("real-svg");
     const G = real.grid, nt = G.theta_e.length, nr = G.ratio.length;
     const x0 = 44, y0 = 10, W = 340, H = 180, cw = W / nt, ch = H / nr;
@@ -368,7 +381,7 @@
     const old = $("real-marker");
     if (old) old.remove();
     const rmax = G.ratio[nr - 1];
-    const th = ((Number($("theta").value) % 180) + 180) % 180, ratio = a / b;
+    const th = ((thetaDeg % 180) + 180) % 180, ratio = a / b;
     if (ratio >= 1 && ratio <= rmax) {
       el("circle", { cx: x0 + W * th / 180, cy: y0 + H - H * (ratio - 1) / (rmax - 1), r: 5, fill: "none",
         stroke: "#2563eb", "stroke-width": 2.5, id: "real-marker" }, svg);
@@ -416,7 +429,7 @@
         P.pressures[m].forEach((p, i) => { if (p !== null) pts.push(`${X(t[i]).toFixed(1)},${Y(p / 1e6).toFixed(1)}`); });
         el("polyline", { points: pts.join(" "), fill: "none", stroke: COLOURS[k % COLOURS.length], "stroke-width": 2,
           class: "pressure", "data-muscle": m }, svg);
-        el("text", { x: x0 + 8 + 70 * k, y: y0 + 14, style: `fill:${COLOURS[k % COLOURS.length]}` }, svg, `— ${m}`);
+        el("text", { x: x0 + 8 + 70 * k, y: y0 + 14 }, svg, `— ${m}`).style.fill = COLOURS[k % COLOURS.length];
       });
       const bad = P.feasible.filter((f) => !f).length;
       $("plan-text").innerHTML = `${n} samples over ${num(t[n - 1] - t[0], "s")}; ${bad ? `${bad} infeasible (red): ${P.runs.join("; ")}` : "all feasible"}.`;
