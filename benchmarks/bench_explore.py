@@ -69,7 +69,7 @@ BEFORE_REDRAW = [("plan", ELLIPSE), ("ellipse-to-joint", {**ELLIPSE, **POSTURE,
 
 
 def _get(port: int, path: str) -> tuple[int, bytes]:
-    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=300)  # a cold JIT cache
     try:
         conn.request("GET", path)
         r = conn.getresponse()
