@@ -214,7 +214,6 @@
       cached("geometry", posture),
       cached("realisable", [...posture, ["scale", String(Math.sqrt(a * b))]]),
     ]);
-    early.catch(() => {});
     await viewP;
     const forward = setP || !view;
     const pressures = forward ? Object.fromEntries(st.info.muscle_names.map((n) => [n, $(`p-${n}`).value.trim()]))
