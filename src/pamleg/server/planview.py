@@ -17,6 +17,8 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import numpy as np
+
 __all__ = ["DIGITS", "parse_sample", "plan_view", "reason_texts", "rounded",
            "sample_posture_deg"]
 
@@ -37,11 +39,25 @@ def rounded(values: Sequence[float | None], digits: int = DIGITS) -> list[float 
     Returns
     -------
     list of float or None
-        Each the float nearest to the rounded decimal, so that JSON prints
-        at most `digits` digits.
+        Each the float nearest to its rounded decimal, so that JSON prints at
+        most `digits` digits: the integer ``rint(x 10^k)`` divided by the exact
+        power ``10^k`` (multiplied by ``10^-k`` for ``k < 0``), correctly
+        rounded; where ``|k| > 22`` (``10^k`` not exact) by ``format``.
     """
+    x = np.array([math.nan if v is None else v for v in values], dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = digits - 1 - np.floor(np.log10(np.abs(x)))           # x 10^k has `digits` digits
+    k = np.where(np.isfinite(k), k, 0.0)                          # 0 and None: as they are
+    exact = np.abs(k) <= 22                                       # 10^k a float exactly
+    up, down = exact & (k >= 0), exact & (k < 0)
+    y = x.copy()
+    y[up] = np.rint(x[up] * 10.0 ** k[up]) / 10.0 ** k[up]
+    y[down] = np.rint(x[down] / 10.0 ** -k[down]) * 10.0 ** -k[down]
+    out = y.tolist()
     fmt = f".{digits}g"
-    return [None if v is None else float(format(v, fmt)) for v in values]
+    for i in np.flatnonzero(~exact):
+        out[i] = float(format(x[i], fmt))
+    return [None if v is None else r for v, r in zip(values, out, strict=True)]
 
 
 def parse_sample(values: Sequence[str]) -> int | None:
@@ -135,20 +151,21 @@ def plan_view(plan: Mapping[str, Any], sample: int | None = None,
         (four arrays: K11, K12, K21, K22, N m/rad), ``sample``, ``at``.
     """
     K = plan["K_q_realised"]                                         # (n, 2, 2)
+    n, names = len(plan["t"]), list(plan["pressures"])
+    arrays = [plan["t"], plan["posture"]["knee"], plan["posture"]["hip"],
+              *(plan["pressures"][m] for m in names),
+              *(plan["realised"][k] for k in ("a", "b", "theta_e")), plan["error"],
+              *([k[r][c] for k in K] for r in (0, 1) for c in (0, 1))]
+    flat = rounded([v for a in arrays for v in a])                   # one call: one set-up
+    t, knee, hip, *rest = (flat[i * n:(i + 1) * n] for i in range(len(arrays)))
+    p, (ra, rb, rth, error), Kr = rest[:len(names)], rest[len(names):len(names) + 4], rest[-4:]
     per_sample, runs = reason_texts(plan)
     return {
-        "samples": len(plan["t"]),
-        "t": rounded(plan["t"]),
-        "posture": {j: rounded(plan["posture"][j]) for j in ("knee", "hip")},
-        "pressures": {name: rounded(p) for name, p in plan["pressures"].items()},
-        "feasible": list(plan["feasible"]),
-        "reason": per_sample,
-        "runs": runs,
-        "realised": {k: rounded(plan["realised"][k]) for k in ("a", "b", "theta_e")},
-        "error": rounded(plan["error"]),
-        "K_q_realised": [rounded([k[r][c] for k in K]) for r in (0, 1) for c in (0, 1)],
-        "sample": sample,
-        "at": None if at is None else dict(at),
+        "samples": n, "t": t, "posture": {"knee": knee, "hip": hip},
+        "pressures": dict(zip(names, p, strict=True)),
+        "feasible": list(plan["feasible"]), "reason": per_sample, "runs": runs,
+        "realised": {"a": ra, "b": rb, "theta_e": rth}, "error": error,
+        "K_q_realised": Kr, "sample": sample, "at": None if at is None else dict(at),
     }
 
 
