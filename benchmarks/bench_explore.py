@@ -164,16 +164,19 @@ SLIDERS = (("take-off time slider", "#time", lambda k: str(10 + 3 * k % 180)),
 
 def _before_server(src: str) -> tuple[subprocess.Popen, str]:
     """``pamleg explore`` of an earlier source folder, in its own process: (process, url)."""
+    if not os.path.isfile(os.path.join(src, "pamleg", "__init__.py")):
+        raise SystemExit(f"--before {src}: no pamleg package there (give a src folder)")
     env = dict(os.environ, PYTHONPATH=src)
     code = ("import sys; from pamleg.cli import main; "
             "sys.exit(main(['explore', '--no-browser', '--port', '0']))")
     proc = subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE,
-                            text=True)
+                            stderr=subprocess.PIPE, text=True)  # its "interrupted" at the end
     line = proc.stdout.readline() if proc.stdout else ""
     m = re.search(r"(http://\S+/)", line)
     if m is None:
         proc.terminate()
-        raise SystemExit(f"--before {src}: no address from pamleg explore: {line!r}")
+        err = proc.communicate(timeout=60)[1]
+        raise SystemExit(f"--before {src}: no address from pamleg explore: {line!r} {err}")
     return proc, m.group(1)
 
 
