@@ -197,7 +197,8 @@ def test_a_muscles_own_p_max_is_its_alone(tmp_path):
 
 
 @pytest.mark.parametrize("vary, why", [
-    ({"takeoff.duration": [0.3, 0.5]}, '[vary] "takeoff.duration"'),
+    ({"takeoff.samples": [150.0, 250.0]}, '[vary] "takeoff.samples"'),
+    ({"pam.alpha0_deg": [20.0, 30.0]}, '[vary] "pam.alpha0_deg"'),
 ])
 def test_other_keys_are_not_eligible(vary, why):
     spec = spec_from_dict({**CONTRACT, "vary": vary}, "<spec>")

@@ -28,6 +28,7 @@ from pamleg.motion.takeoff import (
     quintic_coefficients,
     shaping_coefficients,
     stiffness_range,
+    trajectories,
     trajectory,
 )
 from pamleg.stiffness.paper_joint import evaluate_joint
@@ -380,3 +381,29 @@ def test_joint_rates_are_the_derivatives_of_the_posture(name):
     np.testing.assert_allclose(tk.qd[1:-1], fd[1:-1], rtol=0, atol=1e-5)
     np.testing.assert_allclose(tk.qdd[2:-2], np.gradient(tk.qd, h, axis=0)[2:-2], rtol=0,
                                atol=1e-3)
+
+
+def test_trajectories_are_each_take_offs_own_trajectory():
+    """Several take-offs at once (their own durations, points, jumps and shaping terms):
+    row c is trajectory() of take-off c; mixed sample counts are refused."""
+    import dataclasses
+
+    leg = pamleg.shipped_leg("biarticular")
+    tk = leg.takeoff
+    specs = [dataclasses.replace(tk, duration=0.3 + 0.05 * i, u1=tk.u1 * (1 - 0.3 * i),
+                                 lambdas=(3.0 + i, 3.0, 4.0, 3.0 + i),
+                                 liftoff=(tk.liftoff[0] + 0.01 * i, tk.liftoff[1]),
+                                 jump_height=0.05 + 0.02 * i) for i in range(4)]
+    t, pos, vel, acc = trajectories(specs, leg.gravity)
+    assert t.shape == (4, tk.samples) and pos.shape == vel.shape == acc.shape == (4, tk.samples, 2)
+    for c, s in enumerate(specs):
+        for a, b in zip((t[c], pos[c], vel[c], acc[c]), trajectory(s, leg.gravity), strict=True):
+            np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13)
+    # shared times
+    t2, pos2, _, _ = trajectories(specs, leg.gravity, t=np.linspace(0.0, 0.2, 11))
+    np.testing.assert_allclose(pos2[2], trajectory(specs[2], leg.gravity,
+                                                   np.linspace(0.0, 0.2, 11))[1], rtol=1e-13)
+    with pytest.raises(ValueError, match="same samples"):
+        trajectories([tk, dataclasses.replace(tk, samples=11)], leg.gravity)
+    with pytest.raises(ValueError, match="at least one"):
+        trajectories([], leg.gravity)

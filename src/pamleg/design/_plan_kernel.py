@@ -59,8 +59,8 @@ _SQRT2 = math.sqrt(2.0)
 Legs = namedtuple("Legs", ["l1", "l2", "body", "u0", "v0", "u1", "v1", "spring_k",
                            "spring_tau", "code", "prm", "P", "E", "Q"])
 #: The request: foot stiffness ``KF`` N/m ``(n, 4)`` (C order), ground reaction
-#: ``force`` N ``(n, 2)``, ``loaded``, ``torque`` (bool) and the torque rows'
-#: ``weight`` 1/m.
+#: ``force`` N ``(1, n, 2)`` (shared) or ``(C, n, 2)`` (each candidate's), ``loaded``,
+#: ``torque`` (bool) and the torque rows' ``weight`` 1/m.
 Request = namedtuple("Request", ["KF", "force", "loaded", "torque", "weight", "tau"])
 #: The outputs per candidate (see :func:`static_plan`).
 Figures = namedtuple("Figures", ["n_exact", "n_exact_torque", "error_sum", "peak", "all_ok",
@@ -171,8 +171,10 @@ def _foot_error(g, K, F):  # pragma: no cover - compiled
     return math.sqrt(e00 * e00 + e01 * e01 + e10 * e10 + e11 * e11)
 
 
-def _posture(i, L1, L2, trig, req):  # pragma: no cover - compiled
+def _posture(i, fc, L1, L2, trig, req):  # pragma: no cover - compiled
     """Sample `i`'s Jacobian inverse, requested ``K_q``, load term and foot target.
+
+    `fc` is the row of ``req.force`` (the candidate's, or 0 where it is shared).
 
     Returns ``g`` (``J^-1``, 4), ``K`` (``J^T K_F J`` + load term, 4), ``G``
     (the load term ``(dJ^T/dq) f``, 3) and ``F`` (the foot target, 4).
@@ -190,7 +192,7 @@ def _posture(i, L1, L2, trig, req):  # pragma: no cover - compiled
     KF, force = req.KF, req.force
     k00, k01, k10, k11 = KF[i, 0], KF[i, 1], KF[i, 2], KF[i, 3]
     K00, K01, K10, K11 = _congruence((J00, J01, J10, J11), (k00, k01, k10, k11))
-    f0, f1 = force[i, 0], force[i, 1]
+    f0, f1 = force[fc, i, 0], force[fc, i, 1]
     G00 = G01 = G11 = 0.0
     F00, F01, F10, F11 = k00, k01, k10, k11
     if req.loaded:  # + (dJ^T/dq) f (ERRATA 7); the foot target is J^-T (K_q - G) J^-1
@@ -280,9 +282,10 @@ def _build(c, kc, hc, legs, laws, req, trig, Lb, Cb, Tb, state, Av, bv, hiv, Sv,
     kk, kh = legs.spring_k[c, 0], legs.spring_k[c, 1]
     L1, L2, tau_k, tau_h = legs.l1[c], legs.l2[c], legs.spring_tau[c, 0], legs.spring_tau[c, 1]
     weight, tau = req.weight, req.tau  # unpacked once: a field read costs a refcount
+    fc = c if req.force.shape[0] > 1 else 0
     okc = True
     for i in range(kc.shape[0]):
-        g, _, K, G, F = _posture(i, L1, L2, trig, req)
+        g, _, K, G, F = _posture(i, fc, L1, L2, trig, req)
         F00, F01, F10, F11 = F
         norm_t = math.sqrt(F00 * F00 + F01 * F01 + F10 * F10 + F11 * F11)
         if not _states(c, i, legs, laws, Lb, Cb, hiv, state, reach):
@@ -433,8 +436,9 @@ def static_plan(batch, KF, force, loaded, torque, weight, pressures=False):  # n
     batch : LegBatch
         At most 8 muscles.
     KF : ndarray, N/m, ``(n, 2, 2)``
-    force : ndarray, N, ``(n, 2)``
-        Zeros where there is no ground reaction (then neither loaded nor torque).
+    force : ndarray, N, ``(n, 2)`` or ``(C, n, 2)``
+        Shared or each candidate's; zeros where there is no ground reaction
+        (then neither loaded nor torque).
     loaded, torque : bool
     weight : float, 1/m
     pressures : bool
@@ -456,7 +460,7 @@ def static_plan(batch, KF, force, loaded, torque, weight, pressures=False):  # n
     out = Figures(np.zeros(C, np.int64), np.zeros(C, np.int64), np.full(C, np.nan),
                   np.full(C, np.nan), np.zeros(C, np.bool_), np.full((C, 4), np.nan),
                   np.zeros(C, np.bool_), np.zeros(C, np.int64),
-                  np.full((C, batch.t.shape[0], M) if pressures else (0, 0, 0), np.nan))
+                  np.full((C, batch.t.shape[-1], M) if pressures else (0, 0, 0), np.nan))
     f64 = np.ascontiguousarray
     loc = np.asarray(batch.local, float)
     prm = np.zeros((C, M, lk.NPARAM))
@@ -471,10 +475,11 @@ def static_plan(batch, KF, force, loaded, torque, weight, pressures=False):  # n
                 f64(loc[:, 1, :, 1]), f64(batch.spring_k, float),
                 f64(batch.spring_rest_torque, float), np.full(M, lk.CHOU, np.int64), prm,
                 np.array([0.0, 1.0]), np.array([0.0, 1.0]), np.zeros((1, 1, 4, 4)))
-    n = batch.t.shape[0]
+    n = batch.t.shape[-1]
     tau = (batch.torque_needed if torque and batch.torque_needed is not None
            else np.zeros((C, n, 2)))
-    req = Request(f64(KF.reshape(-1, 4), float), f64(force, float), bool(loaded), bool(torque),
+    req = Request(f64(KF.reshape(-1, 4), float), f64(np.reshape(force, (-1, n, 2)), float),
+                  bool(loaded), bool(torque),
                   float(weight), f64(tau, float))
     _static_kernel(f64(batch.knee, float), f64(batch.hip, float), legs, req, out)
     result = out._asdict()

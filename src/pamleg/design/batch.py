@@ -61,12 +61,14 @@ class LegBatch:
         Summed spring constants at (knee, hip).
     spring_rest_torque : ndarray, N m, ``(C, 2)``
         ``sum k rest`` per joint: a spring's torque is ``-k q + k rest``.
-    t : ndarray, s, ``(n,)``
-        Take-off sample times (shared).
+    t : ndarray, s, ``(n,)`` or ``(C, n)``
+        Take-off sample times: shared, or each candidate's where their take-off
+        durations differ.
     knee, hip : ndarray, rad, ``(C, n)``
         Take-off postures (inverse kinematics of each candidate's segments).
-    force : ndarray, N, ``(n, 2)`` or None
-        Ground reaction on the foot over the take-off (shared; None without ``[body]``).
+    force : ndarray, N, ``(n, 2)`` or ``(C, n, 2)``, or None
+        Ground reaction on the foot over the take-off: shared, or each
+        candidate's where their take-offs differ (None without ``[body]``).
     torque_needed : ndarray, N m, ``(C, n, 2)``, or None
         What muscles and springs must give for each candidate's take-off, the
         inverse dynamics of its simulated masses
@@ -118,7 +120,7 @@ def leg_batch_from_legs(legs: Sequence[Leg], takeoffs: Sequence) -> LegBatch:
     legs : sequence of Leg
         At least one; the same muscle names, bodies and force law (``'chou'``).
     takeoffs : sequence of TakeoffPlan
-        :func:`pamleg.motion.takeoff.plan_takeoff` of each leg (the same sample times).
+        :func:`pamleg.motion.takeoff.plan_takeoff` of each leg (the same number of samples).
 
     Returns
     -------
@@ -127,7 +129,7 @@ def leg_batch_from_legs(legs: Sequence[Leg], takeoffs: Sequence) -> LegBatch:
     Raises
     ------
     ValueError
-        If the legs differ in structure or the take-offs in their sample times.
+        If the legs differ in structure or the take-offs in their number of samples.
     """
     if not legs or len(legs) != len(takeoffs):
         raise ValueError("one take-off per leg, at least one leg")
@@ -139,12 +141,16 @@ def leg_batch_from_legs(legs: Sequence[Leg], takeoffs: Sequence) -> LegBatch:
             raise ValueError("every leg of a batch has the same muscles on the same bodies")
         if any(m.law != "chou" for m in leg.muscles):
             raise ValueError("a batch holds legs whose muscles all follow Chou's law")
-        if tk.t.shape != takeoffs[0].t.shape or not np.array_equal(tk.t, takeoffs[0].t):
-            raise ValueError("every take-off of a batch has the same sample times")
+        if tk.t.shape != takeoffs[0].t.shape:
+            raise ValueError("every take-off of a batch has the same number of samples")
     springs = [_springs(leg) for leg in legs]
     betas = [beta_coefficients(parameter(leg.muscles, "alpha0")) for leg in legs]
     body = first.body
-    force = None if body is None else ground_reaction(takeoffs[0], body)
+    same_t = all(np.array_equal(tk.t, takeoffs[0].t) for tk in takeoffs)
+    same = same_t and all(np.array_equal(tk.acceleration, takeoffs[0].acceleration)
+                          for tk in takeoffs)
+    force = (None if body is None else ground_reaction(takeoffs[0], body) if same
+             else np.stack([ground_reaction(tk, body) for tk in takeoffs]))
     torque = (None if body is None
               else np.stack([takeoff_dynamics(tk).total_torque for tk in takeoffs]))
     return LegBatch(
@@ -161,7 +167,8 @@ def leg_batch_from_legs(legs: Sequence[Leg], takeoffs: Sequence) -> LegBatch:
         max_contraction=np.stack([parameter(leg.muscles, "max_contraction") for leg in legs]),
         spring_k=np.stack([s[0] for s in springs]),
         spring_rest_torque=np.stack([s[1] for s in springs]),
-        t=np.asarray(takeoffs[0].t, float).copy(),
+        t=(np.asarray(takeoffs[0].t, float).copy() if same_t
+           else np.stack([np.asarray(tk.t, float) for tk in takeoffs])),
         knee=np.stack([tk.knee for tk in takeoffs]),
         hip=np.stack([tk.hip for tk in takeoffs]),
         force=force, torque_needed=torque)

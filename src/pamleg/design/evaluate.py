@@ -357,7 +357,8 @@ def _static_batched(spec: DesignSpec, base: DesignBase, X: NDArray, start: int,
     if batch is None:
         return
     rows = np.flatnonzero(ok)
-    K_F = foot_stiffness_target(spec, base.fast.leg, batch.t)
+    # candidates' own durations (batch.t 2-D) are batched only with a constant ellipse
+    K_F = foot_stiffness_target(spec, base.fast.leg, batch.t.reshape(-1, batch.t.shape[-1])[0])
     s = spec.plan
     m = static_metrics(batch, K_F, loaded=s.loaded, torque="torque_fraction" in wanted,
                        torque_weight=s.torque_weight)

@@ -15,10 +15,13 @@ the accepted ones directly:
   :func:`pamleg.io.muscle_tables.path_faults`, the taut check through
   :func:`pamleg.core.chou_eq2.muscle_state`; a refused candidate's message from
   :func:`pamleg.io.muscle_tables.check_path_extremes`);
+* each candidate's ``[takeoff]`` table where a take-off key varies (the
+  reader's own :func:`pamleg.io.legfile.read_takeoff`);
 * ``[mass]`` centres against the varied segment lengths;
-* the take-off: start and lift-off within reach and the motion space, the
-  path within reach, every sample within the joint limits (inverse
-  kinematics of Eq. 10 over candidates x samples).
+* the take-off (:mod:`pamleg.design.fast_takeoff`): start and lift-off within
+  reach and the motion space, each candidate's Eq. (1) path within reach,
+  every sample within the joint limits (inverse kinematics of Eq. 10 over
+  candidates x samples).
 
 A refused candidate's reason is the line the reader or the take-off would
 give, with the source ``<candidate N>``; ``tests/design/test_fastlegs.py``
@@ -28,7 +31,6 @@ checks verdicts, reasons and batches against the slow path.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Any
@@ -45,8 +47,6 @@ from ..core.chou_eq2 import (
 from ..errors import LegError, PamlegError
 from ..forcelaw import parameter
 from ..geometry._extremes import LONGEST, SHORTEST, path_extremes
-from ..geometry.kinematics import inverse_kinematics, knee_branch
-from ..geometry.mass_kinematics import com_segments, joint_motion, mass_model_of, simulated_mass
 from ..geometry.paths import path_arrays
 from ..io.leg_checks import check_mass
 from ..io.legfile import leg_from_dict
@@ -62,11 +62,10 @@ from ..model import JOINTS, Attachment
 from ..model import ranges as R
 from ..model.design_space import DesignSpec
 from ..model.leg import Leg, Segments
-from ..motion.inverse_dynamics import stance_torque
-from ..motion.takeoff import LimitViolation, trajectory
 from ..planning.loads import ground_reaction
 from .batch import LegBatch
 from .candidates import rounded_rest_length
+from .fast_takeoff import TAKEOFF_KEYS, check_takeoff, takeoff_tables, torque_needed
 
 __all__ = ["FastBase", "base_leg", "candidate_batch", "fast_base", "fast_eligibility"]
 
@@ -75,7 +74,8 @@ _SEGMENTS = ("l1", "l2", "l3")
 _TORQUE_ROWS = 128
 _ENDS = ("origin", "insertion")
 _WHICH = ("segments.l1/l2/l3, muscle.NAME.l0, muscle.NAME.d0, muscle.NAME.p_max, "
-          "pam.p_max, muscle.NAME.origin.at, muscle.NAME.insertion.at and spring.JOINT.k")
+          "pam.p_max, muscle.NAME.origin.at, muscle.NAME.insertion.at, spring.JOINT.k and "
+          "takeoff.KEY (not samples or centroid)")
 
 
 @dataclass(frozen=True)
@@ -93,6 +93,8 @@ class _Base:
     spring_k: NDArray       # (S,)
     kinds: tuple[tuple[Any, ...], ...]  # per variable: ('seg', j) ('l0', m) ('d0', m)
     #                   ('p_max', m) ('p_max', None) for [pam]'s ('at', end, m, comp) ('k', s)
+    #                   ('takeoff', key, comp or None)
+    takeoff: dict[str, Any]  # the base document's [takeoff] table
 
 
 def _base(spec: DesignSpec) -> tuple[_Base | None, str | None]:
@@ -121,6 +123,8 @@ def _base(spec: DesignSpec) -> tuple[_Base | None, str | None]:
             kind = ("at", _ENDS.index(loc[2]), loc[1], loc[4])
         elif loc[0] == "spring" and len(loc) == 3 and loc[2] == "k":
             kind = ("k", loc[1])
+        elif loc[0] == "takeoff" and len(loc) in (2, 3) and loc[1] in TAKEOFF_KEYS:
+            kind = ("takeoff", loc[1], loc[2] if len(loc) == 3 else None)
         if kind is None:
             return None, (f'[vary] "{v.path}": the fast path varies only {_WHICH}')
         kinds.append(kind)
@@ -131,6 +135,10 @@ def _base(spec: DesignSpec) -> tuple[_Base | None, str | None]:
         if not ok:  # the valve's supply against p_max: the reader's check, not batched here
             return None, ("[vary] a p_max range reaches above the base leg's [pneumatics] "
                           "supply")
+    if (any(k[:2] == ("takeoff", "duration") for k in kinds) and spec.plan.a is None
+            and leg.plan is not None):
+        return None, ("[vary] takeoff.duration with the base leg's [plan] schedule (its times "
+                      "are checked against each duration when planned, not batched here)")
     g = path_arrays(leg.muscles, leg.segments.l2)
     s = leg.segments
     return _Base(leg=leg, body=g.body.copy(), local=g.local.copy(),
@@ -138,7 +146,7 @@ def _base(spec: DesignSpec) -> tuple[_Base | None, str | None]:
                  d0=parameter(leg.muscles, "d0"), p_max=parameter(leg.muscles, "p_max"),
                  inherits=np.array(["p_max" not in m for m in data["muscle"]]),
                  spring_k=np.array([sp.k for sp in leg.springs], float),
-                 kinds=tuple(kinds)), None
+                 kinds=tuple(kinds), takeoff=dict(data["takeoff"])), None
 
 
 def base_leg(spec: DesignSpec) -> Leg:
@@ -170,7 +178,10 @@ def fast_eligibility(spec: DesignSpec) -> str | None:
     ``muscle.NAME.d0``, ``muscle.NAME.p_max``, ``pam.p_max`` (the muscles that
     give no ``p_max`` of their own; every ``p_max`` range at most a valve's
     ``[pneumatics] supply``), ``muscle.NAME.origin.at``,
-    ``muscle.NAME.insertion.at`` (components) and ``spring.JOINT.k``.
+    ``muscle.NAME.insertion.at`` (components), ``spring.JOINT.k`` and the
+    ``[takeoff]`` keys of :data:`pamleg.design.fast_takeoff.TAKEOFF_KEYS` (every key
+    but ``samples`` and ``centroid``; ``duration`` only with a constant ellipse, not
+    the base leg's ``[plan]`` schedule).
 
     Parameters
     ----------
@@ -226,28 +237,6 @@ def _reason(check: Any) -> str | None:
     return None
 
 
-class _Segs:
-    """Segment lengths as ``(C, 1)`` arrays: :func:`inverse_kinematics` broadcasts them."""
-
-    def __init__(self, l1: NDArray, l2: NDArray, l3: NDArray):
-        self.l1, self.l2, self.l3 = l1[:, None], l2[:, None], l3[:, None]
-
-
-def _centroid_chain(leg: Leg, seg: NDArray) -> _Segs:
-    """The take-off centroid's chain of each candidate (segments ``(C, 3)``), as ``plan_takeoff``.
-
-    The hip's is the leg's; the whole-body COM's is
-    :func:`pamleg.geometry.mass_kinematics.com_segments` of the candidate's lengths.
-    """
-    l1, l2, l3 = seg[:, 0], seg[:, 1], seg[:, 2]
-    if leg.takeoff is not None and leg.takeoff.centroid == "com":
-        cs = com_segments(mass_model_of(simulated_mass(leg), leg.require("body").mass,
-                                        Segments(l1, l2, l3)))
-        l1, l2, l3 = (np.broadcast_to(np.asarray(v, float), seg.shape[:1])
-                      for v in (cs.l1, cs.l2, cs.l3))
-    return _Segs(l1, l2, l3)
-
-
 class _Candidates:
     """The varied numbers of every candidate, ``(C, ...)``, and the verdicts so far.
 
@@ -263,6 +252,8 @@ class _Candidates:
         self.d0 = np.repeat(base.d0[None], C, 0)                # (C, M)
         self.p_max = np.repeat(base.p_max[None], C, 0)          # (C, M)
         self.spring_k = np.repeat(base.spring_k[None], C, 0)    # (C, S)
+        self.takeoff: dict[tuple[str, Any], NDArray] = {}       # (key, comp) -> (C,)
+        self.takeoffs: list[Any] | None = None                  # each one's Takeoff
         for col, kind in enumerate(base.kinds):
             x = X[:, col]
             if kind[0] == "seg":
@@ -277,6 +268,8 @@ class _Candidates:
                 self.p_max[:, kind[1]] = x
             elif kind[0] == "at":
                 self.local[:, kind[1], kind[2], kind[3]] = x
+            elif kind[0] == "takeoff":
+                self.takeoff[kind[1:]] = x
             else:
                 self.spring_k[:, kind[1]] = x
         self.reasons = [""] * C
@@ -340,8 +333,9 @@ def candidate_batch(spec: DesignSpec, X: ArrayLike, index: ArrayLike, *,
     _check_tables(cand, base)
     _check_paths(cand, base, spec.rest_lengths)
     _check_mass(cand, base.leg)
-    shared = not any(k[0] == "seg" for k in base.kinds)  # one take-off for every candidate
-    t, knee, hip, vel, acc = _check_takeoff(cand, base.leg, shared)
+    # one take-off for every candidate
+    shared = not any(k[0] in ("seg", "takeoff") for k in base.kinds)
+    t, knee, hip, vel, acc = check_takeoff(cand, base.leg, shared, cand.takeoffs)
     ok = cand.alive.copy()
     keep = np.flatnonzero(ok)
     if keep.size == 0:
@@ -366,6 +360,8 @@ def _check_tables(cand: _Candidates, base: _Base) -> None:
                     lambda c: _reason(lambda: Table(src[c], "pam", {
                         "p_max": float(cand.p_max[c, np.argmax(base.inherits)])}).number(
                             "p_max", positive=True, within=R.P_MAX)))
+    if cand.takeoff:  # [takeoff], read after [pam] and before the muscles
+        cand.takeoffs = takeoff_tables(cand, base.takeoff, cand.takeoff)
     tables = _tables(leg)
     for m, mu in enumerate(leg.muscles):
         for end, name in enumerate(_ENDS):
@@ -468,77 +464,13 @@ def _check_mass(cand: _Candidates, leg: Leg) -> None:
         cand.sources[c], mass, leg.body, Segments(*(float(v) for v in seg[c])))))
 
 
-def _check_takeoff(cand: _Candidates, leg: Leg, shared: bool
-                   ) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray]:
-    """4. The take-off (plan_takeoff): start, lift-off, the path, the joint limits.
-
-    With `shared` (no segment length varied) every candidate has the base leg's
-    take-off: its inverse kinematics is solved once.  Returns the take-off's times
-    ``(T,)``, s, the candidates' knee and hip angles ``(C, T)``, rad (NaN where
-    refused before), and the centroid velocity and acceleration ``(T, 2)``, m/s and
-    m/s^2.
-    """
-    tk = leg.require("takeoff")
-    branch = knee_branch(leg)
-    seg, src = cand.seg, cand.sources
-    chain = _centroid_chain(leg, seg)
-    for key, point in (("start", np.asarray(tk.start, float)),
-                       ("liftoff", np.asarray(tk.liftoff, float))):
-        ik = inverse_kinematics(chain, point, branch)
-        knee, hip, reach = ik.knee[:, 0], ik.hip[:, 0], ik.reachable[:, 0]
-        cand.refuse(~reach, lambda c, key=key, point=point: (
-            f"{src[c]}: [takeoff] {key}: the centroid ({point[0]:.4g}, {point[1]:.4g}) m "
-            "is beyond the leg's reach"))
-        for name, angle, (lo, hi) in (("knee", knee, leg.limits.knee),
-                                      ("hip", hip, leg.limits.hip)):
-            cand.refuse(~((lo <= angle) & (angle <= hi)),
-                        lambda c, key=key, point=point, name=name, angle=angle, lo=lo, hi=hi: (
-                            f"{src[c]}: [takeoff] {key}: the centroid ({point[0]:.4g}, "
-                            f"{point[1]:.4g}) m is outside the motion space: {name} would be "
-                            f"{math.degrees(angle[c]):.2f} deg, limits [{math.degrees(lo):g}, "
-                            f"{math.degrees(hi):g}] deg"))
-    t, pos, vel, acc = trajectory(tk, leg.gravity)
-    live = np.flatnonzero(cand.alive)
-    C = len(src)
-    knee = np.full((C, t.size), np.nan)
-    hip = np.full((C, t.size), np.nan)
-    reach = np.ones((C, t.size), bool)
-    if live.size:
-        rows = live[:1] if shared else live
-        ik = inverse_kinematics(_centroid_chain(leg, seg[rows]), pos, branch)
-        knee[live], hip[live], reach[live] = ik.knee, ik.hip, ik.reachable
-    cand.refuse(~np.all(reach, axis=1), lambda c: (
-        f"{src[c]}: [takeoff]: the centroid path leaves the leg's reach at t = "
-        f"{t[int(np.argmin(reach[c]))]:.4g} s ({pos[int(np.argmin(reach[c])), 0]:.4g}, "
-        f"{pos[int(np.argmin(reach[c])), 1]:.4g}) m"))
-    _check_limits(cand, leg, t, knee, hip)
-    return t, knee, hip, vel, acc
-
-
-def _check_limits(cand: _Candidates, leg: Leg, t: NDArray, knee: NDArray, hip: NDArray
-                  ) -> None:
-    """Every take-off sample within the joint limits: the worst violation's line."""
-    limits = (("knee", knee, leg.limits.knee), ("hip", hip, leg.limits.hip))
-    outside = {name: (angle < lim[0]) | (angle > lim[1]) for name, angle, lim in limits}
-
-    def limit_message(c: int) -> str:
-        for name, angle, lim in limits:
-            bad = np.flatnonzero(outside[name][c])
-            if bad.size:
-                i = bad[np.argmax(np.maximum(lim[0] - angle[c, bad], angle[c, bad] - lim[1]))]
-                v = LimitViolation(name, float(t[i]), float(angle[c, i]), lim)
-                return f"{cand.sources[c]}: [takeoff]: {v}"
-        raise AssertionError("unreachable")  # pragma: no cover
-
-    cand.refuse(outside["knee"].any(axis=1) | outside["hip"].any(axis=1), limit_message)
-
-
 def _batch(cand: _Candidates, base: _Base, keep: NDArray, t: NDArray, knee: NDArray,
            hip: NDArray, motion: tuple[NDArray, NDArray], *, torque: bool, shared: bool
            ) -> LegBatch:
-    """The accepted candidates `keep` as one :class:`LegBatch` (`motion`: the centroid's
-    velocity and acceleration, ``(T, 2)`` each; `torque`: with ``torque_needed``, of
-    one candidate where the take-off is `shared`)."""
+    """The accepted candidates `keep` as one :class:`LegBatch` (`t` ``(R, T)``, `motion`:
+    the centroid's velocity and acceleration ``(R, T, 2)``, one row for every candidate
+    or one each; `torque`: with ``torque_needed``, of one candidate where the take-off
+    is `shared`)."""
     leg, seg = base.leg, cand.seg
     M = len(leg.muscles)
     k_sum, rest_sum = np.zeros((keep.size, 2)), np.zeros((keep.size, 2))
@@ -551,13 +483,21 @@ def _batch(cand: _Candidates, base: _Base, keep: NDArray, t: NDArray, knee: NDAr
     shape = (keep.size, M)
     body_tab = leg.body
     vel, acc = motion
+    own = t.shape[0] > 1  # each candidate its own take-off motion
+
+    def rows_of(a: NDArray, r: NDArray) -> NDArray:
+        return a[r] if own else a[0]
+
+    times = rows_of(t, keep)
+    if own and np.all(times == times[:1]):  # one duration: the times are shared
+        times = times[0]
     force = (None if body_tab is None
-             else ground_reaction(SimpleNamespace(acceleration=acc), body_tab))
+             else ground_reaction(SimpleNamespace(acceleration=rows_of(acc, keep)), body_tab))
     tau = None
     if body_tab is not None and torque:
         rows = keep[:1] if shared else keep
         tau = np.concatenate([  # in cache-sized pieces: the same numbers, faster
-            _torque_needed(leg, seg[r], knee[r], hip[r], vel, acc)
+            torque_needed(leg, seg[r], knee[r], hip[r], rows_of(vel, r), rows_of(acc, r))
             for r in np.array_split(rows, max(1, rows.size // _TORQUE_ROWS))])
         tau = np.repeat(tau, keep.size, 0) if shared else tau
     return LegBatch(
@@ -569,26 +509,8 @@ def _batch(cand: _Candidates, base: _Base, keep: NDArray, t: NDArray, knee: NDAr
         p_max=cand.p_max[keep],
         max_contraction=np.broadcast_to(parameter(leg.muscles, "max_contraction"),
                                         shape).copy(),
-        spring_k=k_sum, spring_rest_torque=rest_sum, t=np.asarray(t, float).copy(),
+        spring_k=k_sum, spring_rest_torque=rest_sum, t=np.array(times, float),
         knee=knee[keep], hip=hip[keep], force=force, torque_needed=tau)
-
-
-def _torque_needed(leg: Leg, seg: NDArray, knee: NDArray, hip: NDArray, vel: NDArray,
-                   acc: NDArray) -> NDArray:
-    """Each candidate's take-off torque from muscles and springs, ``(C, T, 2)``, N m.
-
-    The joint motion of :func:`pamleg.geometry.mass_kinematics.joint_motion` on the
-    candidate's centroid chain, then :func:`pamleg.motion.inverse_dynamics.stance_torque`
-    of its masses, as ``plan_takeoff_pressures`` plans it for one leg.
-    """
-    with np.errstate(invalid="ignore", divide="ignore"):  # a straight knee is refused later
-        regular = np.abs(np.sin(knee)) > 0.0
-        k = np.where(regular, knee, -1.0)
-        qd, qdd = joint_motion(_centroid_chain(leg, seg), k, hip, vel, acc)
-    model = mass_model_of(simulated_mass(leg), leg.require("body").mass,
-                          Segments(seg[:, 0, None], seg[:, 1, None], seg[:, 2, None]))
-    tau = stance_torque(model, leg.gravity, np.stack([k, hip], -1), qd, qdd)
-    return np.where(regular[..., None], tau, 0.0)  # a singular candidate: no torque rows
 
 
 def _muscle(leg: Leg, m: int, local: NDArray, l0: NDArray, d0: NDArray) -> Any:

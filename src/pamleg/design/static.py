@@ -146,7 +146,7 @@ class StaticMetrics:
 
 def _check(batch: LegBatch, K_F: ArrayLike, loaded: bool, torque_weight: float) -> NDArray:
     K_F = np.asarray(K_F, dtype=float)
-    n = batch.t.shape[0]
+    n = batch.t.shape[-1]
     if K_F.shape != (n, 2, 2):
         raise ValueError(f"K_F must have shape (n, 2, 2) = {(n, 2, 2)} (one per take-off "
                          f"sample), got {K_F.shape}")
@@ -206,12 +206,12 @@ def static_metrics(batch: LegBatch, K_F: ArrayLike, *, loaded: bool = False,
     """
     K_F = _check(batch, K_F, loaded, torque_weight)
     with_torque = bool(torque) and batch.force is not None and batch.torque_needed is not None
-    force = np.zeros((batch.t.shape[0], 2)) if batch.force is None else batch.force
+    force = np.zeros((batch.t.shape[-1], 2)) if batch.force is None else batch.force
     fast = _plan_kernel.static_plan(batch, K_F, force, loaded, with_torque, torque_weight)
     if fast is None:
         return _numpy_metrics(batch, K_F, loaded=loaded, torque=torque,
                               torque_weight=torque_weight)
-    n = batch.t.shape[0]
+    n = batch.t.shape[-1]
     regular = fast["regular"]
     nan = np.where(regular, 1.0, np.nan)
     return StaticMetrics(

@@ -53,8 +53,8 @@ from .userfile import UserFileError, read_user_text
 
 _rad = math.radians
 
-__all__ = ["DATA_DIR", "SHIPPED_LEGS", "leg_from_dict", "load_leg", "reference_leg",
-           "reference_leg_text", "shipped_leg", "shipped_leg_text"]
+__all__ = ["DATA_DIR", "SHIPPED_LEGS", "leg_from_dict", "load_leg", "read_takeoff",
+           "reference_leg", "reference_leg_text", "shipped_leg", "shipped_leg_text"]
 
 def _segments(t: Table) -> Segments:
     return Segments(*(t.number(key, positive=True, within=R.LENGTH)
@@ -143,6 +143,31 @@ def _takeoff(t: Table) -> Takeoff:
         else distance,
         centroid=t.string("centroid", "hip", choices=TAKEOFF_CENTROIDS),
     )
+
+
+def read_takeoff(source: str, data: Any) -> Takeoff:
+    """A leg file's ``[takeoff]`` table alone, read and checked as :func:`leg_from_dict` reads it.
+
+    Parameters
+    ----------
+    source : str
+        The file (or text) named in an error message.
+    data : Mapping
+        The table's keys (durations in s, positions in m, docs/leg-file.md).
+
+    Returns
+    -------
+    Takeoff
+
+    Raises
+    ------
+    LegError
+        On the first invalid or unknown key (the reader's own line).
+    """
+    table = Table(source, "takeoff", data)
+    takeoff = _takeoff(table)
+    table.finish()
+    return takeoff
 
 
 def _body(t: Table) -> Body:

@@ -17,6 +17,7 @@ analytically, and so are the joint rates and accelerations.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -39,6 +40,7 @@ __all__ = [
     "quintic_coefficients",
     "shaping_coefficients",
     "stiffness_range",
+    "trajectories",
     "trajectory",
 ]
 
@@ -48,7 +50,7 @@ class TakeoffError(PamlegError):
 
 
 def quintic_coefficients(p0: ArrayLike, v0: ArrayLike, a0: ArrayLike, p1: ArrayLike,
-                         v1: ArrayLike, a1: ArrayLike, T: float) -> NDArray:
+                         v1: ArrayLike, a1: ArrayLike, T: ArrayLike) -> NDArray:
     """Coefficients ``m_0 .. m_5`` of the quintic of Eq. (1) from its boundary conditions.
 
     Parameters
@@ -57,19 +59,21 @@ def quintic_coefficients(p0: ArrayLike, v0: ArrayLike, a0: ArrayLike, p1: ArrayL
         Position, velocity and acceleration at ``t = 0``.
     p1, v1, a1 : array_like, m, m/s, m/s^2
         The same at ``t = T``.
-    T : float, s
-        Duration, positive.
+    T : float or array_like, s
+        Duration, positive; an array broadcasts against the boundary values
+        (one duration per row of several take-offs).
 
     Returns
     -------
     ndarray, shape ``broadcast(...).shape + (6,)``
         ``m_i`` in SI units (m/s^i), lowest order first.
     """
-    p0, v0, a0, p1, v1, a1 = np.broadcast_arrays(*(np.asarray(v, float) for v in
-                                                   (p0, v0, a0, p1, v1, a1)))
+    T = np.asarray(T, float)
+    p0, v0, a0, p1, v1, a1, _ = np.broadcast_arrays(*(np.asarray(v, float) for v in
+                                                      (p0, v0, a0, p1, v1, a1)), T)
     # The three free coefficients m3..m5 solve the end conditions exactly.
-    A = np.array([[T**3, T**4, T**5], [3 * T**2, 4 * T**3, 5 * T**4],
-                  [6 * T, 12 * T**2, 20 * T**3]])
+    A = np.stack([np.stack([T**3, T**4, T**5], -1), np.stack([3 * T**2, 4 * T**3, 5 * T**4], -1),
+                  np.stack([6 * T, 12 * T**2, 20 * T**3], -1)], -2)
     rhs = np.stack([p1 - p0 - v0 * T - 0.5 * a0 * T**2, v1 - v0 - a0 * T, a1 - a0], axis=-1)
     m345 = np.linalg.solve(A, rhs[..., None])[..., 0]
     return np.concatenate([np.stack([p0, v0, 0.5 * a0], -1), m345], axis=-1)
@@ -121,20 +125,60 @@ def trajectory(spec: Takeoff, gravity: float, t: ArrayLike | None = None
     position, velocity, acceleration : ndarray, shape ``(n, 2)``
         m, m/s, m/s^2 in the foot frame.
     """
-    T = spec.duration
-    t = np.linspace(0.0, T, spec.samples) if t is None else np.asarray(t, dtype=float)
-    coef = quintic_coefficients(spec.start, (0.0, 0.0), spec.start_acceleration, spec.liftoff,
-                                spec.liftoff_velocity(gravity),
-                                spec.liftoff_acceleration(gravity), T)  # (2, 6)
+    t, pos, vel, acc = trajectories([spec], gravity, t)
+    return t[0], pos[0], vel[0], acc[0]
+
+
+def trajectories(specs: Sequence[Takeoff], gravity: float, t: ArrayLike | None = None
+                 ) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """:func:`trajectory` of several take-offs at once (Eq. 1, each its own numbers).
+
+    Parameters
+    ----------
+    specs : sequence of Takeoff
+        At least one; the same ``samples`` where `t` is not given.
+    gravity : float, m/s^2
+    t : array_like, s, optional
+        Times shared by every take-off; default each one's ``samples`` points
+        from 0 to its ``duration``.
+
+    Returns
+    -------
+    t : ndarray, s, shape ``(C, n)``
+    position, velocity, acceleration : ndarray, shape ``(C, n, 2)``
+        m, m/s, m/s^2 in the foot frame, take-off ``c`` in row ``c``.
+
+    Raises
+    ------
+    ValueError
+        If there is no take-off, or their sample counts differ without `t`.
+    """
+    if not specs or (t is None and len({s.samples for s in specs}) > 1):
+        raise ValueError("at least one take-off, all with the same samples")
+    T = np.array([s.duration for s in specs], float)
+    t = (np.linspace(0.0, T, specs[0].samples, axis=-1) if t is None
+         else np.broadcast_to(np.asarray(t, dtype=float), (T.size, np.size(t))))
+    ends = np.array([(s.start, (0.0, 0.0), s.start_acceleration, s.liftoff,
+                      s.liftoff_velocity(gravity), s.liftoff_acceleration(gravity))
+                     for s in specs], float)                            # (C, 6, 2)
+    quintic = quintic_coefficients(*np.moveaxis(ends, 1, 0), T[:, None])  # (C, 2, 6)
+    shaping = [[shaping_coefficients(u, la, lb, s.duration) if u != 0.0 else np.zeros(1)
+                for u, la, lb in ((s.u1, *s.lambdas[:2]), (s.u2, *s.lambdas[2:]))]
+               for s in specs]
+    size = max(6, *(c.size for row in shaping for c in row))
+    coef = np.zeros((size, len(specs), 2))  # lowest order first; zeros above a degree
+    coef[:6] = np.moveaxis(quintic, -1, 0)
+    for c, row in enumerate(shaping):
+        for axis, term in enumerate(row):
+            coef[:term.size, c, axis] += term  # Eq. (1): the quintic plus the shaping term
     P = np.polynomial.polynomial
-    l1, l2, l3, l4 = spec.lambdas
-    axes = []
-    for c, (u, la, lb) in zip(coef, ((spec.u1, l1, l2), (spec.u2, l3, l4)), strict=True):
-        axes.append(P.polyadd(c, shaping_coefficients(u, la, lb, T)))  # Eq. (1)
-    pos = np.stack([P.polyval(t, c) for c in axes], -1)
-    vel = np.stack([P.polyval(t, P.polyder(c)) for c in axes], -1)
-    acc = np.stack([P.polyval(t, P.polyder(c, 2)) for c in axes], -1)
-    return t, pos, vel, acc
+    x = t[:, None, :]
+
+    def at(c: NDArray) -> NDArray:
+        return np.moveaxis(P.polyval(x, c[..., None], tensor=False), 1, 2)  # (C, n, 2)
+
+    return (np.array(t), at(coef), at(P.polyder(coef, axis=0)),
+            at(P.polyder(coef, 2, axis=0)))
 
 
 @dataclass(frozen=True)
