@@ -198,7 +198,7 @@ def test_a_muscles_own_p_max_is_its_alone(tmp_path):
 
 @pytest.mark.parametrize("vary, why", [
     ({"takeoff.samples": [150.0, 250.0]}, '[vary] "takeoff.samples"'),
-    ({"pam.alpha0_deg": [20.0, 30.0]}, '[vary] "pam.alpha0_deg"'),
+    ({"pam.d0": [0.008, 0.012]}, '[vary] "pam.d0"'),
 ])
 def test_other_keys_are_not_eligible(vary, why):
     spec = spec_from_dict({**CONTRACT, "vary": vary}, "<spec>")
@@ -218,3 +218,39 @@ def test_shapes_are_checked():
     spec = spec_from_dict(CONTRACT, "<spec>")
     with pytest.raises(ValueError, match="index"):
         candidate_batch(spec, np.zeros((3, 4)), [0, 1])
+
+
+def _own_law_keys(folder):
+    from pamleg.io.legfile import shipped_leg_text
+
+    text = shipped_leg_text("biarticular").replace(
+        'name = "bi"\n', 'name = "bi"\nalpha0_deg = 28.0\nmax_contraction = 0.25\n', 1)
+    (folder / "leg.toml").write_text(text)
+
+
+@pytest.mark.parametrize("base, vary", [
+    ("biarticular", {"pam.alpha0_deg": [0.5, 60.0], "pam.max_contraction": [0.05, 0.3]}),
+    ("leg.toml", {"muscle.bi.alpha0_deg": [15.0, 56.0], "muscle.bi.max_contraction": [-0.1, 1.1],
+                  "pam.alpha0_deg": [25.0, 35.0]}),
+], ids=["[pam]'s", "a muscle's own"])
+def test_chous_law_keys_are_batched_with_the_readers_lines(tmp_path, base, vary):
+    """alpha0_deg and max_contraction of [pam] (every muscle that gives none of its own) and
+    of one muscle: the reader's verdicts and lines, and the batch of the accepted legs."""
+    _own_law_keys(tmp_path)
+    spec = spec_from_dict({**CONTRACT, "base": base, "vary": vary},
+                          str(tmp_path / "spec.toml"), tmp_path)
+    assert fast_eligibility(spec) is None
+    X = sample_parameters(spec, 64, 7)
+    legs, takeoffs, ok, reasons = _slow(spec, X, np.arange(64))
+    batch, fast_ok, fast_reasons = candidate_batch(spec, X, np.arange(64))
+    assert np.array_equal(fast_ok, ok) and fast_reasons == reasons
+    assert ok.sum() >= 8 and any("alpha0_deg" in r for r in reasons)
+    ref = leg_batch_from_legs(legs, takeoffs)
+    for f in dataclasses.fields(ref):
+        a, b = getattr(batch, f.name), getattr(ref, f.name)
+        if isinstance(b, np.ndarray):
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12, err_msg=f.name)
+    if base == "leg.toml":  # bi keeps its own braid angle; the others take [pam]'s
+        np.testing.assert_allclose(batch.beta1[:, 2], 3 / np.tan(np.radians(X[ok, 0])) ** 2)
+        np.testing.assert_allclose(batch.beta1[:, 0], 3 / np.tan(np.radians(X[ok, 2])) ** 2)
+        np.testing.assert_array_equal(batch.max_contraction[:, 2], X[ok, 1])

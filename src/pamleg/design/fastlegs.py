@@ -51,9 +51,11 @@ from ..geometry.paths import path_arrays
 from ..io.leg_checks import check_mass
 from ..io.legfile import leg_from_dict
 from ..io.muscle_tables import (
+    MAX_BRAID_DEG,
     attachment,
     check_path_extremes,
     never_taut,
+    pam_parameters,
     path_faults,
     taut_lengths,
 )
@@ -73,8 +75,12 @@ _SEGMENTS = ("l1", "l2", "l3")
 #: Candidates whose take-off torque is computed at once (its arrays stay in cache).
 _TORQUE_ROWS = 128
 _ENDS = ("origin", "insertion")
+#: Chou's law keys of ``[pam]`` and a ``[[muscle]]`` the batched path varies, in the
+#: reader's order, with their ranges.
+_LAW_KEYS = {"alpha0_deg": R.ALPHA0_DEG, "p_max": R.P_MAX, "max_contraction": R.MAX_CONTRACTION}
 _WHICH = ("segments.l1/l2/l3, muscle.NAME.l0, muscle.NAME.d0, muscle.NAME.p_max, "
-          "pam.p_max, muscle.NAME.origin.at, muscle.NAME.insertion.at, spring.JOINT.k and "
+          "muscle.NAME.alpha0_deg, muscle.NAME.max_contraction, the same three of [pam], "
+          "muscle.NAME.origin.at, muscle.NAME.insertion.at, spring.JOINT.k and "
           "takeoff.KEY (not samples or centroid)")
 
 
@@ -89,11 +95,14 @@ class _Base:
     l0: NDArray             # (M,)
     d0: NDArray             # (M,)
     p_max: NDArray          # (M,)
-    inherits: NDArray       # (M,) bool: the muscle takes [pam]'s p_max
+    alpha0: NDArray         # (M,) rad
+    max_contraction: NDArray  # (M,)
+    inherits: dict[str, NDArray]  # key -> (M,) bool: the muscle takes [pam]'s key
+    defaults: tuple[dict[str, Any], ...]  # [pam]'s then each muscle's law keys (the reader's)
     spring_k: NDArray       # (S,)
     kinds: tuple[tuple[Any, ...], ...]  # per variable: ('seg', j) ('l0', m) ('d0', m)
     #                   ('p_max', m) ('p_max', None) for [pam]'s ('at', end, m, comp) ('k', s)
-    #                   ('takeoff', key, comp or None)
+    #                   ('takeoff', key, comp or None), (key, m or None) for a _LAW_KEYS key
     takeoff: dict[str, Any]  # the base document's [takeoff] table
 
 
@@ -115,10 +124,10 @@ def _base(spec: DesignSpec) -> tuple[_Base | None, str | None]:
         kind: tuple[Any, ...] | None = None
         if len(loc) == 2 and loc[0] == "segments" and loc[1] in _SEGMENTS:
             kind = ("seg", _SEGMENTS.index(loc[1]))
-        elif loc[0] == "muscle" and len(loc) == 3 and loc[2] in ("l0", "d0", "p_max"):
+        elif loc[0] == "muscle" and len(loc) == 3 and loc[2] in ("l0", "d0", *_LAW_KEYS):
             kind = (loc[2], loc[1])
-        elif tuple(loc) == ("pam", "p_max"):
-            kind = ("p_max", None)
+        elif len(loc) == 2 and loc[0] == "pam" and loc[1] in _LAW_KEYS:
+            kind = (loc[1], None)
         elif (loc[0] == "muscle" and len(loc) == 5 and loc[2] in _ENDS and loc[3] == "at"):
             kind = ("at", _ENDS.index(loc[2]), loc[1], loc[4])
         elif loc[0] == "spring" and len(loc) == 3 and loc[2] == "k":
@@ -144,7 +153,10 @@ def _base(spec: DesignSpec) -> tuple[_Base | None, str | None]:
     return _Base(leg=leg, body=g.body.copy(), local=g.local.copy(),
                  seg=np.array([s.l1, s.l2, s.l3]), l0=parameter(leg.muscles, "l0"),
                  d0=parameter(leg.muscles, "d0"), p_max=parameter(leg.muscles, "p_max"),
-                 inherits=np.array(["p_max" not in m for m in data["muscle"]]),
+                 alpha0=parameter(leg.muscles, "alpha0"),
+                 max_contraction=parameter(leg.muscles, "max_contraction"),
+                 inherits={k: np.array([k not in m for m in data["muscle"]]) for k in _LAW_KEYS},
+                 defaults=tuple(_law_defaults(x) for x in (leg.pam, *leg.muscles)),
                  spring_k=np.array([sp.k for sp in leg.springs], float),
                  kinds=tuple(kinds), takeoff=dict(data["takeoff"])), None
 
@@ -175,9 +187,10 @@ def fast_eligibility(spec: DesignSpec) -> str | None:
     It applies when the base leg has ``[[muscle]]`` tables, all on Chou's
     law, and a ``[takeoff]`` table, the base leg itself passes the reader,
     and the spec varies only ``segments.l1/l2/l3``, ``muscle.NAME.l0``,
-    ``muscle.NAME.d0``, ``muscle.NAME.p_max``, ``pam.p_max`` (the muscles that
-    give no ``p_max`` of their own; every ``p_max`` range at most a valve's
-    ``[pneumatics] supply``), ``muscle.NAME.origin.at``,
+    ``muscle.NAME.d0``, Chou's law keys ``muscle.NAME.p_max``,
+    ``muscle.NAME.alpha0_deg``, ``muscle.NAME.max_contraction`` and the same keys
+    of ``[pam]`` (for the muscles that give none of their own; every ``p_max``
+    range at most a valve's ``[pneumatics] supply``), ``muscle.NAME.origin.at``,
     ``muscle.NAME.insertion.at`` (components), ``spring.JOINT.k`` and the
     ``[takeoff]`` keys of :data:`pamleg.design.fast_takeoff.TAKEOFF_KEYS` (every key
     but ``samples`` and ``centroid``; ``duration`` only with a constant ellipse, not
@@ -251,6 +264,9 @@ class _Candidates:
         self.l0 = np.repeat(base.l0[None], C, 0)                # (C, M)
         self.d0 = np.repeat(base.d0[None], C, 0)                # (C, M)
         self.p_max = np.repeat(base.p_max[None], C, 0)          # (C, M)
+        self.alpha0 = np.repeat(base.alpha0[None], C, 0)        # (C, M), rad
+        self.maxc = np.repeat(base.max_contraction[None], C, 0)  # (C, M)
+        self.law: dict[tuple[str, Any], NDArray] = {}           # (key, m or None) -> (C,)
         self.spring_k = np.repeat(base.spring_k[None], C, 0)    # (C, S)
         self.takeoff: dict[tuple[str, Any], NDArray] = {}       # (key, comp) -> (C,)
         self.takeoffs: list[Any] | None = None                  # each one's Takeoff
@@ -262,10 +278,12 @@ class _Candidates:
                 self.l0[:, kind[1]] = x
             elif kind[0] == "d0":
                 self.d0[:, kind[1]] = x
-            elif kind[0] == "p_max" and kind[1] is None:  # [pam]'s: its inheritors'
-                self.p_max[:, base.inherits] = x[:, None]
-            elif kind[0] == "p_max":
-                self.p_max[:, kind[1]] = x
+            elif kind[0] in _LAW_KEYS:  # as written; [pam]'s also its inheritors'
+                self.law[kind] = x
+                arr, value = {"p_max": (self.p_max, x), "alpha0_deg": (self.alpha0, np.radians(x)),
+                              "max_contraction": (self.maxc, x)}[kind[0]]
+                arr[:, base.inherits[kind[0]] if kind[1] is None else kind[1]] = (
+                    value[:, None] if kind[1] is None else value)
             elif kind[0] == "at":
                 self.local[:, kind[1], kind[2], kind[3]] = x
             elif kind[0] == "takeoff":
@@ -354,12 +372,8 @@ def _check_tables(cand: _Candidates, base: _Base) -> None:
                         lambda c, j=j, key=key: _reason(lambda: Table(
                             src[c], "segments", {key: float(seg[c, j])}).number(
                                 key, positive=True, within=R.LENGTH)))
-    if ("p_max", None) in varied:  # [pam], read after the required tables
-        cand.refuse(_bad(cand.p_max[:, np.argmax(base.inherits)], positive=True,
-                         within=R.P_MAX) if base.inherits.any() else np.zeros(len(src), bool),
-                    lambda c: _reason(lambda: Table(src[c], "pam", {
-                        "p_max": float(cand.p_max[c, np.argmax(base.inherits)])}).number(
-                            "p_max", positive=True, within=R.P_MAX)))
+    for key in _LAW_KEYS:  # [pam], read after the required tables, in the reader's order
+        _law_key(cand, (key, None), "pam", base.defaults[0])
     if cand.takeoff:  # [takeoff], read after [pam] and before the muscles
         cand.takeoffs = takeoff_tables(cand, base.takeoff, cand.takeoff)
     tables = _tables(leg)
@@ -372,19 +386,47 @@ def _check_tables(cand: _Candidates, base: _Base) -> None:
                                 lambda: attachment(Table(src[c], tables[m], {name: {
                                     "body": body, "at": [float(v) for v in local[c, end, m]]}}),
                                     name)))
-        for key, arr, rng in (("l0", cand.l0, R.LENGTH), ("d0", cand.d0, R.DIAMETER),
-                              ("p_max", cand.p_max, R.P_MAX)):
+        for key, arr, rng in (("l0", cand.l0, R.LENGTH), ("d0", cand.d0, R.DIAMETER)):
             if (key, m) in varied:
                 cand.refuse(_bad(arr[:, m], positive=True, within=rng),
                             lambda c, key=key, arr=arr, m=m, rng=rng: _reason(lambda: Table(
                                 src[c], tables[m], {key: float(arr[c, m])}).number(
                                     key, positive=True, within=rng)))
+        for key in _LAW_KEYS:
+            _law_key(cand, (key, m), tables[m], base.defaults[m + 1])
     for s in range(len(leg.springs)):
         if ("k", s) in varied:
             cand.refuse(_bad(cand.spring_k[:, s], nonnegative=True, within=R.SPRING_K),
                         lambda c, s=s: _reason(lambda: Table(
                             src[c], f"spring[{s + 1}]", {"k": float(cand.spring_k[c, s])}
                         ).number("k", nonnegative=True, within=R.SPRING_K)))
+
+
+def _law_defaults(x: Any) -> dict[str, Any]:
+    """A ``[pam]`` table's or a muscle's law keys as the reader's defaults (all of them)."""
+    if x is None:
+        return {}
+    return {k: getattr(x, k) for k in ("d0", "alpha0", "p_max", "max_contraction", "law",
+                                       "law_params")}
+
+
+def _law_key(cand: _Candidates, kind: tuple[str, Any], table: str, defaults: dict[str, Any]
+             ) -> None:
+    """Refuse the candidates whose varied law key `kind` the reader refuses in `table`.
+
+    The reader's own :func:`pamleg.io.muscle_tables.pam_parameters` gives the line (the
+    other keys from `defaults`); the mask only preselects (a superset of) the refused.
+    """
+    values = cand.law.get(kind)
+    if values is None:
+        return
+    key = kind[0]
+    bad = _bad(values, positive=True, within=_LAW_KEYS[key])
+    if key != "p_max":  # at or above 54.7 deg, and a contraction below 1
+        bad |= values >= (MAX_BRAID_DEG if key == "alpha0_deg" else 1.0)
+    src = cand.sources
+    cand.refuse(bad, lambda c: _reason(lambda: pam_parameters(
+        Table(src[c], table, {key: float(values[c])}), defaults)))
 
 
 def _tables(leg: Leg) -> list[str]:
@@ -416,8 +458,7 @@ def _check_paths(cand: _Candidates, base: _Base, rest_lengths: str) -> None:
     if rest_lengths == "longest":  # the free muscles' l0 follow their points
         free = [m for m in range(M) if ("l0", m) not in base.kinds]
         l0[np.ix_(live, free)] = rounded_rest_length(value[:, free, LONGEST])
-    alpha0 = parameter(leg.muscles, "alpha0")
-    maxc = parameter(leg.muscles, "max_contraction")
+    alpha0, maxc = cand.alpha0[live], cand.maxc[live]
     over, meet, axis = path_faults(value, l0[live])
     # check_taut_somewhere: ok at one of its lengths, tried from the longest down
     lengths = taut_lengths(value[..., SHORTEST], value[..., LONGEST])
@@ -439,9 +480,9 @@ def _check_paths(cand: _Candidates, base: _Base, rest_lengths: str) -> None:
         longest, shortest = float(value[r, m, LONGEST]), float(value[r, m, SHORTEST])
         if not geometric[r, m]:
             return str(never_taut(src[c], tables[m], float(l0[c, m]), shortest,
-                                  longest, int(states[0, r, m]), float(pull[m])))
+                                  longest, int(states[0, r, m]), float(pull[r, m])))
         try:
-            check_path_extremes(src[c], tables[m], _muscle(leg, m, local[c], l0[c], cand.d0[c]),
+            check_path_extremes(src[c], tables[m], _muscle(leg, m, cand, c),
                                 float(seg[c, 1]), value[r, m], where[r, m])
         except LegError as exc:
             return str(exc)
@@ -472,15 +513,13 @@ def _batch(cand: _Candidates, base: _Base, keep: NDArray, t: NDArray, knee: NDAr
     or one each; `torque`: with ``torque_needed``, of one candidate where the take-off
     is `shared`)."""
     leg, seg = base.leg, cand.seg
-    M = len(leg.muscles)
     k_sum, rest_sum = np.zeros((keep.size, 2)), np.zeros((keep.size, 2))
     for s, sp in enumerate(leg.springs):
         j = JOINTS.index(sp.joint)
         k = cand.spring_k[keep, s]
         k_sum[:, j] += k
         rest_sum[:, j] += k * sp.rest
-    beta1, beta2 = beta_coefficients(parameter(leg.muscles, "alpha0"))
-    shape = (keep.size, M)
+    beta1, beta2 = beta_coefficients(cand.alpha0[keep])
     body_tab = leg.body
     vel, acc = motion
     own = t.shape[0] > 1  # each candidate its own take-off motion
@@ -504,19 +543,18 @@ def _batch(cand: _Candidates, base: _Base, keep: NDArray, t: NDArray, knee: NDAr
         names=leg.muscle_names, law="chou", body=base.body.copy(),
         local=cand.local[keep], l1=seg[keep, 0].copy(), l2=seg[keep, 1].copy(),
         l3=seg[keep, 2].copy(), l0=cand.l0[keep], area=np.pi * cand.d0[keep] ** 2 / 4.0,
-        beta1=np.broadcast_to(np.asarray(beta1, float), shape).copy(),
-        beta2=np.broadcast_to(np.asarray(beta2, float), shape).copy(),
-        p_max=cand.p_max[keep],
-        max_contraction=np.broadcast_to(parameter(leg.muscles, "max_contraction"),
-                                        shape).copy(),
+        beta1=np.asarray(beta1, float), beta2=np.asarray(beta2, float),
+        p_max=cand.p_max[keep], max_contraction=cand.maxc[keep],
         spring_k=k_sum, spring_rest_torque=rest_sum, t=np.array(times, float),
         knee=knee[keep], hip=hip[keep], force=force, torque_needed=tau)
 
 
-def _muscle(leg: Leg, m: int, local: NDArray, l0: NDArray, d0: NDArray) -> Any:
-    """The base leg's muscle `m` with one candidate's attachments, rest length, diameter."""
+def _muscle(leg: Leg, m: int, cand: _Candidates, c: int) -> Any:
+    """The base leg's muscle `m` with candidate `c`'s attachments, rest length and law keys."""
     mu = leg.muscles[m]
-    ends = [Attachment(e.body, float(local[k, m, 0]), float(local[k, m, 1]))
+    ends = [Attachment(e.body, float(cand.local[c, k, m, 0]), float(cand.local[c, k, m, 1]))
             for k, e in enumerate((mu.origin, mu.insertion))]
-    return dataclasses.replace(mu, origin=ends[0], insertion=ends[1], l0=float(l0[m]),
-                               d0=float(d0[m]))
+    return dataclasses.replace(mu, origin=ends[0], insertion=ends[1], l0=float(cand.l0[c, m]),
+                               d0=float(cand.d0[c, m]), alpha0=float(cand.alpha0[c, m]),
+                               p_max=float(cand.p_max[c, m]),
+                               max_contraction=float(cand.maxc[c, m]))

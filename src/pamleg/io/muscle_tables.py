@@ -29,7 +29,7 @@ from .tables import Table
 
 __all__ = ["AXIS_CLEARANCE", "MAX_BRAID_DEG", "attachment", "check_muscle_paths",
            "check_no_tension_when_stretched", "check_path_extremes", "check_taut_somewhere",
-           "never_taut", "path_faults", "taut_lengths",
+           "never_taut", "pam_parameters", "path_faults", "taut_lengths",
            "legacy_muscles", "read_muscles", "read_springs"]
 
 MAX_BRAID_DEG = 54.7  # at or above arctan(sqrt 2) the muscle cannot contract
