@@ -192,3 +192,38 @@ def test_a_dependent_column_keeps_its_start_value():
     np.testing.assert_array_equal(x[:, 2] == 0.0, want.x[:, 2] == 0.0)
     np.testing.assert_allclose(np.linalg.norm(np.einsum("nij,nj->ni", A, x) - b, axis=-1),
                                want.residual, rtol=0.0, atol=1e-12 * np.abs(b).max())
+
+
+def _motion(seed: int, m: int, M: int, n: int = 201):
+    """Systems along a smooth motion (as a take-off's samples): independent columns, a
+    box that several bounds meet, a held variable part of the way."""
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, 1.0, n)[:, None, None]
+    A = rng.normal(size=(1, m, M)) + t * rng.normal(size=(1, m, M)) * 0.5
+    A = A * 10.0 ** rng.uniform(-2, 2, size=M)
+    b = (rng.normal(size=(1, m)) + t[:, :, 0] * rng.normal(size=(1, m))) * 2.0
+    lo, hi = np.zeros((n, M)), np.ones((n, M))
+    hi[n // 3: n // 2, 0] = 0.0
+    return A, b, lo, hi
+
+
+@pytest.mark.parametrize("m, M", [(5, 5), (5, 3), (3, 3), (4, 2)])
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_a_warm_start_from_the_sample_before_is_the_same_minimiser(m, M, seed):
+    """Where the minimiser is unique (independent columns) the warm start from the sample
+    before reaches the cold start's solution and SciPy's optimum, meeting the optimality
+    conditions: with 5 variables in far fewer iterations over a smooth motion, with fewer
+    variables in about as many."""
+    A, b, lo, hi = _motion(seed, m, M)
+    cold, its_cold = bk.solve(A, b, lo, hi)
+    warm, its_warm = bk.solve(A, b, lo, hi, warm=True)
+    assert its_cold > 0
+    assert its_warm <= 1.1 * its_cold and (M < 5 or its_warm < 0.7 * its_cold)
+    for i in range(A.shape[0]):
+        tol = OPS * _unit_cond(A[i]) * EPS * _scale(A[i], b[i], cold[i])
+        s = np.linalg.norm(A[i], axis=0)
+        np.testing.assert_allclose(s * warm[i], s * cold[i], rtol=0, atol=max(tol, 1e-300))
+        assert _kkt_violation(A[i], b[i], lo[i], hi[i], warm[i]) <= 1.0
+        r_warm = np.linalg.norm(A[i] @ warm[i] - b[i])
+        r_scipy = np.linalg.norm(A[i] @ _scipy(A[i], b[i], lo[i], hi[i]) - b[i])
+        assert r_warm <= r_scipy * (1 + 1e-9) + 1e-12

@@ -139,8 +139,14 @@ def test_the_compiled_kernel_is_its_numpy_twin(candidates, name, loaded):
     _assert_close(fast.error_mean, slow.error_mean, atol=1e-12)
     _assert_close(fast.peak_pressure, slow.peak_pressure)
     _assert_close(fast.reach, slow.reach, atol=1e-9)
-    # the same steps: the active-set iterations agree too (to the odd rounding tie)
-    assert np.abs(fast.iterations - slow.iterations).sum() <= 0.01 * slow.iterations.sum()
+    # the torque plan's active-set iterations start from the sample before (a few more with
+    # 3 muscles, fewer with 5, bench_design.py); the
+    # stiffness plan takes the same steps: its iterations agree (to the odd rounding tie)
+    assert fast.iterations.sum() <= 1.05 * slow.iterations.sum()
+    stiff = static_metrics(batch, _K_F(batch), loaded=loaded, torque=False)
+    stiff_slow = _numpy_metrics(batch, _K_F(batch), loaded=loaded, torque=False)
+    assert np.abs(stiff.iterations - stiff_slow.iterations).sum() <= (
+        0.01 * stiff_slow.iterations.sum())
 
 
 def test_a_candidate_does_not_depend_on_the_others(candidates):

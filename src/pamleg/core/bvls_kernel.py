@@ -69,7 +69,8 @@ MAX_ROWS = 8
 Lanes = namedtuple("Lanes", ["G", "L", "E", "s", "inv_s", "inv", "t", "y", "r"])
 #: One sample: ``A`` ``(MAX_ROWS, MAX_M)``, ``b`` ``(MAX_ROWS,)``, bounds ``lo``,
 #: ``hi`` and solution ``x`` ``(MAX_M,)``, float work rows ``W`` (indices below)
-#: and int work rows ``IW`` (state, blocked, fixed).
+#: and int work rows ``IW`` (state, blocked, fixed; the previous sample's state, read
+#: by :func:`solve_lanes` alone).
 Sample = namedtuple("Sample", ["A", "b", "lo", "hi", "x", "W", "IW"])
 
 # Rows of Sample.W (vectors of MAX_M; the G, L, E matrices of MAX_M rows each) and
@@ -78,7 +79,7 @@ Sample = namedtuple("Sample", ["A", "b", "lo", "hi", "x", "W", "IW"])
 _S, _INV_S, _INV, _T, _W, _Y, _Z, _STEP, _R = 0, 1, 2, 3, 4, 5, 6, 7, 8
 _G, _L, _E = 9, 9 + MAX_M, 9 + 2 * MAX_M
 _W_ROWS = 9 + 3 * MAX_M
-_STATE, _BLOCKED, _FIXED = 0, 1, 2
+_STATE, _BLOCKED, _FIXED, _PREV = 0, 1, 2, 3
 
 
 def new_lanes(M, m, n):  # noqa: ANN001, ANN201
@@ -107,7 +108,7 @@ def new_sample():  # noqa: ANN201
     """
     return Sample(np.zeros((MAX_ROWS, MAX_M)), np.zeros(MAX_ROWS), np.zeros(MAX_M),
                   np.zeros(MAX_M), np.zeros(MAX_M), np.zeros((_W_ROWS, MAX_M)),
-                  np.zeros((3, MAX_M), np.int64))
+                  np.zeros((4, MAX_M), np.int64))
 
 
 # ------------------------------------------------------------ one sample
@@ -229,17 +230,41 @@ def _most_violated(nm, bnorm, x, W, IW):  # pragma: no cover - compiled
     return jb if nm and vmax > tol else -1
 
 
-def _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW):  # pragma: no cover - compiled
+def _warm_start(nm, lo, hi, x, IW, prev):  # pragma: no cover - compiled
+    """The active set `prev` (a neighbouring sample's final one) as the start, `x` clipped.
+
+    A fixed variable (``lo == hi``) is bound at its lower bound as in
+    :func:`_bind_start`; a variable bound in `prev` starts at that bound.
+    """
+    for j in range(nm):
+        fx = lo[j] == hi[j]
+        IW[_FIXED, j] = fx
+        st = -1 if fx else prev[j]
+        IW[_STATE, j] = st
+        x[j] = lo[j] if st == -1 else (hi[j] if st == 1 else min(max(x[j], lo[j]), hi[j]))
+        IW[_BLOCKED, j] = 0
+
+
+def _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW, prev, warm):  # pragma: no cover
     """The active-set iterations of ``bvls._active_set_block`` for one sample, in place.
 
     From the unconstrained solution `x` (with its Gram matrix and column norms
-    in `W`).  Returns the number of iterations.
+    in `W`), its violated bounds bound; or, with `warm` and where `prev` has a bound
+    variable, from the active set `prev` (:func:`_warm_start`).  Returns the number of
+    iterations.
     """
     bnorm = 0.0
     for i in range(mr):
         bnorm += b[i] * b[i]
     bnorm = math.sqrt(bnorm)
-    _bind_start(nm, lo, hi, x, IW)
+    bound = False
+    for j in range(nm):
+        if warm and prev[j] != 0:
+            bound = True
+    if bound:
+        _warm_start(nm, lo, hi, x, IW, prev)
+    else:
+        _bind_start(nm, lo, hi, x, IW)
     released, side, it = -1, 0, 0
     live = max_iter > 0
     _gradient(A, b, mr, nm, x, W, _W)
@@ -338,7 +363,7 @@ def solve_one(one, mr, nm, max_iter):  # pragma: no cover - compiled
             x[j] += W[_Y, j] * W[_INV_S, j]
     for j in range(nm):
         if x[j] < lo[j] or x[j] > hi[j]:
-            return _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW)
+            return _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW, IW[_STATE], False)
     return 0
 
 
@@ -447,8 +472,16 @@ def _lane_to_sample(Av, bv, lov, hiv, mr, nm, i, xv, ln, one):  # pragma: no cov
         b[r] = bv[r, i]
 
 
-def solve_lanes(Av, bv, lov, hiv, mr, n, xv, ln, one):  # pragma: no cover - compiled
+def solve_lanes(Av, bv, lov, hiv, mr, n, xv, ln, one, warm):  # pragma: no cover - compiled
     """:func:`pamleg.planning.bvls.bounded_lstsq` of `n` samples at once, in place.
+
+    With `warm`, the active-set iterations of a sample start from the final active
+    set of the sample before it (the lanes as neighbouring postures of one motion:
+    their active sets change little) where that one had a bound variable, else from
+    the clipped unconstrained solution as ``bvls.py``.  The minimiser is the same
+    where it is unique (a system of independent columns); where it is not (more
+    columns than rows, parallel columns) a warm start may stop at another minimiser
+    of the same residual, so the design kernel warms only its square torque plan.
 
     Parameters
     ----------
@@ -467,6 +500,8 @@ def solve_lanes(Av, bv, lov, hiv, mr, n, xv, ln, one):  # pragma: no cover - com
         Lane scratch of at least ``(M, mr, n)`` (:func:`new_lanes`).
     one : Sample
         Scratch for the samples that need the active-set iterations.
+    warm : bool
+        Start each sample's iterations from the previous sample's active set.
 
     Returns
     -------
@@ -483,21 +518,28 @@ def solve_lanes(Av, bv, lov, hiv, mr, n, xv, ln, one):  # pragma: no cover - com
     for _ in range(2):  # the Newton step and its refinement
         _newton_lanes(Av, bv, mr, nm, n, xv, ln)
     its = 0
+    IW = one.IW
+    for m in range(nm):
+        IW[_PREV, m] = 0
     for i in range(n):
         start = False
         for m in range(nm):
             if xv[m, i] < lov[m, i] or xv[m, i] > hiv[m, i]:
                 start = True
         if not start:
+            for m in range(nm):
+                IW[_PREV, m] = 0  # every variable free
             continue
         _lane_to_sample(Av, bv, lov, hiv, mr, nm, i, xv, ln, one)
         A, b, lo, hi, x, W, IW = one
+        prev = IW[_PREV]
         if mr == 3 and nm == 5:  # the most frequent: sizes known, loops unrolled
-            its += _active_set(A, b, 3, 5, lo, hi, max_iter, x, W, IW)
+            its += _active_set(A, b, 3, 5, lo, hi, max_iter, x, W, IW, prev, warm)
         else:
-            its += _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW)
+            its += _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW, prev, warm)
         for k in range(nm):
             xv[k, i] = x[k]
+            IW[_PREV, k] = 0 if IW[_FIXED, k] else IW[_STATE, k]
     return its
 
 
@@ -518,6 +560,7 @@ def _build(njit) -> bool:  # noqa: ANN001
                  plain=("new_lanes", "new_sample", "_gram_lanes", "_ldl_lanes", "_newton_lanes",
                         "solve_lanes"),
                  inline=("_ldl", "_ldl_solve", "_gradient", "_newton_step", "_bind_start",
+                         "_warm_start",
                          "_interpolate", "_most_violated", "_active_set", "_gram_one",
                          "solve_one", "_dot_lanes", "_lane_to_sample"))
     return True
@@ -544,7 +587,7 @@ def available() -> bool:
     return compile_kernels()
 
 
-def solve(A, b, lower, upper):  # noqa: ANN001, ANN201
+def solve(A, b, lower, upper, warm=False):  # noqa: ANN001, ANN201
     """Solve a batch with :func:`solve_lanes` (compiled when numba is usable): for the tests.
 
     Parameters
@@ -554,6 +597,8 @@ def solve(A, b, lower, upper):  # noqa: ANN001, ANN201
     b : array_like, ``(N, m)``
     lower, upper : array_like, broadcastable to ``(N, M)``
         Finite, ``lower <= upper``.
+    warm : bool
+        :func:`solve_lanes`' warm start (each sample from the one before).
 
     Returns
     -------
@@ -570,5 +615,5 @@ def solve(A, b, lower, upper):  # noqa: ANN001, ANN201
     lov = np.ascontiguousarray(np.broadcast_to(lower, (N, M)).T, float)
     hiv = np.ascontiguousarray(np.broadcast_to(upper, (N, M)).T, float)
     xv = np.zeros((M, N))
-    its = solve_lanes(Av, bv, lov, hiv, m, N, xv, new_lanes(M, m, N), new_sample())
+    its = solve_lanes(Av, bv, lov, hiv, m, N, xv, new_lanes(M, m, N), new_sample(), bool(warm))
     return xv.T.copy(), int(its)

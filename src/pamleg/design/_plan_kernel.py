@@ -20,7 +20,12 @@ same formulas in the same order:
 * its bounded least squares by :func:`pamleg.core.bvls_kernel.solve_lanes`, the
   compiled twin of :func:`pamleg.planning.bvls.bounded_lstsq` (the unconstrained
   solve of every sample in lanes, the active-set iterations a few need one
-  sample at a time);
+  sample at a time; those of the torque plan, whose square or tall systems have
+  one minimiser, start from the sample before's final active set, which the
+  smooth take-off changes little: 1.0 iterations per sample against 3.4 with
+  the antagonistic leg's 5 muscles; the stiffness plan's, whose 3 rows leave
+  several minimisers to 5 muscles, start cold as ``bvls.py`` so that its peak
+  pressure is the planner's);
 * the realised foot stiffness, the error and ``exact`` of
   :func:`pamleg.planning.solve_pressures`.
 
@@ -393,7 +398,10 @@ def _static_kernel(knee, hip, legs, req, out):  # pragma: no cover - compiled
                                hiv, Sv, reach)
         its = 0
         for plan in range(2 if req.torque else 1):
-            its += bk.solve_lanes(Av, bv, lov, hiv, 5 if plan else 3, n, xv, lanes, one)
+            # the torque plan's square systems have one minimiser: warm-started from the
+            # sample before; the stiffness plan's (3 rows, up to 8 columns) cold, as bvls.py
+            its += bk.solve_lanes(Av, bv, lov, hiv, 5 if plan else 3, n, xv, lanes, one,
+                                  plan == 1)
             _score(c, xv, legs.spring_k[c, 0], legs.spring_k[c, 1], Cb, Tb, Sv, out,
                    plan == 1)
         for k in range(4):
