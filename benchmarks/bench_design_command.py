@@ -12,8 +12,12 @@
 3. **Static objectives, torque on, 3 and 5 muscles** (the two specs of
    ``bench_design.py``, segments varied: every candidate has its own take-off
    and torque): candidates/s per core and the 5-muscle rate as a fraction of
-   the 3-muscle one.  Targets: >= 10^4/s, and >= 0.8x.  And a spec varying
-   ``pam.p_max`` (outside the batched path before): batched against one by one.
+   the 3-muscle one, and the active-set iterations per take-off sample of each
+   plan.  Targets: >= 10^4/s, and >= 0.8x.
+4. **Coverage:** specs outside the batched path before (``pam.p_max``, the
+   ``[takeoff]`` keys, Chou's law keys ``alpha0_deg`` and ``max_contraction``,
+   on 3 and 5 muscles): batched against one by one, and whether the verdicts,
+   lines and figures are the same (1e-9).  Target: >= 2,000/s.
 
 ``--before SRC``: also time the command and the static rates with the
 ``pamleg`` package found in the folder SRC (e.g. an exported earlier commit's
@@ -51,15 +55,33 @@ import json, sys, time
 import numpy as np
 sys.path.insert(0, {bench!r})
 from bench_design import SPECS
-from bench_design_command import batched_rate
+from bench_design_command import batched_rate, iterations_per_sample
 from pamleg.design import sample_parameters
 from pamleg.io.designspec import spec_from_dict
 out = {{}}
 for name, doc in SPECS.items():
     spec = spec_from_dict(doc, "<" + name + ">")
     out[name] = batched_rate(spec, sample_parameters(spec, {n}, 1))
+    out[name + " iterations"] = iterations_per_sample(spec, sample_parameters(spec, 1000, 1))
 print(json.dumps(out))
 """
+
+
+def iterations_per_sample(spec, X) -> list[float]:  # noqa: ANN001
+    """Active-set iterations per take-off sample of the stiffness plan and of the torque plan."""
+    import numpy as np
+
+    from pamleg.design.evaluate import design_base, foot_stiffness_target
+    from pamleg.design.fastlegs import candidate_batch
+    from pamleg.design.static import static_metrics
+
+    base = design_base(spec)
+    batch, _, _ = candidate_batch(spec, X, np.arange(X.shape[0]), base=base.fast)
+    K_F = foot_stiffness_target(spec, base.fast.leg, batch.t.reshape(-1, batch.t.shape[-1])[0])
+    per = batch.size * batch.t.shape[-1]
+    stiff = static_metrics(batch, K_F, torque=False).iterations.sum() / per
+    both = static_metrics(batch, K_F, torque=True).iterations.sum() / per
+    return [float(stiff), float(both - stiff)]
 
 
 def batched_rate(spec, X) -> float:  # noqa: ANN001
@@ -125,33 +147,53 @@ def _in_process(spec_path: Path, n: int) -> tuple[float, float, list[int]]:
     return rate, 1.0 / one, front
 
 
-PMAX = {"base": "biarticular", "vary": {"pam.p_max": [4e5, 8e5], "segments.l1": [0.24, 0.26]},
-        "constraints": {"muscles_ok": True},
-        "objectives": {"realised_fraction": "max", "torque_fraction": "max",
-                       "peak_pressure": "min"}}
+_FIGURES = {"realised_fraction": "max", "torque_fraction": "max", "peak_pressure": "min"}
+#: Specs outside the batched path before: the keys, laws' keys and take-off it now covers.
+COVERAGE = {
+    "pam.p_max and segments.l1": {
+        "base": "biarticular", "vary": {"pam.p_max": [4e5, 8e5], "segments.l1": [0.24, 0.26]}},
+    "take-off keys (duration, lift-off point, jump height)": {
+        "base": "biarticular",
+        "vary": {"takeoff.duration": [0.35, 0.45], "takeoff.liftoff": [[0.015, 0.50],
+                                                                       [0.025, 0.515]],
+                 "takeoff.jump_height": [0.03, 0.07]}},
+    "take-off keys, 5 muscles": {
+        "base": "antagonistic",
+        "vary": {"takeoff.duration": [0.35, 0.45], "takeoff.start": [[0.0, 0.375],
+                                                                     [0.004, 0.39]],
+                 "takeoff.jump_distance": [0.05, 0.15]}},
+    "Chou's law keys ([pam] alpha0_deg, max_contraction)": {
+        "base": "biarticular",
+        "vary": {"pam.alpha0_deg": [25.0, 35.0], "pam.max_contraction": [0.15, 0.3]}},
+    "Chou's law keys, 5 muscles": {
+        "base": "antagonistic",
+        "vary": {"pam.alpha0_deg": [25.0, 35.0], "pam.max_contraction": [0.15, 0.3]}},
+}
 
 
-def _pmax(n: int) -> None:
-    """``pam.p_max`` (before: outside the batched path): batched against one by one."""
+def _coverage(n: int) -> None:
+    """The specs of :data:`COVERAGE`: batched against one by one (the path before), torque on."""
     import numpy as np
 
     from pamleg.design import sample_parameters
     from pamleg.design.evaluate import evaluate_batch
     from pamleg.io.designspec import spec_from_dict
 
-    spec = spec_from_dict(PMAX, "<p_max>")
-    X = sample_parameters(spec, n, 2)
-    evaluate_batch(spec, X[:64], 0)
-    t0 = time.process_time()
-    fast = evaluate_batch(spec, X, 0)
-    rate = n / (time.process_time() - t0)
-    t0 = time.process_time()
-    slow = evaluate_batch(spec, X[:100], 0, fast=False)
-    one = 100 / (time.process_time() - t0)
-    same = np.allclose(fast.metrics[:100], slow.metrics, rtol=1e-9, atol=1e-9, equal_nan=True)
-    print(f"  pam.p_max and segments.l1 varied, torque on: {rate:,.0f}/s batched, {one:,.0f}/s "
-          f"one by one (the path before): {rate / one:.0f}x (target >= 2,000/s); "
-          f"same figures: {same}")
+    for name, doc in COVERAGE.items():
+        spec = spec_from_dict({**doc, "constraints": {"muscles_ok": True},
+                               "objectives": _FIGURES}, f"<{name}>")
+        X = sample_parameters(spec, n, 2)
+        rate = batched_rate(spec, X)
+        t0 = time.process_time()
+        slow = evaluate_batch(spec, X[:100], 0, fast=False)
+        one = 100 / (time.process_time() - t0)
+        fast = evaluate_batch(spec, X[:100], 0)
+        same = (np.array_equal(fast.status, slow.status) and fast.reasons == slow.reasons
+                and np.allclose(fast.metrics, slow.metrics, rtol=1e-9, atol=1e-9,
+                                equal_nan=True))
+        print(f"  {name}: {rate:,.0f}/s batched, {one:,.0f}/s one by one (the path before): "
+              f"{rate / one:.0f}x (target >= 2,000/s); {np.mean(fast.status == 0):.0%} "
+              f"accepted; same verdicts, lines and figures: {same}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -180,15 +222,24 @@ def main(argv: list[str] | None = None) -> int:
     ns = 2000 if args.quick else 10_000
     print(f"static objectives, torque on, segments varied ({ns} candidates, one core):")
     now = _static(ns, None)
-    three, five = now.values()
-    for name, r in now.items():
-        print(f"  {name}: {r:,.0f} candidates/s")
+    rates = {k: v for k, v in now.items() if not k.endswith("iterations")}
+    three, five = rates.values()
+    for name, r in rates.items():
+        stiff, torque = now[name + " iterations"]
+        print(f"  {name}: {r:,.0f} candidates/s; active-set iterations per sample: "
+              f"{stiff:.3f} (stiffness plan), {torque:.3f} (torque plan)")
     print(f"  5 muscles / 3 muscles: {five / three:.2f}x (targets >= 10^4/s and >= 0.8x)")
-    _pmax(ns)
+    print("specs outside the batched path before, torque on, one core:")
+    _coverage(ns)
     if args.before:
         then = _static(ns, args.before)
         for name, r in then.items():
-            print(f"  before, {name}: {r:,.0f}/s: now {now[name] / r:.2f}x")
+            if name.endswith("iterations"):
+                print(f"  before, {name} per sample: {r[0]:.3f} and {r[1]:.3f}")
+            else:
+                print(f"  before, {name}: {r:,.0f}/s: now {now[name] / r:.2f}x")
+        b3, b5 = (v for k, v in then.items() if not k.endswith("iterations"))
+        print(f"  before, 5 muscles / 3 muscles: {b5 / b3:.2f}x")
     return 0 if same else 1
 
 

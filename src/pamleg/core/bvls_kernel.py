@@ -461,11 +461,12 @@ def _newton_lanes(Av, bv, mr, nm, n, xv, ln):  # pragma: no cover - compiled
 def _lane_to_sample(Av, bv, lov, hiv, mr, nm, i, xv, ln, one):  # pragma: no cover - compiled
     """Copy lane `i`'s system, bounds, solution and factors into `one`."""
     A, b, lo, hi, x, W, _ = one
+    s, inv_s, G = ln.s, ln.inv_s, ln.G  # unpacked once: a field read costs a refcount
     for k in range(nm):
-        W[_S, k], W[_INV_S, k] = ln.s[k, i], ln.inv_s[k, i]
+        W[_S, k], W[_INV_S, k] = s[k, i], inv_s[k, i]
         x[k], lo[k], hi[k] = xv[k, i], lov[k, i], hiv[k, i]
         for j in range(k, nm):
-            W[_G + j, k] = ln.G[j, k, i]
+            W[_G + j, k] = G[j, k, i]
         for r in range(mr):
             A[r, k] = Av[r, k, i]
     for r in range(mr):

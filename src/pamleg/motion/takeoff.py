@@ -172,10 +172,16 @@ def trajectories(specs: Sequence[Takeoff], gravity: float, t: ArrayLike | None =
         for axis, term in enumerate(row):
             coef[:term.size, c, axis] += term  # Eq. (1): the quintic plus the shaping term
     P = np.polynomial.polynomial
-    x = t[:, None, :]
+    x = t[:, None, :]                                                   # (C, 1, n)
 
     def at(c: NDArray) -> NDArray:
-        return np.moveaxis(P.polyval(x, c[..., None], tensor=False), 1, 2)  # (C, n, 2)
+        """Horner's rule in place, the operations of ``P.polyval(x, c, tensor=False)``."""
+        out = np.empty((x.shape[0], 2, x.shape[2]))
+        out[...] = c[-1][..., None]
+        for k in range(c.shape[0] - 2, -1, -1):
+            np.multiply(out, x, out=out)
+            np.add(out, c[k][..., None], out=out)
+        return np.moveaxis(out, 1, 2)                                   # (C, n, 2)
 
     return (np.array(t), at(coef), at(P.polyder(coef, axis=0)),
             at(P.polyder(coef, 2, axis=0)))
