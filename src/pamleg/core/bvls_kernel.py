@@ -69,8 +69,7 @@ MAX_ROWS = 8
 Lanes = namedtuple("Lanes", ["G", "L", "E", "s", "inv_s", "inv", "t", "y", "r"])
 #: One sample: ``A`` ``(MAX_ROWS, MAX_M)``, ``b`` ``(MAX_ROWS,)``, bounds ``lo``,
 #: ``hi`` and solution ``x`` ``(MAX_M,)``, float work rows ``W`` (indices below)
-#: and int work rows ``IW`` (state, blocked, fixed; the previous sample's state, read
-#: by :func:`solve_lanes` alone).
+#: and int work rows ``IW`` (state, blocked, fixed, the sample before's state).
 Sample = namedtuple("Sample", ["A", "b", "lo", "hi", "x", "W", "IW"])
 
 # Rows of Sample.W (vectors of MAX_M; the G, L, E matrices of MAX_M rows each) and
@@ -171,15 +170,21 @@ def _newton_step(A, b, mr, nm, x, W, row):  # pragma: no cover - compiled
     _ldl_solve(W, nm)
 
 
-def _bind_start(nm, lo, hi, x, IW):  # pragma: no cover - compiled
-    """The active set of the clipped unconstrained solution (``bvls._active_set_block``)."""
+def _bind_start(nm, lo, hi, x, IW, prev, warm):  # pragma: no cover - compiled
+    """The active set of the clipped unconstrained solution (``bvls._active_set_block``),
+    or with `warm` the active set `prev`, `x` at its bounds (a fixed variable bound low)."""
     for j in range(nm):
         fx = lo[j] == hi[j]
         IW[_FIXED, j] = fx
-        IW[_STATE, j] = 1 if x[j] > hi[j] else 0
-        if x[j] < lo[j] or fx:
-            IW[_STATE, j] = -1
-        x[j] = min(max(x[j], lo[j]), hi[j])
+        if warm:
+            IW[_STATE, j] = -1 if fx else prev[j]
+        else:
+            IW[_STATE, j] = 1 if x[j] > hi[j] else 0
+            if x[j] < lo[j] or fx:
+                IW[_STATE, j] = -1
+        st = IW[_STATE, j]
+        x[j] = lo[j] if warm and st == -1 else (hi[j] if warm and st == 1
+                                                else min(max(x[j], lo[j]), hi[j]))
         IW[_BLOCKED, j] = 0
 
 
@@ -230,41 +235,21 @@ def _most_violated(nm, bnorm, x, W, IW):  # pragma: no cover - compiled
     return jb if nm and vmax > tol else -1
 
 
-def _warm_start(nm, lo, hi, x, IW, prev):  # pragma: no cover - compiled
-    """The active set `prev` (a neighbouring sample's final one) as the start, `x` clipped.
-
-    A fixed variable (``lo == hi``) is bound at its lower bound as in
-    :func:`_bind_start`; a variable bound in `prev` starts at that bound.
-    """
-    for j in range(nm):
-        fx = lo[j] == hi[j]
-        IW[_FIXED, j] = fx
-        st = -1 if fx else prev[j]
-        IW[_STATE, j] = st
-        x[j] = lo[j] if st == -1 else (hi[j] if st == 1 else min(max(x[j], lo[j]), hi[j]))
-        IW[_BLOCKED, j] = 0
-
-
 def _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW, prev, warm):  # pragma: no cover
     """The active-set iterations of ``bvls._active_set_block`` for one sample, in place.
 
     From the unconstrained solution `x` (with its Gram matrix and column norms
     in `W`), its violated bounds bound; or, with `warm` and where `prev` has a bound
-    variable, from the active set `prev` (:func:`_warm_start`).  Returns the number of
-    iterations.
+    variable, from the active set `prev`.  Returns the number of iterations.
     """
     bnorm = 0.0
+    bound = False
     for i in range(mr):
         bnorm += b[i] * b[i]
-    bnorm = math.sqrt(bnorm)
-    bound = False
     for j in range(nm):
-        if warm and prev[j] != 0:
-            bound = True
-    if bound:
-        _warm_start(nm, lo, hi, x, IW, prev)
-    else:
-        _bind_start(nm, lo, hi, x, IW)
+        bound = bound or (warm and prev[j] != 0)
+    _bind_start(nm, lo, hi, x, IW, prev, bound)
+    bnorm = math.sqrt(bnorm)
     released, side, it = -1, 0, 0
     live = max_iter > 0
     _gradient(A, b, mr, nm, x, W, _W)
@@ -476,13 +461,10 @@ def _lane_to_sample(Av, bv, lov, hiv, mr, nm, i, xv, ln, one):  # pragma: no cov
 def solve_lanes(Av, bv, lov, hiv, mr, n, xv, ln, one, warm):  # pragma: no cover - compiled
     """:func:`pamleg.planning.bvls.bounded_lstsq` of `n` samples at once, in place.
 
-    With `warm`, the active-set iterations of a sample start from the final active
-    set of the sample before it (the lanes as neighbouring postures of one motion:
-    their active sets change little) where that one had a bound variable, else from
-    the clipped unconstrained solution as ``bvls.py``.  The minimiser is the same
-    where it is unique (a system of independent columns); where it is not (more
-    columns than rows, parallel columns) a warm start may stop at another minimiser
-    of the same residual, so the design kernel warms only its square torque plan.
+    With `warm`, a sample's active-set iterations start from the sample before's
+    final active set (neighbouring postures of one motion) where it has a bound
+    variable: the same minimiser where it is unique (independent columns); where
+    it is not, another one of the same residual.
 
     Parameters
     ----------
@@ -518,10 +500,8 @@ def solve_lanes(Av, bv, lov, hiv, mr, n, xv, ln, one, warm):  # pragma: no cover
             xv[j, i] = max(lov[j, i], min(0.0, hiv[j, i]))  # clip(0, lower, upper)
     for _ in range(2):  # the Newton step and its refinement
         _newton_lanes(Av, bv, mr, nm, n, xv, ln)
-    its = 0
-    IW = one.IW
-    for m in range(nm):
-        IW[_PREV, m] = 0
+    its, IW = 0, one.IW
+    IW[_PREV, :nm] = 0
     for i in range(n):
         start = False
         for m in range(nm):
@@ -561,7 +541,6 @@ def _build(njit) -> bool:  # noqa: ANN001
                  plain=("new_lanes", "new_sample", "_gram_lanes", "_ldl_lanes", "_newton_lanes",
                         "solve_lanes"),
                  inline=("_ldl", "_ldl_solve", "_gradient", "_newton_step", "_bind_start",
-                         "_warm_start",
                          "_interpolate", "_most_violated", "_active_set", "_gram_one",
                          "solve_one", "_dot_lanes", "_lane_to_sample"))
     return True
