@@ -69,7 +69,7 @@ MAX_ROWS = 8
 Lanes = namedtuple("Lanes", ["G", "L", "E", "s", "inv_s", "inv", "t", "y", "r"])
 #: One sample: ``A`` ``(MAX_ROWS, MAX_M)``, ``b`` ``(MAX_ROWS,)``, bounds ``lo``,
 #: ``hi`` and solution ``x`` ``(MAX_M,)``, float work rows ``W`` (indices below)
-#: and int work rows ``IW`` (state, blocked, fixed).
+#: and int work rows ``IW`` (state, blocked, fixed, the sample before's state).
 Sample = namedtuple("Sample", ["A", "b", "lo", "hi", "x", "W", "IW"])
 
 # Rows of Sample.W (vectors of MAX_M; the G, L, E matrices of MAX_M rows each) and
@@ -78,7 +78,7 @@ Sample = namedtuple("Sample", ["A", "b", "lo", "hi", "x", "W", "IW"])
 _S, _INV_S, _INV, _T, _W, _Y, _Z, _STEP, _R = 0, 1, 2, 3, 4, 5, 6, 7, 8
 _G, _L, _E = 9, 9 + MAX_M, 9 + 2 * MAX_M
 _W_ROWS = 9 + 3 * MAX_M
-_STATE, _BLOCKED, _FIXED = 0, 1, 2
+_STATE, _BLOCKED, _FIXED, _PREV = 0, 1, 2, 3
 
 
 def new_lanes(M, m, n):  # noqa: ANN001, ANN201
@@ -107,7 +107,7 @@ def new_sample():  # noqa: ANN201
     """
     return Sample(np.zeros((MAX_ROWS, MAX_M)), np.zeros(MAX_ROWS), np.zeros(MAX_M),
                   np.zeros(MAX_M), np.zeros(MAX_M), np.zeros((_W_ROWS, MAX_M)),
-                  np.zeros((3, MAX_M), np.int64))
+                  np.zeros((4, MAX_M), np.int64))
 
 
 # ------------------------------------------------------------ one sample
@@ -170,15 +170,21 @@ def _newton_step(A, b, mr, nm, x, W, row):  # pragma: no cover - compiled
     _ldl_solve(W, nm)
 
 
-def _bind_start(nm, lo, hi, x, IW):  # pragma: no cover - compiled
-    """The active set of the clipped unconstrained solution (``bvls._active_set_block``)."""
+def _bind_start(nm, lo, hi, x, IW, prev, warm):  # pragma: no cover - compiled
+    """The active set of the clipped unconstrained solution (``bvls._active_set_block``),
+    or with `warm` the active set `prev`, `x` at its bounds (a fixed variable bound low)."""
     for j in range(nm):
         fx = lo[j] == hi[j]
         IW[_FIXED, j] = fx
-        IW[_STATE, j] = 1 if x[j] > hi[j] else 0
-        if x[j] < lo[j] or fx:
-            IW[_STATE, j] = -1
-        x[j] = min(max(x[j], lo[j]), hi[j])
+        if warm:
+            IW[_STATE, j] = -1 if fx else prev[j]
+        else:
+            IW[_STATE, j] = 1 if x[j] > hi[j] else 0
+            if x[j] < lo[j] or fx:
+                IW[_STATE, j] = -1
+        st = IW[_STATE, j]
+        x[j] = lo[j] if warm and st == -1 else (hi[j] if warm and st == 1
+                                                else min(max(x[j], lo[j]), hi[j]))
         IW[_BLOCKED, j] = 0
 
 
@@ -229,17 +235,21 @@ def _most_violated(nm, bnorm, x, W, IW):  # pragma: no cover - compiled
     return jb if nm and vmax > tol else -1
 
 
-def _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW):  # pragma: no cover - compiled
+def _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW, prev, warm):  # pragma: no cover
     """The active-set iterations of ``bvls._active_set_block`` for one sample, in place.
 
     From the unconstrained solution `x` (with its Gram matrix and column norms
-    in `W`).  Returns the number of iterations.
+    in `W`), its violated bounds bound; or, with `warm` and where `prev` has a bound
+    variable, from the active set `prev`.  Returns the number of iterations.
     """
     bnorm = 0.0
+    bound = False
     for i in range(mr):
         bnorm += b[i] * b[i]
+    for j in range(nm):
+        bound = bound or (warm and prev[j] != 0)
+    _bind_start(nm, lo, hi, x, IW, prev, bound)
     bnorm = math.sqrt(bnorm)
-    _bind_start(nm, lo, hi, x, IW)
     released, side, it = -1, 0, 0
     live = max_iter > 0
     _gradient(A, b, mr, nm, x, W, _W)
@@ -338,7 +348,7 @@ def solve_one(one, mr, nm, max_iter):  # pragma: no cover - compiled
             x[j] += W[_Y, j] * W[_INV_S, j]
     for j in range(nm):
         if x[j] < lo[j] or x[j] > hi[j]:
-            return _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW)
+            return _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW, IW[_STATE], False)
     return 0
 
 
@@ -436,19 +446,25 @@ def _newton_lanes(Av, bv, mr, nm, n, xv, ln):  # pragma: no cover - compiled
 def _lane_to_sample(Av, bv, lov, hiv, mr, nm, i, xv, ln, one):  # pragma: no cover - compiled
     """Copy lane `i`'s system, bounds, solution and factors into `one`."""
     A, b, lo, hi, x, W, _ = one
+    s, inv_s, G = ln.s, ln.inv_s, ln.G  # unpacked once: a field read costs a refcount
     for k in range(nm):
-        W[_S, k], W[_INV_S, k] = ln.s[k, i], ln.inv_s[k, i]
+        W[_S, k], W[_INV_S, k] = s[k, i], inv_s[k, i]
         x[k], lo[k], hi[k] = xv[k, i], lov[k, i], hiv[k, i]
         for j in range(k, nm):
-            W[_G + j, k] = ln.G[j, k, i]
+            W[_G + j, k] = G[j, k, i]
         for r in range(mr):
             A[r, k] = Av[r, k, i]
     for r in range(mr):
         b[r] = bv[r, i]
 
 
-def solve_lanes(Av, bv, lov, hiv, mr, n, xv, ln, one):  # pragma: no cover - compiled
+def solve_lanes(Av, bv, lov, hiv, mr, n, xv, ln, one, warm):  # pragma: no cover - compiled
     """:func:`pamleg.planning.bvls.bounded_lstsq` of `n` samples at once, in place.
+
+    With `warm`, a sample's active-set iterations start from the sample before's
+    final active set (neighbouring postures of one motion) where it has a bound
+    variable: the same minimiser where it is unique (independent columns); where
+    it is not, another one of the same residual.
 
     Parameters
     ----------
@@ -467,6 +483,8 @@ def solve_lanes(Av, bv, lov, hiv, mr, n, xv, ln, one):  # pragma: no cover - com
         Lane scratch of at least ``(M, mr, n)`` (:func:`new_lanes`).
     one : Sample
         Scratch for the samples that need the active-set iterations.
+    warm : bool
+        Start each sample's iterations from the previous sample's active set.
 
     Returns
     -------
@@ -482,22 +500,27 @@ def solve_lanes(Av, bv, lov, hiv, mr, n, xv, ln, one):  # pragma: no cover - com
             xv[j, i] = max(lov[j, i], min(0.0, hiv[j, i]))  # clip(0, lower, upper)
     for _ in range(2):  # the Newton step and its refinement
         _newton_lanes(Av, bv, mr, nm, n, xv, ln)
-    its = 0
+    its, IW = 0, one.IW
+    IW[_PREV, :nm] = 0
     for i in range(n):
         start = False
         for m in range(nm):
             if xv[m, i] < lov[m, i] or xv[m, i] > hiv[m, i]:
                 start = True
         if not start:
+            for m in range(nm):
+                IW[_PREV, m] = 0  # every variable free
             continue
         _lane_to_sample(Av, bv, lov, hiv, mr, nm, i, xv, ln, one)
         A, b, lo, hi, x, W, IW = one
+        prev = IW[_PREV]
         if mr == 3 and nm == 5:  # the most frequent: sizes known, loops unrolled
-            its += _active_set(A, b, 3, 5, lo, hi, max_iter, x, W, IW)
+            its += _active_set(A, b, 3, 5, lo, hi, max_iter, x, W, IW, prev, warm)
         else:
-            its += _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW)
+            its += _active_set(A, b, mr, nm, lo, hi, max_iter, x, W, IW, prev, warm)
         for k in range(nm):
             xv[k, i] = x[k]
+            IW[_PREV, k] = 0 if IW[_FIXED, k] else IW[_STATE, k]
     return its
 
 
@@ -544,7 +567,7 @@ def available() -> bool:
     return compile_kernels()
 
 
-def solve(A, b, lower, upper):  # noqa: ANN001, ANN201
+def solve(A, b, lower, upper, warm=False):  # noqa: ANN001, ANN201
     """Solve a batch with :func:`solve_lanes` (compiled when numba is usable): for the tests.
 
     Parameters
@@ -554,6 +577,8 @@ def solve(A, b, lower, upper):  # noqa: ANN001, ANN201
     b : array_like, ``(N, m)``
     lower, upper : array_like, broadcastable to ``(N, M)``
         Finite, ``lower <= upper``.
+    warm : bool
+        :func:`solve_lanes`' warm start (each sample from the one before).
 
     Returns
     -------
@@ -570,5 +595,5 @@ def solve(A, b, lower, upper):  # noqa: ANN001, ANN201
     lov = np.ascontiguousarray(np.broadcast_to(lower, (N, M)).T, float)
     hiv = np.ascontiguousarray(np.broadcast_to(upper, (N, M)).T, float)
     xv = np.zeros((M, N))
-    its = solve_lanes(Av, bv, lov, hiv, m, N, xv, new_lanes(M, m, N), new_sample())
+    its = solve_lanes(Av, bv, lov, hiv, m, N, xv, new_lanes(M, m, N), new_sample(), bool(warm))
     return xv.T.copy(), int(its)
