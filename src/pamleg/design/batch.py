@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.chou_eq2 import beta_coefficients
+from ..core.chou_eq2 import beta_coefficients, piston_area
 from ..forcelaw import parameter
 from ..geometry.paths import path_arrays
 from ..model import JOINTS
@@ -160,7 +160,7 @@ def leg_batch_from_legs(legs: Sequence[Leg], takeoffs: Sequence) -> LegBatch:
         l2=np.array([leg.segments.l2 for leg in legs]),
         l3=np.array([leg.segments.l3 for leg in legs]),
         l0=np.stack([parameter(leg.muscles, "l0") for leg in legs]),
-        area=np.stack([np.pi * parameter(leg.muscles, "d0") ** 2 / 4.0 for leg in legs]),
+        area=np.stack([piston_area(parameter(leg.muscles, "d0")) for leg in legs]),
         beta1=np.stack([np.asarray(b[0], float) for b in betas]),
         beta2=np.stack([np.asarray(b[1], float) for b in betas]),
         p_max=np.stack([parameter(leg.muscles, "p_max") for leg in legs]),

@@ -43,6 +43,7 @@ from ..core.chou_eq2 import (
     beta_coefficients,
     free_contraction,
     muscle_state,
+    piston_area,
 )
 from ..errors import LegError, PamlegError
 from ..forcelaw import parameter
@@ -542,7 +543,7 @@ def _batch(cand: _Candidates, base: _Base, keep: NDArray, t: NDArray, knee: NDAr
     return LegBatch(
         names=leg.muscle_names, law="chou", body=base.body.copy(),
         local=cand.local[keep], l1=seg[keep, 0].copy(), l2=seg[keep, 1].copy(),
-        l3=seg[keep, 2].copy(), l0=cand.l0[keep], area=np.pi * cand.d0[keep] ** 2 / 4.0,
+        l3=seg[keep, 2].copy(), l0=cand.l0[keep], area=piston_area(cand.d0[keep]),
         beta1=np.asarray(beta1, float), beta2=np.asarray(beta2, float),
         p_max=cand.p_max[keep], max_contraction=cand.maxc[keep],
         spring_k=k_sum, spring_rest_torque=rest_sum, t=np.array(times, float),
