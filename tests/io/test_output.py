@@ -312,13 +312,23 @@ def coarse():
     return writer_mod.compute(pamleg.reference_leg(), n_values=11, n_grid=101)
 
 
+@pytest.fixture(scope="module")
+def real_muscle():
+    """The section "A real DMSP-10" (its numbers, without its figures), once for this module."""
+    return writer_mod.real_muscle_parts()[1]
+
+
 @pytest.fixture
-def light(monkeypatch, coarse):
-    """A light ``reproduce`` (the writer is under test, not the figures): no figures, the
-    coarse studies; it still writes table1.csv, claims.csv and report.html."""
+def light(monkeypatch, coarse, real_muscle):
+    """A light ``reproduce`` (the writer is under test, not the figures): no figures, no
+    simulated jumps, the coarse studies; it still writes table1.csv, claims.csv,
+    real_muscle.json and report.html."""
     monkeypatch.setattr(figures_mod, "BUILDERS", ())
     monkeypatch.setattr(writer_mod, "_beyond_parts", lambda leg: ([], []))
     monkeypatch.setattr(writer_mod, "_plan_parts", lambda leg: ([], [], None))
+    monkeypatch.setattr(writer_mod, "_dynamics_parts", lambda leg, takeoff: ([], None, "stubbed"))
+    monkeypatch.setattr(writer_mod, "real_muscle_parts",
+                        lambda reference_takeoff=None: ([], real_muscle))
     monkeypatch.setattr(writer_mod, "compute", lambda leg, **kw: coarse)
 
 
@@ -386,6 +396,9 @@ _LIGHT_RUN = textwrap.dedent("""
     figures.BUILDERS = ()
     writer._beyond_parts = lambda leg: ([], [])
     writer._plan_parts = lambda leg: ([], [], None)
+    writer._dynamics_parts = lambda leg, takeoff: ([], None, "stubbed")
+    real_muscle = writer.real_muscle_parts
+    writer.real_muscle_parts = lambda reference_takeoff=None: ([], real_muscle()[1])
     writer.compute = functools.partial(writer.compute, n_values=11, n_grid=101)
     from pamleg.cli import main
     sys.exit(main(sys.argv[1:]))
