@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.pamleg-installed
 
-.PHONY: reproduce test lint bench clean chromium
+.PHONY: reproduce test test-fast lint bench clean chromium
 
 $(STAMP): pyproject.toml Makefile
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -28,10 +28,19 @@ chromium:
 	  "and run make test again" >&2; exit 1; }
 
 # Two processes, each test file whole on one (module fixtures run once; no test binds a
-# fixed port: servers and Dask clusters take free ones).
+# fixed port: servers and Dask clusters take free ones).  The files with a slow test are
+# handed out first (tests/conftest.py orders them; --no-loadscope-reorder keeps that order);
+# the ten slowest tests are listed at the end.
+PYTEST_PARALLEL := -n 2 --dist loadfile --no-loadscope-reorder --durations=10
+
 test: $(STAMP) chromium
 	$(BIN)/ruff check src tests benchmarks examples
-	$(BIN)/python -m pytest -n 2 --dist loadfile
+	$(BIN)/python -m pytest $(PYTEST_PARALLEL)
+
+# The inner loop: the whole suite but the slow tests (over about 5 s), the fuzz, the
+# browser (no chromium needed) and the Dask clusters.  CI runs make test.
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest $(PYTEST_PARALLEL) -m "not slow and not fuzz and not browser and not cluster"
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks examples

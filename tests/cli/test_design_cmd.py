@@ -301,6 +301,7 @@ def test_no_progress_line_when_stderr_is_not_a_terminal(tmp_path, capsys):
     assert code == 0 and err == ""
 
 
+@pytest.mark.cluster
 def test_on_an_existing_cluster_by_its_scheduler_address(tmp_path, capsys):
     """--scheduler tcp://...: the same result as the local run, computed on that cluster."""
     import logging

@@ -16,6 +16,7 @@ from pamleg.design.run import _dask_client
 
 
 @pytest.mark.slow
+@pytest.mark.cluster
 def test_the_local_cluster_takes_a_free_port_without_a_warning():
     holder = socket.socket()
     try:

@@ -110,6 +110,7 @@ def test_one_worker_runs_in_this_process(spec, reference, monkeypatch):
         run_design(spec, N, 5, workers=2, batch_seconds=1e-9)
 
 
+@pytest.mark.cluster
 def test_one_and_two_workers_give_the_same_result(spec, reference, cluster):
     _, client = cluster
     two = run_design(spec, N, 5, client=client, inline=False, batch_seconds=1e-9)
@@ -118,6 +119,7 @@ def test_one_and_two_workers_give_the_same_result(spec, reference, cluster):
     _same(one, reference)
 
 
+@pytest.mark.cluster
 def test_a_worker_killed_mid_run_loses_and_repeats_no_candidate(spec, reference, cluster):
     c, client = cluster
     seen = []
@@ -270,6 +272,7 @@ def test_a_candidate_whose_evaluation_raises_is_marked_failed(spec, reference, m
     assert np.all(np.isnan(got.metrics[7])) and not got.feasible[7]
 
 
+@pytest.mark.cluster
 def test_a_task_that_fails_on_the_cluster_is_split_to_find_its_candidate(spec, reference,
                                                                          monkeypatch):
     real = run_mod._task

@@ -258,6 +258,7 @@ def test_a_real_http_server_is_refused_within_the_limit():
         thread.join(5)
 
 
+@pytest.mark.cluster
 def test_a_dask_scheduler_passes_the_check():
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=0, processes=False, protocol="tcp",
@@ -268,6 +269,7 @@ def test_a_dask_scheduler_passes_the_check():
         check_scheduler(c.scheduler_address.replace("127.0.0.1", "localhost"), 30.0)
 
 
+@pytest.mark.cluster
 def test_a_worker_address_is_refused_in_one_line(tmp_path, capsys, monkeypatch):
     """A Dask worker speaks Dask, but is no scheduler: one line, not the client's traceback."""
     distributed = pytest.importorskip("distributed")

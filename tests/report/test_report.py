@@ -271,6 +271,7 @@ def quick(monkeypatch):
                         lambda c: figures_mod._fig02_03_takeoff(c)[1:], raising=False)
     _fake_planner(monkeypatch, lambda plans: [])
     monkeypatch.setattr(writer_mod, "_beyond_parts", lambda c: ([], []))
+    monkeypatch.setattr(writer_mod, "_dynamics_parts", lambda leg, takeoff: ([], None, "stubbed"))
 
 
 def test_failure_half_way_leaves_nothing(tmp_path, monkeypatch):
@@ -329,6 +330,7 @@ def test_plan_report_artifacts_are_included(tmp_path, monkeypatch):
     monkeypatch.setattr(figures_mod, "BUILDERS", ("_fig11_landing_postures",))
     _fake_planner(monkeypatch, figs, cls)
     monkeypatch.setattr(writer_mod, "_beyond_parts", lambda c: ([], []))
+    monkeypatch.setattr(writer_mod, "_dynamics_parts", lambda leg, takeoff: ([], None, "stubbed"))
     res = reproduce(pamleg.reference_leg(), tmp_path, **TINY)
     assert (tmp_path / "plan_test.png").stat().st_size > 0
     html = (tmp_path / "report.html").read_text("utf-8")
@@ -343,6 +345,7 @@ def test_plan_report_skipped_when_the_leg_lacks_a_table(tmp_path, monkeypatch):
     monkeypatch.setattr(figures_mod, "BUILDERS", ("_fig11_landing_postures",))
     monkeypatch.setattr(writer_mod, "report_plans", plans)
     monkeypatch.setattr(writer_mod, "_beyond_parts", lambda c: ([], []))
+    monkeypatch.setattr(writer_mod, "_dynamics_parts", lambda leg, takeoff: ([], None, "stubbed"))
     reproduce(pamleg.reference_leg(), tmp_path, **TINY)
     html = (tmp_path / "report.html").read_text("utf-8")
     assert "stiffness-planning figures were skipped" in html and "[body]" in html
@@ -354,11 +357,17 @@ def test_claim_thresholds_are_documented():
 
 
 
+#: Every figure of the report on coarse grids (two landing angles and two held a for the
+#: simulated jumps): the same figures and SVG writer as the full run.
 _SEED_SCRIPT = """
 import sys
 import pamleg
-from pamleg.report.writer import reproduce
-reproduce(pamleg.reference_leg(), sys.argv[1], n_values=41, n_grid=201)
+from pamleg.report import writer
+from pamleg.studies import jump_evidence as dyn
+real = dyn.compute_dynamics
+writer.compute_dynamics = lambda leg, takeoff: real(
+    leg, theta_e_deg=(60.0, 90.0), scales=(1.0, dyn.CARRY_SCALE), takeoff=takeoff)
+writer.reproduce(pamleg.reference_leg(), sys.argv[1], n_values=11, n_grid=101)
 """
 
 

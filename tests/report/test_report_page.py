@@ -184,6 +184,7 @@ def _layout(browser, report: Path, width: int, shot: Path) -> dict:  # noqa: ANN
         page.close()
 
 
+@pytest.mark.browser
 @pytest.mark.parametrize("width", [700, 1400])
 def test_the_page_never_scrolls_sideways(browser, report, width, tmp_path):
     """Regression: at 700 px the figures and the claims table scrolled sideways.

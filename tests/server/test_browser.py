@@ -17,6 +17,8 @@ import pytest
 
 sync_api = pytest.importorskip("playwright.sync_api", reason="the [test] extra installs it")
 
+pytestmark = pytest.mark.browser
+
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 #: Flags for a root user on a closed network (no sandbox, no background traffic).
 CHROMIUM_FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
