@@ -275,6 +275,7 @@ def test_degenerate_maps_are_one_line(run_pamleg_strict, tmp_path, case):
     _one_line(run_pamleg_strict("fit-pam", path, "--law", "map"), str(path), needle)
 
 
+@pytest.mark.slow
 def test_negative_zero_is_zero_and_extreme_valid_values_fit(run_pamleg_strict, tmp_path):
     """-0 reads as 0; values at the resolution and at the range's top fit without a warning."""
     negzero = _grid_csv(tmp_path / "negzero.csv", [

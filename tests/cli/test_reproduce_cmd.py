@@ -21,6 +21,7 @@ def run_once(tmp_path_factory, run_pamleg):
     return run_pamleg("reproduce", "--out", out), out
 
 
+@pytest.mark.slow
 def test_reproduce_writes_everything(run_once):
     proc, out = run_once
     assert proc.returncode == 0, proc.stderr
@@ -46,6 +47,7 @@ def test_reproduce_writes_everything(run_once):
     assert all(p.stat().st_size > 0 for p in out.iterdir())
 
 
+@pytest.mark.slow
 def test_default_output_folder(tmp_path, run_main, monkeypatch):
     """Without --out the report goes to ./pamleg-out (in-process, a light build)."""
     monkeypatch.chdir(tmp_path)

@@ -407,6 +407,7 @@ _LIGHT_RUN = textwrap.dedent("""
 PAUSE = 0.2  # s per file in the write phase (PAMLEG_TEST_WRITE_PAUSE): 4 files, 0.8 s
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2])
 def test_sigterm_during_reproduce_leaves_one_complete_set(tmp_path, seed):
     """SIGTERM during the write phase left 6-7 of 42 files, no report.html and half-written

@@ -329,6 +329,7 @@ def test_cli_realisable_refuses_a_map_leg_in_one_line(run_main, tmp_path):
 # ------------------------------------------------------------------ compiled twin
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("law", sorted(LAWS))
 def test_compiled_gauss_newton_agrees_with_numpy(bi, law, monkeypatch):
     from pamleg.planning import _newton_kernel

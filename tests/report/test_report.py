@@ -53,6 +53,7 @@ def artifacts(computation):
 # --------------------------------------------------------------------------- files
 
 
+@pytest.mark.slow
 def test_every_artifact_is_written_and_non_empty(built):
     names = {p.name for p in built.out.iterdir()}
     for stem in FIGURES:
@@ -64,6 +65,7 @@ def test_every_artifact_is_written_and_non_empty(built):
     assert set(built.files) == set(built.out.iterdir()) - {built.out / MANIFEST}
 
 
+@pytest.mark.slow
 def test_file_formats(built):
     out = built.out
     for stem in FIGURES:
@@ -74,6 +76,7 @@ def test_file_formats(built):
         assert len(lines) >= 2 and "(" in lines[0]  # header carries units
 
 
+@pytest.mark.slow
 def test_table1_csv(built):
     lines = (built.out / "table1.csv").read_text("utf-8").splitlines()
     header = lines[0]
@@ -81,11 +84,13 @@ def test_table1_csv(built):
     assert len(lines) == 1 + built.computation.landing.n
 
 
+@pytest.mark.slow
 def test_no_temporary_files_left(built):
     assert [p.name for p in built.out.iterdir() if p.name.startswith(".")] == [MANIFEST]
     assert not [p for p in built.out.parent.iterdir() if ".pamleg-" in p.name]
 
 
+@pytest.mark.slow
 def test_files_are_not_private(built):
     """The staging folder comes from mkdtemp (0700); the files get the usual umask mode."""
     import os
@@ -104,6 +109,7 @@ def _cells(html: str) -> str:
     return re.sub(r' data-label="[^"]*"', "", html)
 
 
+@pytest.mark.slow
 def test_report_is_self_contained(built):
     html = (built.out / "report.html").read_text("utf-8")
     assert html.startswith("<!DOCTYPE html>")
@@ -117,6 +123,7 @@ def test_report_is_self_contained(built):
     assert all(s.startswith("data:image/png;base64,") for s in srcs)
 
 
+@pytest.mark.slow
 def test_report_has_claims_intervals_table1_and_findings(built):
     html = (built.out / "report.html").read_text("utf-8")
     for heading in ("The paper's claims", "Feasible intervals of Section 5.2", "Table 1",
@@ -129,6 +136,7 @@ def test_report_has_claims_intervals_table1_and_findings(built):
         assert f'id="{stem}"' in html
 
 
+@pytest.mark.slow
 def test_claims_table_shows_each_verdict_and_the_legend(built):
     """By construction, existence only and the rest are shown as such, not as agreement."""
     import csv
@@ -150,12 +158,14 @@ def test_claims_table_shows_each_verdict_and_the_legend(built):
                                                  for c in built.claims]
 
 
+@pytest.mark.slow
 def test_interval_table_says_the_range_is_the_legs(built):
     html = (built.out / "report.html").read_text("utf-8")
     assert "<th>pamleg: within the leg&#x27;s computed paper-form range</th>" in html
     assert "pamleg: paper-form range<" not in html
 
 
+@pytest.mark.slow
 def test_interval_table_columns(built):
     """Regression: the paper-form and exact-form columns were once swapped."""
     from html import escape
@@ -170,6 +180,7 @@ def test_interval_table_columns(built):
 # --------------------------------------------------------------------------- claims
 
 
+@pytest.mark.slow
 def test_claims_cover_the_paper(built):
     topics = " ".join(c.topic for c in built.claims)
     for where in ("Section 2", "Section 3", "Conclusion 1", "Section 5.2.1", "Section 5.2.2",
@@ -297,6 +308,7 @@ def test_output_folder_under_a_file(tmp_path):
         reproduce(pamleg.reference_leg(), f, **LOW)
 
 
+@pytest.mark.slow
 def test_progress_bar_on_a_stream(tmp_path, quick):
     stream = io.StringIO()
     reproduce(pamleg.reference_leg(), tmp_path, progress=stream, **TINY)
@@ -313,6 +325,7 @@ def _fake_planner(monkeypatch, figures, claims=None):
     monkeypatch.setattr(writer_mod.planner, "claims", claims or (lambda plans: []))
 
 
+@pytest.mark.slow
 def test_plan_report_artifacts_are_included(tmp_path, monkeypatch):
     def figs(leg):
         from matplotlib.figure import Figure
@@ -338,6 +351,7 @@ def test_plan_report_artifacts_are_included(tmp_path, monkeypatch):
     assert res.claims[-1].topic == "Planner"
 
 
+@pytest.mark.slow
 def test_plan_report_skipped_when_the_leg_lacks_a_table(tmp_path, monkeypatch):
     def plans(leg, takeoff=None):  # the plans need a table the leg lacks
         raise LegError(leg.source, "body", None, "table is missing (needed here)")
@@ -371,6 +385,7 @@ writer.reproduce(pamleg.reference_leg(), sys.argv[1], n_values=11, n_grid=101)
 """
 
 
+@pytest.mark.slow
 def test_svg_bytes_do_not_depend_on_the_hash_seed(tmp_path):
     """Regression: the SVG clip ids hashed the layout solver's last digits, which
     changed from run to run (here: with PYTHONHASHSEED 1 vs 3), so two runs of

@@ -295,6 +295,7 @@ def test_without_evidence_the_dynamics_rows_cannot_be_checked(computation):
         assert _row(rows, topic, start).verdict == "cannot_check"
 
 
+@pytest.mark.slow
 def test_reproduce_has_the_dynamics_section(built):
     html = (built.out / "report.html").read_text("utf-8")
     assert "<h2>Dynamics</h2>" in html
@@ -329,6 +330,7 @@ def test_reproduce_has_the_dynamics_section(built):
     assert not re.search(r"\b(nan|NaN|inf|Infinity)\b", text)
 
 
+@pytest.mark.slow
 def test_reproduce_claims_rest_on_the_simulation(built):
     ev = {"Conclusion 2": built.dynamics.jump_evidence(),
           "Conclusion 3": built.dynamics.landing_evidence()}

@@ -92,6 +92,7 @@ def _disk_full_at_first_file(monkeypatch) -> None:
     monkeypatch.setattr(output, "_write_file", full)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", ["plan", "realisable", "simulate", "fit-pam"])
 def test_a_disk_that_fills_during_the_run_leaves_stdout_empty(run_main, monkeypatch, tmp_path,
                                                               command):

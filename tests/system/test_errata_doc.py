@@ -176,6 +176,7 @@ def _stub_render(art):
             f"{art.name}.csv": b"x\n"}
 
 
+@pytest.mark.slow
 def test_report_appendix_lists_exactly_the_cited_numbers(tmp_path, monkeypatch):
     """A light in-process ``reproduce``: every section's text, figures not rendered."""
     monkeypatch.setattr(figures_mod, "BUILDERS", ("_fig11_landing_postures",))
