@@ -49,9 +49,14 @@ def test_reproduce_writes_everything(run_once):
 
 @pytest.mark.slow
 def test_default_output_folder(tmp_path, run_main, monkeypatch):
-    """Without --out the report goes to ./pamleg-out (in-process, a light build)."""
+    """Without --out the report goes to ./pamleg-out (in-process, a light build: one paper
+    figure, coarse grids, no simulated jumps)."""
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(figures_mod, "BUILDERS", ("_fig11_landing_postures",))
+    real = writer_mod.compute  # reproduce passes its own grids: these replace them
+    monkeypatch.setattr(writer_mod, "compute",
+                        lambda leg, **kw: real(leg, n_values=11, n_grid=101))
+    monkeypatch.setattr(writer_mod, "_dynamics_parts", lambda leg, takeoff: ([], None, "stubbed"))
     res = run_main("reproduce", "--json")
     assert res.returncode == 0, res.stderr
     summary = json.loads(res.stdout)

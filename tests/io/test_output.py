@@ -391,7 +391,7 @@ def test_cli_realisable_replaces_a_set_another_command_wrote(previous, run_main)
 # ------------------------------------------------------------------- a real process
 
 _LIGHT_RUN = textwrap.dedent("""
-    import functools, sys
+    import sys
     from pamleg.report import figures, writer
     figures.BUILDERS = ()
     writer._beyond_parts = lambda leg: ([], [])
@@ -399,7 +399,8 @@ _LIGHT_RUN = textwrap.dedent("""
     writer._dynamics_parts = lambda leg, takeoff: ([], None, "stubbed")
     real_muscle = writer.real_muscle_parts
     writer.real_muscle_parts = lambda reference_takeoff=None: ([], real_muscle()[1])
-    writer.compute = functools.partial(writer.compute, n_values=11, n_grid=101)
+    compute = writer.compute  # reproduce passes its own grids: these replace them
+    writer.compute = lambda leg, **kw: compute(leg, n_values=11, n_grid=101)
     from pamleg.cli import main
     sys.exit(main(sys.argv[1:]))
 """)
