@@ -312,13 +312,23 @@ def coarse():
     return writer_mod.compute(pamleg.reference_leg(), n_values=11, n_grid=101)
 
 
+@pytest.fixture(scope="module")
+def real_muscle():
+    """The section "A real DMSP-10" (its numbers, without its figures), once for this module."""
+    return writer_mod.real_muscle_parts()[1]
+
+
 @pytest.fixture
-def light(monkeypatch, coarse):
-    """A light ``reproduce`` (the writer is under test, not the figures): no figures, the
-    coarse studies; it still writes table1.csv, claims.csv and report.html."""
+def light(monkeypatch, coarse, real_muscle):
+    """A light ``reproduce`` (the writer is under test, not the figures): no figures, no
+    simulated jumps, the coarse studies; it still writes table1.csv, claims.csv,
+    real_muscle.json and report.html."""
     monkeypatch.setattr(figures_mod, "BUILDERS", ())
     monkeypatch.setattr(writer_mod, "_beyond_parts", lambda leg: ([], []))
     monkeypatch.setattr(writer_mod, "_plan_parts", lambda leg: ([], [], None))
+    monkeypatch.setattr(writer_mod, "_dynamics_parts", lambda leg, takeoff: ([], None, "stubbed"))
+    monkeypatch.setattr(writer_mod, "real_muscle_parts",
+                        lambda reference_takeoff=None: ([], real_muscle))
     monkeypatch.setattr(writer_mod, "compute", lambda leg, **kw: coarse)
 
 
@@ -381,12 +391,16 @@ def test_cli_realisable_replaces_a_set_another_command_wrote(previous, run_main)
 # ------------------------------------------------------------------- a real process
 
 _LIGHT_RUN = textwrap.dedent("""
-    import functools, sys
+    import sys
     from pamleg.report import figures, writer
     figures.BUILDERS = ()
     writer._beyond_parts = lambda leg: ([], [])
     writer._plan_parts = lambda leg: ([], [], None)
-    writer.compute = functools.partial(writer.compute, n_values=11, n_grid=101)
+    writer._dynamics_parts = lambda leg, takeoff: ([], None, "stubbed")
+    real_muscle = writer.real_muscle_parts
+    writer.real_muscle_parts = lambda reference_takeoff=None: ([], real_muscle()[1])
+    compute = writer.compute  # reproduce passes its own grids: these replace them
+    writer.compute = lambda leg, **kw: compute(leg, n_values=11, n_grid=101)
     from pamleg.cli import main
     sys.exit(main(sys.argv[1:]))
 """)
@@ -394,6 +408,7 @@ _LIGHT_RUN = textwrap.dedent("""
 PAUSE = 0.2  # s per file in the write phase (PAMLEG_TEST_WRITE_PAUSE): 4 files, 0.8 s
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2])
 def test_sigterm_during_reproduce_leaves_one_complete_set(tmp_path, seed):
     """SIGTERM during the write phase left 6-7 of 42 files, no report.html and half-written

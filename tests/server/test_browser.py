@@ -18,6 +18,8 @@ import pytest
 
 sync_api = pytest.importorskip("playwright.sync_api", reason="the [test] extra installs it")
 
+pytestmark = pytest.mark.browser
+
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 #: Relative rounding of /api/plan-view's numbers (6 significant digits: at most 5e-6).
 VIEW_REL = 5e-6
