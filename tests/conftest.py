@@ -116,6 +116,15 @@ def leg() -> pamleg.Leg:
     return pamleg.leg_from_dict(FIXTURE_LEG, source="<fixture leg>")
 
 
+@pytest.fixture(scope="session")
+def hops_leg() -> pamleg.Leg:
+    """The antagonistic leg with short windows between hops (return 0.3 s, rest 0.1 s):
+    for tests of the hops themselves, not of the waiting."""
+    data = tomllib.loads(pamleg.shipped_leg_text("antagonistic"))
+    data["sim"].update({"return_time": 0.3, "hop_rest": 0.1})
+    return pamleg.leg_from_dict(data, source="<antagonistic, short hops>")
+
+
 @pytest.fixture
 def leg_dict() -> dict[str, dict[str, Any]]:
     """A fresh, editable copy of :data:`FIXTURE_LEG`."""

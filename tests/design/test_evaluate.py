@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from twins import assert_same_figures
 
 from pamleg.design import candidate_leg, sample_parameters
 from pamleg.design.evaluate import (
@@ -204,11 +205,7 @@ def test_the_batched_path_gives_the_one_by_one_figures_and_reasons(name):
     X = sample_parameters(spec, 48, 11)
     fast = evaluate_batch(spec, X, 1000, fast=True)
     slow = evaluate_batch(spec, X, 1000, fast=False)
-    np.testing.assert_array_equal(fast.status, slow.status)
-    assert fast.reasons == slow.reasons
-    np.testing.assert_allclose(fast.metrics, slow.metrics, rtol=1e-9, atol=1e-9)
-    np.testing.assert_array_equal(np.isnan(fast.metrics), np.isnan(slow.metrics))
-    assert np.sum(fast.status == CandidateStatus.EVALUATED) >= 8
+    assert_same_figures(fast, slow)
     # a candidate's figures do not depend on its batch: alone it scores the same
     i = int(np.flatnonzero(fast.status == CandidateStatus.EVALUATED)[0])
     alone = evaluate_batch(spec, X[i:i + 1], 1000 + i, fast=True)

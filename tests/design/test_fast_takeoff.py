@@ -12,17 +12,16 @@ lift-off velocity), the end accelerations, and the shaping terms.
 
 from __future__ import annotations
 
-import dataclasses
 import re
 
 import numpy as np
 import pytest
+from twins import assert_same_figures, assert_same_leg_batch
 
 from pamleg.design import candidate_leg, sample_parameters
 from pamleg.design.batch import leg_batch_from_legs
 from pamleg.design.evaluate import evaluate_batch
 from pamleg.design.fastlegs import candidate_batch, fast_eligibility
-from pamleg.design.result import CandidateStatus
 from pamleg.errors import PamlegError
 from pamleg.io.designspec import spec_from_dict
 from pamleg.io.legfile import shipped_leg_text
@@ -97,24 +96,14 @@ def test_verdicts_reasons_and_batch_equal_the_reader_and_takeoff(family):
     assert fast_reasons == reasons
     assert ok.sum() >= 8, name
     ref = leg_batch_from_legs(legs, takeoffs)
-    for f in dataclasses.fields(ref):
-        a, b = getattr(batch, f.name), getattr(ref, f.name)
-        if isinstance(b, np.ndarray):
-            assert a.shape == b.shape, f.name
-            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12, err_msg=f.name)
-        else:
-            assert a == b, f.name
+    assert_same_leg_batch(batch, ref)
 
 
 def test_figures_equal_the_one_by_one_path(family):
     _, spec, X = family
     fast = evaluate_batch(spec, X, 0, fast=True)
     slow = evaluate_batch(spec, X, 0, fast=False)
-    np.testing.assert_array_equal(fast.status, slow.status)
-    assert fast.reasons == slow.reasons
-    np.testing.assert_allclose(fast.metrics, slow.metrics, rtol=1e-9, atol=1e-9)
-    np.testing.assert_array_equal(np.isnan(fast.metrics), np.isnan(slow.metrics))
-    assert np.sum(fast.status == CandidateStatus.EVALUATED) >= 8
+    assert_same_figures(fast, slow)
 
 
 def test_the_refusals_are_of_several_kinds():

@@ -15,6 +15,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from twins import assert_same_leg_batch
 
 from pamleg.design import candidate_leg, sample_parameters
 from pamleg.design.batch import leg_batch_from_legs
@@ -97,13 +98,7 @@ def test_batch_equals_leg_batch_from_legs(case):
     batch, _, _ = candidate_batch(spec, X, index)
     ref = leg_batch_from_legs(legs, takeoffs)
     assert batch.size == ok.sum()
-    for f in dataclasses.fields(ref):
-        a, b = getattr(batch, f.name), getattr(ref, f.name)
-        if isinstance(b, np.ndarray):
-            assert a.shape == b.shape, f.name
-            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12, err_msg=f.name)
-        else:
-            assert a == b, f.name
+    assert_same_leg_batch(batch, ref)
 
 
 def test_postures_equal_plan_takeoff(case):

@@ -6,28 +6,16 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import tomllib  # noqa: E402
-
 import pytest  # noqa: E402
 
-import pamleg  # noqa: E402
-from pamleg import leg_from_dict  # noqa: E402
 from pamleg.report.sim_figures import hop_events, sim_figures  # noqa: E402
 from pamleg.sim.jump import simulate_jump  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def leg() -> pamleg.Leg:
-    """The antagonistic leg with short windows between hops."""
-    data = tomllib.loads(pamleg.shipped_leg_text("antagonistic"))
-    data["sim"].update({"return_time": 0.3, "hop_rest": 0.1})
-    return leg_from_dict(data, source="<antagonistic, short hops>")
-
-
-@pytest.fixture(scope="module")
-def two_hops(leg):
-    s = leg.study
-    return simulate_jump(leg, s.a, s.b, s.theta_e, controller="impedance", hops=2)
+def two_hops(hops_leg):
+    s = hops_leg.study
+    return simulate_jump(hops_leg, s.a, s.b, s.theta_e, controller="impedance", hops=2)
 
 
 def _dotted_lines(ax) -> list[float]:  # noqa: ANN001
@@ -58,7 +46,7 @@ def test_the_time_figures_draw_a_line_at_each_event_and_number_later_hops(two_ho
         assert labels.count("hop 2") == 1 and "lift-off" in labels and "touchdown" in labels
 
 
-def test_one_jump_has_one_pair_of_events(leg):
-    s = leg.study
-    r = simulate_jump(leg, s.a, s.b, s.theta_e, controller="impedance")
+def test_one_jump_has_one_pair_of_events(hops_leg):
+    s = hops_leg.study
+    r = simulate_jump(hops_leg, s.a, s.b, s.theta_e, controller="impedance")
     assert hop_events(r) == [(r.achieved["liftoff_time"], r.landing["touchdown_time"], 1)]

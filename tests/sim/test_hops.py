@@ -12,14 +12,12 @@ hop is measured on its own rows.
 from __future__ import annotations
 
 import math
-import tomllib
 
 import numpy as np
 import pytest
 import sympy as sp
 
 import pamleg
-from pamleg.io.legfile import leg_from_dict
 from pamleg.motion.inverse_dynamics import inverse_dynamics
 from pamleg.motion.takeoff import plan_takeoff
 from pamleg.sim.hops import MAX_HOPS, RETURN_PHASE, apex_spread, rest_to_rest, return_path
@@ -113,14 +111,6 @@ def test_apex_spread():
     a = np.array([0.048, 0.05, 0.051])
     assert apex_spread(a) == pytest.approx(apex_spread(a[::-1])) == pytest.approx(
         apex_spread(3.0 * a))
-
-
-@pytest.fixture(scope="module")
-def hops_leg() -> pamleg.Leg:
-    """The antagonistic leg with short windows: the hops, not the waiting, are under test."""
-    data = tomllib.loads(pamleg.shipped_leg_text("antagonistic"))
-    data["sim"].update({"return_time": 0.3, "hop_rest": 0.1})
-    return leg_from_dict(data, source="<antagonistic, short hops>")
 
 
 @pytest.fixture(scope="module")
