@@ -16,16 +16,14 @@ import re
 
 import numpy as np
 import pytest
-from twins import assert_same_figures, assert_same_leg_batch
+from twins import assert_same_figures, assert_same_leg_batch, one_by_one
 
-from pamleg.design import candidate_leg, sample_parameters
+from pamleg.design import sample_parameters
 from pamleg.design.batch import leg_batch_from_legs
 from pamleg.design.evaluate import evaluate_batch
 from pamleg.design.fastlegs import candidate_batch, fast_eligibility
-from pamleg.errors import PamlegError
 from pamleg.io.designspec import spec_from_dict
 from pamleg.io.legfile import shipped_leg_text
-from pamleg.motion.takeoff import plan_takeoff
 
 ALL = {"realised_fraction": "max", "torque_fraction": "max", "error_mean": "min",
        "peak_pressure": "min"}
@@ -46,22 +44,6 @@ FAMILIES = {
         "takeoff.liftoff_velocity": [[0.2, 0.7], [0.6, 1.4]],
         "takeoff.liftoff_acceleration": [[-1.0, -12.0], [1.0, -6.0]]}),
 }
-
-
-def _slow(spec, X, index):
-    """Each candidate read and its take-off planned alone: legs, take-offs, verdicts, lines."""
-    legs, takeoffs, ok, reasons = [], [], [], []
-    for n, x in zip(index, X, strict=True):
-        leg, why = candidate_leg(spec, x, f"candidate {n}")
-        if leg is not None:
-            try:
-                takeoffs.append(plan_takeoff(leg))
-                legs.append(leg)
-            except PamlegError as exc:
-                why = str(exc)
-        ok.append(why is None)
-        reasons.append(why or "")
-    return legs, takeoffs, np.array(ok), reasons
 
 
 def _leg_files(folder):
@@ -90,7 +72,7 @@ def test_every_take_off_key_family_is_batched(family):
 def test_verdicts_reasons_and_batch_equal_the_reader_and_takeoff(family):
     name, spec, X = family
     index = np.arange(64) + 500
-    legs, takeoffs, ok, reasons = _slow(spec, X, index)
+    legs, takeoffs, ok, reasons = one_by_one(spec, X, index)
     batch, fast_ok, fast_reasons = candidate_batch(spec, X, index)
     assert np.array_equal(fast_ok, ok)
     assert fast_reasons == reasons

@@ -15,14 +15,12 @@ import dataclasses
 
 import numpy as np
 import pytest
-from twins import assert_same_leg_batch
+from twins import assert_same_leg_batch, one_by_one
 
-from pamleg.design import candidate_leg, sample_parameters
+from pamleg.design import sample_parameters
 from pamleg.design.batch import leg_batch_from_legs
 from pamleg.design.fastlegs import candidate_batch, fast_eligibility
-from pamleg.errors import PamlegError
 from pamleg.io.designspec import spec_from_dict
-from pamleg.motion.takeoff import plan_takeoff
 
 N = 256
 SEED = 12
@@ -51,32 +49,13 @@ ANTAGONISTIC = {
 }
 
 
-def _slow(spec, X, index):
-    legs, takeoffs, ok, reasons = [], [], [], []
-    for n, x in zip(index, X, strict=True):
-        leg, why = candidate_leg(spec, x, f"candidate {n}")
-        if leg is not None:
-            try:
-                takeoffs.append(plan_takeoff(leg))
-            except PamlegError as exc:
-                why = str(exc)
-            else:
-                legs.append(leg)
-                ok.append(True)
-                reasons.append("")
-                continue
-        ok.append(False)
-        reasons.append(why)
-    return legs, takeoffs, np.array(ok), reasons
-
-
 @pytest.fixture(scope="module", params=["contract", "antagonistic"])
 def case(request):
     doc = CONTRACT if request.param == "contract" else ANTAGONISTIC
     spec = spec_from_dict(doc, f"<{request.param}>")
     X = sample_parameters(spec, N, SEED)
     index = np.arange(N) + 3 * N          # labels need not start at 0
-    return spec, X, index, _slow(spec, X, index)
+    return spec, X, index, one_by_one(spec, X, index)
 
 
 def test_both_specs_are_eligible(case):
@@ -122,7 +101,7 @@ def test_a_shared_takeoff_and_paths_equal_each_candidates_own():
     once, and every candidate's batch row is still what its own leg gives."""
     spec = spec_from_dict(SHARED, "<shared>")
     X = sample_parameters(spec, 64, SEED)
-    legs, takeoffs, ok, reasons = _slow(spec, X, np.arange(64))
+    legs, takeoffs, ok, reasons = one_by_one(spec, X, np.arange(64))
     batch, fast_ok, fast_reasons = candidate_batch(spec, X, np.arange(64))
     assert np.array_equal(fast_ok, ok) and fast_reasons == reasons
     assert 0 < ok.sum() < 64
@@ -152,7 +131,7 @@ def test_a_range_refusal_is_the_readers_line():
     spec = spec_from_dict(doc, "<spec>")
     X = sample_parameters(spec, 32, 1)
     _, ok, reasons = candidate_batch(spec, X, np.arange(32))
-    _, _, slow_ok, slow_reasons = _slow(spec, X, np.arange(32))
+    _, _, slow_ok, slow_reasons = one_by_one(spec, X, np.arange(32))
     assert np.array_equal(ok, slow_ok) and reasons == slow_reasons
     assert any("[segments] l1: must be positive" in r for r in reasons)
 
@@ -162,7 +141,7 @@ def test_pam_p_max_is_every_muscles_and_its_range_the_readers():
     spec = spec_from_dict(doc, "<spec>")
     assert fast_eligibility(spec) is None
     X = sample_parameters(spec, 64, 3)
-    legs, takeoffs, ok, reasons = _slow(spec, X, np.arange(64))
+    legs, takeoffs, ok, reasons = one_by_one(spec, X, np.arange(64))
     batch, fast_ok, fast_reasons = candidate_batch(spec, X, np.arange(64))
     assert np.array_equal(fast_ok, ok) and fast_reasons == reasons
     assert any("[pam] p_max:" in r for r in reasons) and ok.sum() >= 8
@@ -182,7 +161,7 @@ def test_a_muscles_own_p_max_is_its_alone(tmp_path):
     spec = spec_from_dict(doc, str(tmp_path / "spec.toml"), tmp_path)
     assert fast_eligibility(spec) is None
     X = sample_parameters(spec, 32, 4)
-    legs, takeoffs, ok, reasons = _slow(spec, X, np.arange(32))
+    legs, takeoffs, ok, reasons = one_by_one(spec, X, np.arange(32))
     batch, fast_ok, fast_reasons = candidate_batch(spec, X, np.arange(32))
     assert np.array_equal(fast_ok, ok) and fast_reasons == reasons
     assert any("bi] p_max:" in r for r in reasons) and ok.sum() >= 8
@@ -236,7 +215,7 @@ def test_chous_law_keys_are_batched_with_the_readers_lines(tmp_path, base, vary)
                           str(tmp_path / "spec.toml"), tmp_path)
     assert fast_eligibility(spec) is None
     X = sample_parameters(spec, 64, 7)
-    legs, takeoffs, ok, reasons = _slow(spec, X, np.arange(64))
+    legs, takeoffs, ok, reasons = one_by_one(spec, X, np.arange(64))
     batch, fast_ok, fast_reasons = candidate_batch(spec, X, np.arange(64))
     assert np.array_equal(fast_ok, ok) and fast_reasons == reasons
     assert ok.sum() >= 8 and any("alpha0_deg" in r for r in reasons)

@@ -7,7 +7,26 @@ import dataclasses
 
 import numpy as np
 
+from pamleg.design import candidate_leg
 from pamleg.design.result import CandidateStatus
+from pamleg.errors import PamlegError
+from pamleg.motion.takeoff import plan_takeoff
+
+
+def one_by_one(spec, X, index):  # noqa: ANN001, ANN201
+    """Each candidate read and its take-off planned alone: legs, take-offs, verdicts, lines."""
+    legs, takeoffs, ok, reasons = [], [], [], []
+    for n, x in zip(index, X, strict=True):
+        leg, why = candidate_leg(spec, x, f"candidate {n}")
+        if leg is not None:
+            try:
+                takeoffs.append(plan_takeoff(leg))
+                legs.append(leg)
+            except PamlegError as exc:
+                why = str(exc)
+        ok.append(why is None)
+        reasons.append(why or "")
+    return legs, takeoffs, np.array(ok), reasons
 
 
 def assert_same_leg_batch(batch, ref) -> None:  # noqa: ANN001
