@@ -28,10 +28,9 @@ chromium:
 	  "and run make test again" >&2; exit 1; }
 
 # Two processes, each test file whole on one (module fixtures run once; no test binds a
-# fixed port: servers and Dask clusters take free ones).  The files with a slow test are
-# handed out first (tests/conftest.py orders them; --no-loadscope-reorder keeps that order);
-# the ten slowest tests are listed at the end.
-PYTEST_PARALLEL := -n 2 --dist loadfile --no-loadscope-reorder --durations=10
+# fixed port: servers and Dask clusters take free ones); the ten slowest tests are listed
+# at the end.
+PYTEST_PARALLEL := -n 2 --dist loadfile --durations=10
 
 test: $(STAMP) chromium
 	$(BIN)/ruff check src tests benchmarks examples

@@ -204,17 +204,3 @@ def run_main(capsys: pytest.CaptureFixture[str]) -> Callable[..., InProcess]:
         return InProcess(code, out, err)
 
     return run
-
-
-# --------------------------------------------------------------------- order
-
-
-def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Run the files that hold a ``slow`` test first, the others after them (each in order).
-
-    ``make test`` hands whole files to two processes (``--dist loadfile
-    --no-loadscope-reorder`` keeps this order): the long files start at once and the
-    short ones fill in behind them, instead of a long file starting last.
-    """
-    slow = {item.path for item in items if item.get_closest_marker("slow") is not None}
-    items.sort(key=lambda item: item.path not in slow)  # a stable sort

@@ -214,14 +214,20 @@ def test_keyboard_interrupt_at_random_points_leaves_one_complete_set(tmp_path_fa
 
 
 def test_signals_are_deferred_during_the_swap():
+    # Python's own handler, whatever an earlier in-process command run left (a run that
+    # ends its process leaves SIGINT ignored)
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
     reached = False
-    with pytest.raises(KeyboardInterrupt):
-        with output._signals_deferred():
-            os.kill(os.getpid(), signal.SIGINT)
-            time.sleep(0.05)
-            reached = True
-    assert reached
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with output._signals_deferred():
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.05)
+                reached = True
+        assert reached
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, before)
 
 
 # ------------------------------------------------------------------- refusals, recovery
